@@ -1,0 +1,133 @@
+"""Space-time A* over states (cell, t), compiled with numba.
+
+The search knows nothing of robots: it asks the reservation table whether a state or a
+move is blocked. Every action (a move or a wait) costs one step, so g = t - t0 and each
+state is pushed at most once. The heuristic is `h = max(d(cell, goal), earliest - t)`,
+where `earliest` is the first step the robot may park on its goal (after the last
+reservation of that cell): it stays admissible and consistent, and it stops the search
+from flooding the space-time cone while it waits for a goal to clear. Ties on f go to
+the deeper state, then to the heap's fixed order: no randomness.
+"""
+
+import numpy as np
+from numba import njit
+
+from heural.planning.reservation import _edge_blocked, _vertex_blocked
+
+UNREACHABLE = 65535
+_G_BITS = 20
+_G_MAX = (1 << _G_BITS) - 1
+
+
+class SearchSpace:
+    """Scratch buffers for space-time A*, allocated once per map and reused by every search."""
+
+    def __init__(self, n_cells: int, ring: int, max_expansions: int):
+        self.seen = np.zeros((ring, n_cells), dtype=np.int32)
+        self.parent = np.zeros((ring, n_cells), dtype=np.int32)
+        self.heap_key = np.zeros(5 * max_expansions + 8, dtype=np.int64)
+        self.heap_cell = np.zeros(5 * max_expansions + 8, dtype=np.int32)
+        self.heap_t = np.zeros(5 * max_expansions + 8, dtype=np.int32)
+        self.path = np.zeros(ring, dtype=np.int32)
+        self.stamp = np.zeros(1, dtype=np.int32)
+        self.max_expansions = max_expansions
+
+
+@njit(cache=True)
+def _push(keys, cells, times, size, key, cell, t):
+    i = size
+    while i > 0:
+        p = (i - 1) >> 1
+        if keys[p] <= key:
+            break
+        keys[i] = keys[p]
+        cells[i] = cells[p]
+        times[i] = times[p]
+        i = p
+    keys[i] = key
+    cells[i] = cell
+    times[i] = t
+    return size + 1
+
+
+@njit(cache=True)
+def _pop(keys, cells, times, size):
+    size -= 1
+    key = keys[size]
+    cell = cells[size]
+    t = times[size]
+    i = 0
+    while True:
+        c = 2 * i + 1
+        if c >= size:
+            break
+        if c + 1 < size and keys[c + 1] < keys[c]:
+            c += 1
+        if keys[c] >= key:
+            break
+        keys[i] = keys[c]
+        cells[i] = cells[c]
+        times[i] = times[c]
+        i = c
+    keys[i] = key
+    cells[i] = cell
+    times[i] = t
+    return size
+
+
+@njit(cache=True)
+def space_time_astar(neighbors, h, tag, owner, hold_from, hold_robot, last, movable,
+                     ignore_movable, robot, start, goal, t0, horizon, max_expansions,
+                     seen, parent, heap_key, heap_cell, heap_t, stamp, path):
+    """Shortest collision-free path from `start` at step `t0` to a safe stop on `goal`.
+
+    `h[c]` is d(c, goal). The robot may stop on `goal` only at a step after `last[goal]`
+    and only if no other robot holds it, so that it can stay there indefinitely. With
+    `ignore_movable`, holds of robots flagged in `movable` are ignored: the caller uses
+    that pass to find which parked robots stand in the way. Returns the number of cells
+    written to `path` (the cell at t0, t0 + 1, ...), or -1 if there is no path within
+    `horizon` steps or `max_expansions` expansions.
+    """
+    k = hold_robot[goal]
+    if k >= 0 and k != robot and not (ignore_movable and movable[k]):
+        return -1
+    if h[start] == UNREACHABLE:
+        return -1
+    earliest = max(t0, last[goal] + 1)
+    stamp[0] += 1
+    mark = stamp[0]
+    size = 0
+    f0 = max(np.int64(h[start]), np.int64(earliest - t0))
+    seen[0, start] = mark
+    size = _push(heap_key, heap_cell, heap_t, size, (f0 << _G_BITS) | _G_MAX, start, t0)
+    expansions = 0
+    while size > 0:
+        cell = heap_cell[0]
+        t = heap_t[0]
+        size = _pop(heap_key, heap_cell, heap_t, size)
+        if cell == goal and t >= earliest:
+            n = t - t0 + 1
+            c = cell
+            for g in range(n - 1, -1, -1):
+                path[g] = c
+                c = parent[g, c]
+            return n
+        expansions += 1
+        if expansions > max_expansions:
+            return -1
+        g1 = t + 1 - t0
+        if g1 > horizon:
+            continue
+        for m in range(5):
+            v = cell if m == 4 else neighbors[cell, m]
+            if v < 0 or h[v] == UNREACHABLE or seen[g1, v] == mark:
+                continue
+            if _vertex_blocked(tag, owner, hold_from, hold_robot, movable, ignore_movable, v, t + 1, robot):
+                continue
+            if v != cell and _edge_blocked(tag, owner, cell, v, t, robot):
+                continue
+            seen[g1, v] = mark
+            parent[g1, v] = cell
+            f = g1 + max(np.int64(h[v]), np.int64(earliest - t - 1))
+            size = _push(heap_key, heap_cell, heap_t, size, (f << _G_BITS) | (_G_MAX - g1), v, t + 1)
+    return -1

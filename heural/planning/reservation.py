@@ -1,0 +1,93 @@
+"""The reservation table: which robot stands on which cell at which step.
+
+Vertex entries live in a ring of `ring` time slots: slot `t % ring` of a cell holds the
+absolute step it was written for and the robot, so an entry is valid only when its tag
+equals `t` and old entries never need clearing. Edge (swap) conflicts are read off the
+same entries: robot k blocks the move u -> v over t -> t + 1 when k stands on v at t and
+on u at t + 1. A robot at the end of its plan *holds* its cell from `hold_from` on,
+indefinitely, and `last[c]` keeps the last step any plan reserves cell c, so that a
+robot parks only where nobody will pass later (the goal-hold rule).
+"""
+
+import numpy as np
+from numba import njit
+
+NO_HOLD = np.iinfo(np.int32).max
+
+
+class ReservationTable:
+    """Vertex entries per (step, cell), holds of parked robots, and each cell's last reservation."""
+
+    def __init__(self, n_cells: int, ring: int = 1024):
+        if ring & (ring - 1):
+            raise ValueError(f"ring must be a power of two, got {ring}")
+        self.ring = ring
+        self.tag = np.full((ring, n_cells), -1, dtype=np.int32)
+        self.robot = np.full((ring, n_cells), -1, dtype=np.int32)
+        self.hold_from = np.full(n_cells, NO_HOLD, dtype=np.int32)
+        self.hold_robot = np.full(n_cells, -1, dtype=np.int32)
+        self.last = np.full(n_cells, -1, dtype=np.int32)
+
+    def reserve(self, robot: int, t0: int, path: np.ndarray) -> None:
+        """Reserve `path[k]` for `robot` at step `t0 + k`; the robot then holds its last cell."""
+        _reserve(self.tag, self.robot, self.last, robot, t0, path)
+        self.hold(robot, int(path[-1]), t0 + len(path) - 1)
+
+    def hold(self, robot: int, cell: int, t: int) -> None:
+        self.hold_from[cell] = t
+        self.hold_robot[cell] = robot
+
+    def release(self, robot: int, cell: int) -> None:
+        """Drop `robot`'s hold on `cell` (it is about to leave on a new plan)."""
+        if self.hold_robot[cell] == robot:
+            self.hold_from[cell] = NO_HOLD
+            self.hold_robot[cell] = -1
+
+    def vertex_blocked(self, cell: int, t: int, robot: int) -> bool:
+        """Whether another robot stands on `cell` at step `t` (by plan or by hold)."""
+        return bool(_vertex_blocked(self.tag, self.robot, self.hold_from, self.hold_robot,
+                                    _NONE_MOVABLE, False, cell, t, robot))
+
+    def edge_blocked(self, u: int, v: int, t: int, robot: int) -> bool:
+        """Whether the move u -> v over t -> t + 1 swaps cells with another robot."""
+        return bool(_edge_blocked(self.tag, self.robot, u, v, t, robot))
+
+
+_NONE_MOVABLE = np.zeros(1, dtype=np.bool_)
+
+
+@njit(cache=True)
+def _reserve(tag, owner, last, robot, t0, path):
+    mask = tag.shape[0] - 1
+    for k in range(path.shape[0]):
+        c = path[k]
+        t = t0 + k
+        tag[t & mask, c] = t
+        owner[t & mask, c] = robot
+        if t > last[c]:
+            last[c] = t
+
+
+@njit(cache=True, inline="always")
+def _vertex_blocked(tag, owner, hold_from, hold_robot, movable, ignore_movable, cell, t, robot):
+    s = t & (tag.shape[0] - 1)
+    if tag[s, cell] == t and owner[s, cell] != robot:
+        return True
+    k = hold_robot[cell]
+    if k >= 0 and k != robot and hold_from[cell] <= t:
+        if not (ignore_movable and movable[k]):
+            return True
+    return False
+
+
+@njit(cache=True, inline="always")
+def _edge_blocked(tag, owner, u, v, t, robot):
+    mask = tag.shape[0] - 1
+    s = t & mask
+    if tag[s, v] != t:
+        return False
+    k = owner[s, v]
+    if k == robot:
+        return False
+    s1 = (t + 1) & mask
+    return tag[s1, u] == t + 1 and owner[s1, u] == k

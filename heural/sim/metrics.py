@@ -1,0 +1,43 @@
+"""The realized figures of an episode that the paper does not report (SPEC section 4)."""
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+
+@dataclass
+class EpisodeMetrics:
+    """Accumulates equation 1's figures per decision and the realized figures per event."""
+
+    n_robots: int
+    decisions: int = 0
+    trto: float = 0.0
+    ttgt: float = 0.0
+    penalty: float = 0.0
+    cost: float = 0.0
+    moves: int = 0
+    wait_steps: int = 0
+    charging_visits: int = 0
+    busy_steps: int = 0
+    latencies: list[int] = field(default_factory=list)
+    makespan: int = 0
+
+    def summary(self) -> dict:
+        """Episode cost (x 10^3, as the paper's tables), its components, and the realized figures."""
+        lat = np.asarray(self.latencies, dtype=np.float64)
+        span = max(self.makespan, 1)
+        return {
+            "cost": self.cost / 1e3,
+            "trto": self.trto / 1e3,
+            "ttgt": self.ttgt / 1e3,
+            "penalty": self.penalty / 1e3,
+            "decisions": self.decisions,
+            "delivered": len(self.latencies),
+            "makespan": self.makespan,
+            "latency_mean": float(lat.mean()) if lat.size else 0.0,
+            "latency_p95": float(np.percentile(lat, 95)) if lat.size else 0.0,
+            "moves": self.moves,
+            "wait_steps": self.wait_steps,
+            "charging_visits": self.charging_visits,
+            "utilization": self.busy_steps / (self.n_robots * span),
+        }
