@@ -1,0 +1,15 @@
+# Any Moving AI benchmark map, by path: python -m heural.run layout=movingai layout.map=PATH
+# Docks are placed automatically (farthest-point on open floor); tasks may use any free cell.
+
+# Layout name, used in run and dataset metadata.
+name: movingai
+# Moving AI .map file (required on the command line): a name in heural/maps/, else a path.
+map: ???
+# Charging docks: `auto` spreads n_docks by farthest-point placement on open floor.
+docks: auto
+# Number of docks placed when docks is auto.
+n_docks: 8
+# Task origins as [x, y]; null: any free non-dock cell of the main connected region.
+origins: null
+# Task destinations as [x, y]; null: any free non-dock cell of the main connected region.
+destinations: null

@@ -1,0 +1,110 @@
+"""Layouts: the shipped open64 and sorting64, auto docks on any Moving AI map, and bad configs."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+from omegaconf import OmegaConf
+
+from heural.errors import ConfigError
+from heural.sim.distances import UNREACHABLE, DistanceTable
+from heural.sim.layout import load_layout
+
+CONF = Path(__file__).resolve().parents[2] / "conf" / "layout"
+WAREHOUSE = Path(__file__).resolve().parents[3] / "shared" / "maps" / "warehouse-10-20-10-2-1.map"
+
+
+def config(name, **changes):
+    cfg = yaml.safe_load((CONF / f"{name}.yaml").read_text())
+    cfg.update(changes)
+    return cfg
+
+
+def cells(layout, indices):
+    return layout.grid.xy[indices].tolist()
+
+
+def test_open64_is_the_papers_empty_floor():
+    layout = load_layout(config("open64"))
+    assert (layout.grid.width, layout.grid.height, layout.grid.n_free) == (64, 64, 4096)
+    assert cells(layout, layout.docks) == [[0, 16], [0, 47], [63, 16], [63, 47], [16, 0], [47, 0], [16, 63], [47, 63]]
+    assert not layout.has_stations
+    assert layout.component.all()
+    np.testing.assert_array_equal(layout.origins, layout.destinations)
+    assert layout.origins.size == 4096 - 8 and not np.isin(layout.docks, layout.origins).any()
+
+
+def test_sorting64_stations_docks_and_connectivity():
+    layout = load_layout(config("sorting64"))
+    grid = layout.grid
+    assert (grid.width, grid.height, grid.n_free) == (64, 64, 3744)
+    assert (layout.origins.size, layout.destinations.size, layout.docks.size) == (16, 18, 6)
+    assert layout.has_stations and layout.component.all()
+    assert all(y == 63 for _, y in cells(layout, layout.docks))
+    assert all(x == 10 for x, _ in cells(layout, layout.origins))
+    assert all(x == 63 for x, _ in cells(layout, layout.destinations))
+    # Every bin sits at the right end of a belt and opens onto the aisle at x = 11.
+    for x, y in cells(layout, layout.origins):
+        assert not grid.passable[y, x - 1] and grid.passable[y, x + 1]
+    table = DistanceTable(grid)
+    assert max(table.row(goal).max() for goal in range(grid.n_free)) < UNREACHABLE
+
+
+@pytest.mark.skipif(not WAREHOUSE.is_file(), reason="the Moving AI warehouse map is not in shared/maps")
+def test_warehouse_loads_with_deterministic_auto_docks_on_open_floor():
+    cfg = {"name": "movingai", "map": str(WAREHOUSE), "docks": "auto", "n_docks": 8, "origins": None, "destinations": None}
+    layout = load_layout(cfg)
+    grid = layout.grid
+    assert (grid.width, grid.height, grid.n_free) == (161, 63, 5699)
+    assert cells(layout, layout.docks) == [[2, 2], [158, 60], [80, 31], [136, 2], [24, 60], [47, 10], [113, 52], [102, 10]]
+    np.testing.assert_array_equal(load_layout(cfg).docks, layout.docks)
+    assert (grid.neighbors[layout.docks] >= 0).all()
+    assert layout.origins.size == 5699 - 8 and not layout.has_stations
+
+
+def test_hydra_config_objects_load_like_dicts():
+    layout = load_layout(OmegaConf.load(CONF / "sorting64.yaml"))
+    np.testing.assert_array_equal(layout.origins, load_layout(config("sorting64")).origins)
+
+
+def test_movingai_yaml_requires_a_map():
+    with pytest.raises(ConfigError, match=r"layout movingai: set layout.map=PATH"):
+        load_layout(OmegaConf.load(CONF / "movingai.yaml"))
+
+
+def test_pockets_are_left_out_and_relative_map_paths_resolve(tmp_path, monkeypatch):
+    rows = [".......", ".@@@...", ".@.@...", ".@@@...", "......."]
+    (tmp_path / "pocket.map").write_text("type octile\nheight 5\nwidth 7\nmap\n" + "\n".join(rows) + "\n")
+    monkeypatch.chdir(tmp_path)
+    layout = load_layout(config("movingai", map="pocket.map", n_docks=2))
+    pocket = layout.grid.index(2, 2)
+    assert not layout.component[pocket] and layout.component.sum() == layout.grid.n_free - 1
+    assert pocket not in layout.origins and pocket not in layout.docks
+    # Open floor here is (5, 1)..(5, 3); the farthest from (5, 1) is (5, 3).
+    assert cells(layout, layout.docks) == [[5, 1], [5, 3]]
+    with pytest.raises(ConfigError, match=r"origin \[2, 2\] lies outside the largest connected region"):
+        load_layout(config("movingai", map="pocket.map", origins=[[2, 2]]))
+
+
+@pytest.mark.parametrize(
+    ("changes", "message"),
+    [
+        ({"docks": [[3, 70]]}, r"layout sorting64: dock \[3, 70\] is outside the 64 x 64 map"),
+        ({"docks": [[2, 4]]}, r"layout sorting64: dock \[2, 4\] is a blocked cell"),
+        ({"docks": [[14, 63], [14, 63]]}, r"dock \[14, 63\] is listed twice"),
+        ({"docks": [[10, 4]]}, r"dock \[10, 4\] is also a station"),
+        ({"docks": [[14, 63]], "n_docks": 3}, r"n_docks=3 but 1 docks are listed"),
+        ({"docks": "auto", "n_docks": 0}, r"layout.n_docks must be an integer >= 1"),
+        ({"docks": "auto", "n_docks": 5000}, r"n_docks=5000 but only"),
+        ({"origins": [[10, 4, 1]]}, r"origins entry \[10, 4, 1\] is not an \[x, y\] pair"),
+        ({"destinations": []}, r"destinations must be a non-empty list"),
+        ({"origins": [[63, 5]], "destinations": [[63, 5]]}, r"only origin and the only destination are both \[63, 5\]"),
+        ({"map": "missing.map"}, r"map 'missing.map' is neither in"),
+        ({"colour": "red"}, r"unknown keys \['colour'\]"),
+    ],
+)
+def test_bad_layout_config_is_one_line(changes, message):
+    with pytest.raises(ConfigError, match=message) as err:
+        load_layout(config("sorting64", **changes))
+    assert "\n" not in str(err.value)
