@@ -23,88 +23,93 @@ class SearchSpace:
     """Scratch buffers for space-time A*, allocated once per map and reused by every search."""
 
     def __init__(self, n_cells: int, ring: int, max_expansions: int):
-        self.seen = np.zeros((ring, n_cells), dtype=np.int32)
-        self.parent = np.zeros((ring, n_cells), dtype=np.int32)
-        self.heap_key = np.zeros(5 * max_expansions + 8, dtype=np.int64)
-        self.heap_cell = np.zeros(5 * max_expansions + 8, dtype=np.int32)
-        self.heap_t = np.zeros(5 * max_expansions + 8, dtype=np.int32)
+        # (seen stamp, parent cell) per (relative step, cell); (key, cell, t) per heap entry.
+        self.scratch = np.zeros((2, ring, n_cells), dtype=np.int32)
+        self.heap = np.zeros((3, 5 * max_expansions + 8), dtype=np.int64)
         self.path = np.zeros(ring, dtype=np.int32)
-        self.stamp = np.zeros(1, dtype=np.int32)
         self.max_expansions = max_expansions
+        self.mark = 0
+
+    def next_mark(self) -> int:
+        """A fresh stamp: states seen by earlier searches then count as unseen, with no clearing."""
+        self.mark += 1
+        if self.mark == np.iinfo(np.int32).max:
+            self.scratch[0] = 0
+            self.mark = 1
+        return self.mark
 
 
-@njit(cache=True)
-def _push(keys, cells, times, size, key, cell, t):
+@njit(cache=True, inline="always")
+def _push(heap, size, key, cell, t):
     i = size
     while i > 0:
         p = (i - 1) >> 1
-        if keys[p] <= key:
+        if heap[0, p] <= key:
             break
-        keys[i] = keys[p]
-        cells[i] = cells[p]
-        times[i] = times[p]
+        heap[0, i] = heap[0, p]
+        heap[1, i] = heap[1, p]
+        heap[2, i] = heap[2, p]
         i = p
-    keys[i] = key
-    cells[i] = cell
-    times[i] = t
+    heap[0, i] = key
+    heap[1, i] = cell
+    heap[2, i] = t
     return size + 1
 
 
-@njit(cache=True)
-def _pop(keys, cells, times, size):
+@njit(cache=True, inline="always")
+def _pop(heap, size):
     size -= 1
-    key = keys[size]
-    cell = cells[size]
-    t = times[size]
+    key = heap[0, size]
+    cell = heap[1, size]
+    t = heap[2, size]
     i = 0
     while True:
         c = 2 * i + 1
         if c >= size:
             break
-        if c + 1 < size and keys[c + 1] < keys[c]:
+        if c + 1 < size and heap[0, c + 1] < heap[0, c]:
             c += 1
-        if keys[c] >= key:
+        if heap[0, c] >= key:
             break
-        keys[i] = keys[c]
-        cells[i] = cells[c]
-        times[i] = times[c]
+        heap[0, i] = heap[0, c]
+        heap[1, i] = heap[1, c]
+        heap[2, i] = heap[2, c]
         i = c
-    keys[i] = key
-    cells[i] = cell
-    times[i] = t
+    heap[0, i] = key
+    heap[1, i] = cell
+    heap[2, i] = t
     return size
 
 
 @njit(cache=True)
-def space_time_astar(neighbors, h, tag, owner, hold_from, hold_robot, last, movable,
-                     ignore_movable, robot, start, goal, t0, horizon, max_expansions,
-                     seen, parent, heap_key, heap_cell, heap_t, stamp, path):
+def space_time_astar(neighbors, h, res, cells, movable, ignore_movable, robot, start, goal,
+                     t0, horizon, max_expansions, mark, scratch, heap, path):
     """Shortest collision-free path from `start` at step `t0` to a safe stop on `goal`.
 
-    `h[c]` is d(c, goal). The robot may stop on `goal` only at a step after `last[goal]`
+    `h[c]` is d(c, goal); `res` and `cells` are the ReservationTable's packed arrays. The
+    robot may stop on `goal` only at a step after `last[goal]`
     and only if no other robot holds it, so that it can stay there indefinitely. With
     `ignore_movable`, holds of robots flagged in `movable` are ignored: the caller uses
     that pass to find which parked robots stand in the way. Returns the number of cells
     written to `path` (the cell at t0, t0 + 1, ...), or -1 if there is no path within
     `horizon` steps or `max_expansions` expansions.
     """
-    k = hold_robot[goal]
+    k = cells[1, goal]
     if k >= 0 and k != robot and not (ignore_movable and movable[k]):
         return -1
     if h[start] == UNREACHABLE:
         return -1
-    earliest = max(t0, last[goal] + 1)
-    stamp[0] += 1
-    mark = stamp[0]
-    size = 0
+    seen = scratch[0]
+    parent = scratch[1]
+    earliest = max(t0, cells[2, goal] + 1)
     f0 = max(np.int64(h[start]), np.int64(earliest - t0))
     seen[0, start] = mark
-    size = _push(heap_key, heap_cell, heap_t, size, (f0 << _G_BITS) | _G_MAX, start, t0)
+    size = _push(heap, 0, (f0 << _G_BITS) | _G_MAX, start, t0)
     expansions = 0
     while size > 0:
-        cell = heap_cell[0]
-        t = heap_t[0]
-        size = _pop(heap_key, heap_cell, heap_t, size)
+        cell = heap[1, 0]
+        t = heap[2, 0]
+        size = _pop(heap, size)
         if cell == goal and t >= earliest:
             n = t - t0 + 1
             c = cell
@@ -122,12 +127,12 @@ def space_time_astar(neighbors, h, tag, owner, hold_from, hold_robot, last, mova
             v = cell if m == 4 else neighbors[cell, m]
             if v < 0 or h[v] == UNREACHABLE or seen[g1, v] == mark:
                 continue
-            if _vertex_blocked(tag, owner, hold_from, hold_robot, movable, ignore_movable, v, t + 1, robot):
+            if _vertex_blocked(res, cells, movable, ignore_movable, v, t + 1, robot):
                 continue
-            if v != cell and _edge_blocked(tag, owner, cell, v, t, robot):
+            if v != cell and _edge_blocked(res, cell, v, t, robot):
                 continue
             seen[g1, v] = mark
             parent[g1, v] = cell
             f = g1 + max(np.int64(h[v]), np.int64(earliest - t - 1))
-            size = _push(heap_key, heap_cell, heap_t, size, (f << _G_BITS) | (_G_MAX - g1), v, t + 1)
+            size = _push(heap, size, (f << _G_BITS) | (_G_MAX - g1), v, t + 1)
     return -1

@@ -35,17 +35,22 @@ class Leg:
 
 @dataclass
 class PlanResult:
-    """The planned leg (None if the robot must wait and replan) and the robots sent aside for it."""
+    """The planned leg (None if the robot must wait and replan) and the robots sent aside for it.
+
+    `blocked_by` names the robot that holds the goal and cannot be moved (it is on its way
+    there, or charging on it), so the caller knows when trying again makes sense.
+    """
 
     leg: Leg | None
     asides: list[Leg] = field(default_factory=list)
+    blocked_by: int = -1
 
 
 class Planner:
     """Space-time A* for every leg, the reservation table they share, and moving robots aside."""
 
-    def __init__(self, neighbors: np.ndarray, distances, n_robots: int, *, ring: int = 1024,
-                 slack: int = 64, max_expansions: int = 200_000, aside_tries: int = 4):
+    def __init__(self, neighbors: np.ndarray, distances, n_robots: int, docks: np.ndarray, *,
+                 ring: int = 1024, slack: int = 64, max_expansions: int = 200_000, aside_tries: int = 4):
         n = neighbors.shape[0]
         self.neighbors = neighbors
         self.distances = distances
@@ -55,6 +60,8 @@ class Planner:
         self.aside_tries = aside_tries
         self.n_robots = n_robots
         self._on_path = np.zeros(n, dtype=np.int32)
+        self._is_dock = np.zeros(n, dtype=np.bool_)
+        self._is_dock[docks] = True
         self._bfs = np.zeros(n, dtype=np.int32)
         self._bfs_mark = np.zeros(n, dtype=np.int32)
         self._mark = 0
@@ -71,6 +78,9 @@ class Planner:
         cleared in it. On success the leg is reserved; on failure nothing changes for
         `robot` (it keeps holding `start`), though robots may have been sent aside.
         """
+        holder = int(self.table.hold_robot[goal])
+        if holder >= 0 and holder != robot and not movable[holder]:
+            return PlanResult(None, blocked_by=holder)
         leg = self._search(robot, start, goal, t0, movable, ignore_movable=False)
         if leg is not None:
             self._commit(leg)
@@ -97,10 +107,9 @@ class Planner:
         earliest = max(t0, int(tb.last[goal]) + 1)
         horizon = min(max(int(h[start]), earliest - t0) + self.slack, tb.ring - 1)
         sp = self.space
-        n = space_time_astar(self.neighbors, h, tb.tag, tb.robot, tb.hold_from, tb.hold_robot,
-                             tb.last, movable, ignore_movable, robot, start, goal, t0, horizon,
-                             sp.max_expansions, sp.seen, sp.parent, sp.heap_key, sp.heap_cell,
-                             sp.heap_t, sp.stamp, sp.path)
+        n = space_time_astar(self.neighbors, h, tb.res, tb.cells, movable, ignore_movable, robot,
+                             start, goal, t0, horizon, sp.max_expansions, sp.next_mark(),
+                             sp.scratch, sp.heap, sp.path)
         if n < 0:
             return None
         return Leg(robot, t0, sp.path[:n].copy())
@@ -123,12 +132,12 @@ class Planner:
         return seen
 
     def _send_aside(self, k: int, probe: Leg, t0: int, movable: np.ndarray) -> Leg | None:
-        """Move parked robot k to the nearest cell off the probe path where it may stay."""
+        """Move parked robot k to the nearest cell, off the probe path and not a dock, where it may stay."""
         tb = self.table
         cell = int(np.flatnonzero(tb.hold_robot == k)[0])
         self._mark += 1
         self._on_path[probe.cells] = self._mark
-        candidates = _aside_candidates(self.neighbors, cell, self._on_path, self._mark,
+        candidates = _aside_candidates(self.neighbors, cell, self._on_path, self._mark, self._is_dock,
                                        tb.hold_robot, tb.last, t0, self.aside_tries,
                                        self._bfs, self._bfs_mark, self._mark)
         for target in candidates:
@@ -141,7 +150,7 @@ class Planner:
 
 
 @njit(cache=True)
-def _aside_candidates(neighbors, start, on_path, mark, hold_robot, last, t0, want, queue, visited, vmark):
+def _aside_candidates(neighbors, start, on_path, mark, is_dock, hold_robot, last, t0, want, queue, visited, vmark):
     """Breadth-first from `start`: the first `want` cells off the path that nobody holds or will cross."""
     out = np.empty(want, dtype=np.int32)
     found = 0
@@ -152,7 +161,7 @@ def _aside_candidates(neighbors, start, on_path, mark, hold_robot, last, t0, wan
     while head < tail and found < want:
         c = queue[head]
         head += 1
-        if c != start and on_path[c] != mark and hold_robot[c] < 0 and last[c] < t0:
+        if c != start and on_path[c] != mark and not is_dock[c] and hold_robot[c] < 0 and last[c] < t0:
             out[found] = c
             found += 1
         for m in range(4):

@@ -22,15 +22,17 @@ class ReservationTable:
         if ring & (ring - 1):
             raise ValueError(f"ring must be a power of two, got {ring}")
         self.ring = ring
-        self.tag = np.full((ring, n_cells), -1, dtype=np.int32)
-        self.robot = np.full((ring, n_cells), -1, dtype=np.int32)
-        self.hold_from = np.full(n_cells, NO_HOLD, dtype=np.int32)
-        self.hold_robot = np.full(n_cells, -1, dtype=np.int32)
-        self.last = np.full(n_cells, -1, dtype=np.int32)
+        # Packed so that a numba call takes two arrays, not five: res = (tag, robot) per
+        # (slot, cell); cells = (hold_from, hold_robot, last) per cell.
+        self.res = np.full((2, ring, n_cells), -1, dtype=np.int32)
+        self.cells = np.full((3, n_cells), -1, dtype=np.int32)
+        self.cells[0] = NO_HOLD
+        self.tag, self.robot = self.res
+        self.hold_from, self.hold_robot, self.last = self.cells
 
     def reserve(self, robot: int, t0: int, path: np.ndarray) -> None:
         """Reserve `path[k]` for `robot` at step `t0 + k`; the robot then holds its last cell."""
-        _reserve(self.tag, self.robot, self.last, robot, t0, path)
+        _reserve(self.res, self.cells, robot, t0, path)
         self.hold(robot, int(path[-1]), t0 + len(path) - 1)
 
     def hold(self, robot: int, cell: int, t: int) -> None:
@@ -45,49 +47,48 @@ class ReservationTable:
 
     def vertex_blocked(self, cell: int, t: int, robot: int) -> bool:
         """Whether another robot stands on `cell` at step `t` (by plan or by hold)."""
-        return bool(_vertex_blocked(self.tag, self.robot, self.hold_from, self.hold_robot,
-                                    _NONE_MOVABLE, False, cell, t, robot))
+        return bool(_vertex_blocked(self.res, self.cells, _NONE_MOVABLE, False, cell, t, robot))
 
     def edge_blocked(self, u: int, v: int, t: int, robot: int) -> bool:
         """Whether the move u -> v over t -> t + 1 swaps cells with another robot."""
-        return bool(_edge_blocked(self.tag, self.robot, u, v, t, robot))
+        return bool(_edge_blocked(self.res, u, v, t, robot))
 
 
 _NONE_MOVABLE = np.zeros(1, dtype=np.bool_)
 
 
 @njit(cache=True)
-def _reserve(tag, owner, last, robot, t0, path):
-    mask = tag.shape[0] - 1
+def _reserve(res, cells, robot, t0, path):
+    mask = res.shape[1] - 1
     for k in range(path.shape[0]):
         c = path[k]
         t = t0 + k
-        tag[t & mask, c] = t
-        owner[t & mask, c] = robot
-        if t > last[c]:
-            last[c] = t
+        res[0, t & mask, c] = t
+        res[1, t & mask, c] = robot
+        if t > cells[2, c]:
+            cells[2, c] = t
 
 
 @njit(cache=True, inline="always")
-def _vertex_blocked(tag, owner, hold_from, hold_robot, movable, ignore_movable, cell, t, robot):
-    s = t & (tag.shape[0] - 1)
-    if tag[s, cell] == t and owner[s, cell] != robot:
+def _vertex_blocked(res, cells, movable, ignore_movable, cell, t, robot):
+    s = t & (res.shape[1] - 1)
+    if res[0, s, cell] == t and res[1, s, cell] != robot:
         return True
-    k = hold_robot[cell]
-    if k >= 0 and k != robot and hold_from[cell] <= t:
+    k = cells[1, cell]
+    if k >= 0 and k != robot and cells[0, cell] <= t:
         if not (ignore_movable and movable[k]):
             return True
     return False
 
 
 @njit(cache=True, inline="always")
-def _edge_blocked(tag, owner, u, v, t, robot):
-    mask = tag.shape[0] - 1
+def _edge_blocked(res, u, v, t, robot):
+    mask = res.shape[1] - 1
     s = t & mask
-    if tag[s, v] != t:
+    if res[0, s, v] != t:
         return False
-    k = owner[s, v]
+    k = res[1, s, v]
     if k == robot:
         return False
     s1 = (t + 1) & mask
-    return tag[s1, u] == t + 1 and owner[s1, u] == k
+    return res[0, s1, u] == t + 1 and res[1, s1, u] == k

@@ -116,8 +116,8 @@ class Warehouse:
         robots = dataset.robots
         self.cell = g.cell_of[robots["y"].to_numpy(), robots["x"].to_numpy()].astype(np.int64)
         self.soc = robots["soc"].to_numpy(np.float64).copy() if p.charging else np.full(n, 100.0)
-        self.planner = Planner(g.neighbors, self.distances, n, ring=p.ring, slack=p.slack,
-                               max_expansions=p.max_expansions)
+        self.planner = Planner(g.neighbors, self.distances, n, self.layout.docks, ring=p.ring,
+                               slack=p.slack, max_expansions=p.max_expansions)
         self.la = LookAhead(p.la)
         self.t = 0
         self.next_arrival = 0
@@ -129,7 +129,8 @@ class Warehouse:
         self.queue: list[deque] = [deque() for _ in range(n)]
         self.waiting = np.zeros(n, dtype=bool)
         self.intent: list[tuple | None] = [None] * n
-        self.fails = np.zeros(n, dtype=np.int64)
+        self.wait_since = np.full(n, -1, dtype=np.int64)
+        self.fail_since = np.full(n, -1, dtype=np.int64)
         self.movable = np.ones(n, dtype=bool)
         self.charge_start = np.zeros(n, dtype=np.int64)
         self.charge_end = np.zeros(n, dtype=np.int64)
@@ -139,7 +140,8 @@ class Warehouse:
         self.end_cell = self.cell.copy()
         self.end_soc = self.soc.copy()
         self.dock_free_at = np.zeros(len(self.layout.docks), dtype=np.int64)
-        self.dock_cells = set(int(c) for c in self.layout.docks)
+        self.dock_queue: list[deque] = [deque() for _ in self.layout.docks]
+        self.dock_of = np.full(n, -1, dtype=np.int64)
         self.task_started = np.zeros(self.n_tasks, dtype=np.int64)
         self.metrics = EpisodeMetrics(n)
         self.recorder = recorder
@@ -232,6 +234,10 @@ class Warehouse:
         if st == CHARGING:
             self.soc[j] = self.params.battery.charge_to
             self.state[j] = IDLE
+            queue = self.dock_queue[self.dock_of[j]]
+            queue.popleft()
+            if queue:
+                self._push(self.t, queue[0])
             self._next_job(j)
             return
         self._end_leg(j)
@@ -306,7 +312,12 @@ class Warehouse:
             self.end_soc[j] = self.soc[j]
 
     def _go_charge(self, j: int) -> None:
-        """Book the dock where j can start charging earliest and head there."""
+        """Book the dock where j can start charging earliest and join its queue.
+
+        Robots go to a dock in the order they booked it: only the head of a dock's queue
+        plans its way there, the others wait where they are until the robot ahead of them
+        has charged, so that no robot is starved of a dock by later arrivals.
+        """
         bat = self.params.battery
         cell = int(self.cell[j])
         k = self.dispatcher.nearest_dock(cell, self.t, self.dock_free_at)
@@ -315,32 +326,26 @@ class Warehouse:
         begin = max(self.t + dist, int(self.dock_free_at[k]))
         self.dock_free_at[k] = begin + bat.charge_steps(bat.after_moves(self.soc[j], dist))
         self.charge_end[j] = self.dock_free_at[k]
+        self.dock_of[j] = k
+        self.dock_queue[k].append(j)
         self._start_leg(j, TO_DOCK, dock)
 
     def _start_leg(self, j: int, state: int, goal: int) -> None:
         """Plan robot j's leg to `goal`; if no path is found now, j waits and tries again next step."""
         self.state[j] = state
+        if state == TO_DOCK and self.dock_queue[self.dock_of[j]][0] != j:
+            self._wait(j, state, goal, retry=None)
+            return
         self.movable[j] = False
         result = self.planner.plan(j, int(self.cell[j]), goal, self.t, self.movable)
         for aside in result.asides:
             self._begin_aside(aside)
         leg = result.leg
         if leg is None:
-            self.waiting[j] = True
-            self.intent[j] = (state, goal)
-            self.movable[j] = True
-            self.fails[j] += 1
-            self.metrics.wait_steps += 1
-            if self.fails[j] > self.params.stuck_bound:
-                x, y = self.grid.xy[self.cell[j]]
-                gx, gy = self.grid.xy[goal]
-                raise Stuck(f"step {self.t}: robot {j} at ({x}, {y}) found no path to ({gx}, {gy}) "
-                            f"for {self.fails[j]} steps ({STATE_NAMES[state]})")
-            self._push(self.t + 1, j)
+            self._fail(j, state, goal, result.blocked_by)
             return
-        self.waiting[j] = False
+        self._stop_waiting(j)
         self.intent[j] = None
-        self.fails[j] = 0
         self.legs[j] = leg
         if self.recorder is not None:
             self._record_plan(leg, STATE_NAMES[state])
@@ -374,12 +379,47 @@ class Warehouse:
             t, cell, soc = int(est.completion[0, 0]), int(self.task_dest[task]), float(est.end_soc[0, 0])
         self.free_at[j], self.end_cell[j], self.end_soc[j] = t, cell, soc
 
+    def _fail(self, j: int, state: int, goal: int, blocked_by: int) -> None:
+        """No path now: wait and try again, at the step after the goal's holder can move, or the next.
+
+        A robot that keeps failing past `stuck_bound` steps is reported, not looped on.
+        """
+        if self.fail_since[j] < 0:
+            self.fail_since[j] = self.t
+        elif self.t - self.fail_since[j] > self.params.stuck_bound:
+            x, y = self.grid.xy[self.cell[j]]
+            gx, gy = self.grid.xy[goal]
+            raise Stuck(f"step {self.t}: robot {j} at ({x}, {y}) found no path to ({gx}, {gy}) "
+                        f"for {self.t - self.fail_since[j]} steps ({STATE_NAMES[state]})")
+        retry = self.t + 1
+        if blocked_by >= 0:
+            holder = self.legs[blocked_by]
+            busy_until = holder.t_end if holder is not None else int(self.charge_end[blocked_by])
+            retry = max(retry, busy_until + 1)
+        self._wait(j, state, goal, retry)
+
+    def _wait(self, j: int, state: int, goal: int, retry: int | None) -> None:
+        """j holds its cell, where others may move it aside, until `retry` (or until woken)."""
+        if not self.waiting[j]:
+            self.wait_since[j] = self.t
+        self.waiting[j] = True
+        self.intent[j] = (state, goal)
+        self.movable[j] = True
+        if retry is not None:
+            self._push(retry, j)
+
+    def _stop_waiting(self, j: int) -> None:
+        if self.waiting[j]:
+            self.metrics.wait_steps += self.t - int(self.wait_since[j])
+        self.waiting[j] = False
+        self.fail_since[j] = -1
+
     def _begin_aside(self, leg: Leg) -> None:
         """Robot k was sent aside by the planner; it resumes what it was waiting for afterwards."""
         k = leg.robot
         if not self.waiting[k]:
             self.intent[k] = None
-        self.waiting[k] = False
+        self._stop_waiting(k)
         self.state[k] = ASIDE
         self.legs[k] = leg
         if self.recorder is not None:

@@ -1,0 +1,127 @@
+"""The Gymnasium environment around `Warehouse`: one step is one task-allocation decision."""
+
+import math
+
+import gymnasium as gym
+from gymnasium import spaces
+
+from heural.errors import ConfigError
+from heural.sim.datasets import generate
+from heural.sim.observation import ABSENT_MODES, observation_space, observe
+from heural.sim.warehouse import SimParams, Warehouse
+
+
+class WarehouseEnv(gym.Env):
+    """
+    ## Description
+
+    The task allocation of HeuRAL-MATE (SPEC sections 4 and 6). Tasks arrive in a warehouse
+    and wait in a look-ahead queue (LA) of K slots; each time a decision is due (a robot
+    finished a task, or tasks arrived while robots are idle) the agent picks one LA slot,
+    and `select_robot` gives that task to the robot that would finish it earliest. The
+    simulator then runs, robots moving on space-time A* paths, until the next decision.
+    One episode is one task list, drawn afresh from `dataset_cfg` at every reset.
+
+    ## Action Space
+
+    `Discrete(K)`, K = `params.la`: the LA slot to take. When the LA holds fewer than K
+    tasks the free slots are copies of the oldest one; choosing a copy chooses that task.
+
+    ## Observation Space
+
+    A `Dict` (see `heural.sim.observation`), N = `max_robots`:
+
+    | Key          | Shape            | Features                                                            |
+    |--------------|------------------|---------------------------------------------------------------------|
+    | `tasks`      | (K, 6)           | ox/W, oy/H, dx/W, dy/H, d(o, d)/(W + H), (now - t_stamp)/time_scale |
+    | `robots`     | (N, 4) or (N, 3) | x/W, y/H, max(free_at - now, 0)/time_scale, SOC/100 (charging only) |
+    | `robot_mask` | (N,)             | 1 for a robot of the fleet, 0 for a padding row                     |
+
+    With `absent="wait"` padding rows are present robots (mask 1) at (0, 0) with SOC 1
+    and a wait of `ABSENT_WAIT`, the paper's way to run a smaller fleet.
+
+    ## Rewards
+
+    Equation 1, unshaped: `r = -(TRTO + alpha * TTGT + beta * penalty)` for the chosen
+    task and robot, so the episode return is minus the episode cost the tables report.
+    Reward shaping for training belongs in a wrapper, not here.
+
+    ## Episode End
+
+    Terminated when every task has been delivered, after the last decision; the final
+    observation repeats the last decision's. Never truncated: a robot stuck past
+    `params.stuck_bound` raises `heural.sim.warehouse.Stuck` instead.
+
+    ## Info
+
+    Every step: `trto`, `ttgt`, `penalty`, `cost` (this step's cost, -reward), `t`,
+    `task`, `robot`; the last step also `episode`, `Warehouse.summary()`.
+
+    ## Arguments
+
+    * `layout`, `distances`: the floor and its distance table.
+    * `params`: the rules (`SimParams`: K, charging, reward constants, battery).
+    * `fleet`: robots in the warehouse.
+    * `dataset_cfg`, `n_tasks`: the `dataset` config group and the tasks per episode.
+    * `max_robots`: robot rows of the observation (default `fleet`), so one network can
+      run any fleet up to it.
+    * `time_scale`: seconds per unit of the time features.
+    * `absent`: `"mask"` or `"wait"`, how rows beyond the fleet are shown.
+
+    `reset(options={"dataset": ds})` runs the given `Dataset` instead of drawing one.
+    """
+
+    metadata = {"render_modes": []}
+
+    def __init__(self, layout, distances, params: SimParams, fleet: int, dataset_cfg: dict, n_tasks: int, *,
+                 max_robots: int | None = None, time_scale: float = 100.0, absent: str = "mask"):
+        max_robots = fleet if max_robots is None else max_robots
+        if max_robots < fleet:
+            raise ConfigError(f"env: max_robots={max_robots} is below fleet={fleet}; allowed max_robots >= fleet")
+        if absent not in ABSENT_MODES:
+            raise ConfigError(f"env: absent={absent!r} is unknown; allowed {', '.join(ABSENT_MODES)}")
+        if not (math.isfinite(time_scale) and time_scale > 0):
+            raise ConfigError(f"env: time_scale={time_scale!r}; allowed a finite number > 0")
+        self.warehouse = Warehouse(layout, distances, params, fleet)
+        self.dataset_cfg = dataset_cfg
+        self.n_tasks = n_tasks
+        self.max_robots = max_robots
+        self.time_scale = time_scale
+        self.absent = absent
+        self.action_space = spaces.Discrete(params.la)
+        self.observation_space = observation_space(params.la, max_robots, params.charging)
+        self._last_obs = None
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        super().reset(seed=seed)
+        wh = self.warehouse
+        dataset = (options or {}).get("dataset")
+        if dataset is None:
+            dataset = generate(self.dataset_cfg, self.n_tasks, wh.layout, wh.n, wh.params.charging,
+                               seed=int(self.np_random.integers(2**63 - 1)))
+        elif len(dataset.robots) != wh.n:
+            raise ConfigError(f"env: the dataset holds {len(dataset.robots)} robots but fleet={wh.n}")
+        wh.reset(dataset)
+        wh.next_decision()
+        self._last_obs = self._observe()
+        return self._last_obs, {}
+
+    def step(self, action):
+        if self._last_obs is None:
+            raise RuntimeError("WarehouseEnv.step: call reset() first (and again after an episode ends)")
+        wh = self.warehouse
+        decision = wh.decide(int(action))
+        cost = decision.cost
+        info = {"trto": cost.trto, "ttgt": cost.ttgt, "penalty": cost.penalty, "cost": decision.total,
+                "t": decision.t, "task": decision.task, "robot": decision.robot}
+        terminated = not wh.next_decision()
+        if terminated:
+            info["episode"] = wh.summary()
+            obs = {key: value.copy() for key, value in self._last_obs.items()}
+            self._last_obs = None
+        else:
+            obs = self._last_obs = self._observe()
+        return obs, -decision.total, terminated, False, info
+
+    def _observe(self):
+        return observe(self.warehouse, self.max_robots, self.time_scale, self.absent)

@@ -1,0 +1,72 @@
+"""The agent's observation of a decision (SPEC section 6), as arrays for the network.
+
+`tasks` [K, 6] has one row per LA slot in the order the policy chooses from, copies
+included, so row i is what action i picks: ox/W, oy/H, dx/W, dy/H, d(o, d)/(W + H) and the
+time the task has spent in the LA, (now - t_stamp)/time_scale. `robots` [max_robots, 3|4]
+has x/W, y/H of the cell each robot stands on now, its wait until it is free,
+max(free_at - now, 0)/time_scale, and SOC/100 when charging. The network is sized for
+`max_robots`; a smaller fleet fills the first rows, and the rest are either masked out
+(`absent="mask"`, robot_mask 0: left out of the robot sum) or, as the paper did, present
+robots that are never worth waiting for (`absent="wait"`: mask 1, position 0, SOC 1 and
+a wait of `ABSENT_WAIT`).
+"""
+
+import numpy as np
+from gymnasium import spaces
+
+# The wait feature of an absent robot in "wait" mode, in time_scale units: 1e4 x 100 s by
+# default, far beyond any episode's makespan, so such a robot is never the one to wait for.
+ABSENT_WAIT = 1e4
+ABSENT_MODES = ("mask", "wait")
+TASK_FEATURES = 6
+
+
+def observation_space(k: int, max_robots: int, charging: bool) -> spaces.Dict:
+    """The Dict space of `observe`: coordinates and SOC in [0, 1], times and d(o, d) in [0, inf).
+
+    d(o, d)/(W + H) is at most 1 on an open floor but can exceed it around obstacles, so
+    it is left unbounded above like the times.
+    """
+    inf = np.inf
+    task_high = np.array([1, 1, 1, 1, inf, inf], dtype=np.float32)
+    robot_high = np.array([1, 1, inf, 1][:4 if charging else 3], dtype=np.float32)
+    return spaces.Dict({
+        "tasks": spaces.Box(0.0, np.tile(task_high, (k, 1)), dtype=np.float32),
+        "robots": spaces.Box(0.0, np.tile(robot_high, (max_robots, 1)), dtype=np.float32),
+        "robot_mask": spaces.Box(0.0, 1.0, shape=(max_robots,), dtype=np.float32),
+    })
+
+
+def observe(wh, max_robots: int, time_scale: float, absent: str = "mask") -> dict[str, np.ndarray]:
+    """The observation of warehouse `wh` at its current decision (`wh.next_decision()` returned True).
+
+    Arguments are trusted (`WarehouseEnv` checks them once): max_robots >= wh.n, absent in
+    ABSENT_MODES. Fresh arrays on every call, so a caller may keep them.
+    """
+    t, n = wh.t, wh.n
+    grid = wh.grid
+    per_cell = np.array([1 / grid.width, 1 / grid.height], dtype=np.float32)
+    slots = wh.la.slots()
+    t_stamp = wh.la.t_stamp
+    origin, dest = wh.task_origin[slots], wh.task_dest[slots]
+    d = wh.distances.d
+    tasks = np.empty((len(slots), TASK_FEATURES), dtype=np.float32)
+    tasks[:, 0:4] = (grid.xy[np.stack([origin, dest], axis=1)] * per_cell).reshape(-1, 4)
+    tasks[:, 4] = [d(o, e) / (grid.width + grid.height) for o, e in zip(origin, dest)]
+    tasks[:, 5] = [(t - t_stamp[i]) / time_scale for i in slots]
+
+    charging = wh.params.charging
+    robots = np.zeros((max_robots, 4 if charging else 3), dtype=np.float32)
+    # Legs are ragged per-robot paths, so the current cell (and SOC) is read robot by robot.
+    robots[:n, 0:2] = grid.xy[[wh.position(j, t) for j in range(n)]] * per_cell
+    robots[:n, 2] = np.maximum(wh.free_at - t, 0) / time_scale
+    if charging:
+        robots[:n, 3] = [wh.soc_at(j, t) / 100.0 for j in range(n)]
+    mask = np.zeros(max_robots, dtype=np.float32)
+    mask[:n] = 1.0
+    if absent == "wait":
+        mask[n:] = 1.0
+        robots[n:, 2] = ABSENT_WAIT
+        if charging:
+            robots[n:, 3] = 1.0
+    return {"tasks": tasks, "robots": robots, "robot_mask": mask}

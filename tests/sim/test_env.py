@@ -1,0 +1,157 @@
+"""WarehouseEnv: Gymnasium's checker, observation layout and padding, seeding, and equation 1's return."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+from gymnasium.utils.env_checker import check_env
+
+from heural.sim.distances import DistanceTable
+from heural.sim.env import WarehouseEnv
+from heural.sim.layout import load_layout
+from heural.sim.observation import ABSENT_WAIT
+from heural.sim.warehouse import SimParams
+
+CONF = Path(__file__).resolve().parents[2] / "conf"
+K, FLEET, TASKS = 5, 4, 30
+
+
+@pytest.fixture(scope="module")
+def world():
+    layout = load_layout(yaml.safe_load((CONF / "layout" / "open64.yaml").read_text()))
+    return layout, DistanceTable(layout.grid)
+
+
+@pytest.fixture(scope="module")
+def gauss():
+    return yaml.safe_load((CONF / "dataset" / "gauss.yaml").read_text())
+
+
+def make_env(world, gauss, charging=True, **kwargs):
+    layout, distances = world
+    return WarehouseEnv(layout, distances, SimParams(la=K, charging=charging), FLEET, gauss, TASKS, **kwargs)
+
+
+def run_episode(env, seed, actions=None):
+    """Observations, rewards and the last info of one episode; actions cycle through `actions` (all 0 by default)."""
+    obs, _ = env.reset(seed=seed)
+    observations, rewards = [obs], []
+    actions = actions or [0]
+    terminated = False
+    while not terminated:
+        obs, reward, terminated, truncated, info = env.step(actions[len(rewards) % len(actions)])
+        assert not truncated
+        observations.append(obs)
+        rewards.append(reward)
+    return observations, rewards, info
+
+
+@pytest.mark.filterwarnings("ignore:.*maximum value is infinity")  # the time features are unbounded by design
+@pytest.mark.filterwarnings("ignore:.*render modes")  # no renderer: episodes are replayed from MCAP in Rerun
+@pytest.mark.filterwarnings("error")
+@pytest.mark.parametrize("charging", [True, False])
+def test_check_env(world, gauss, charging):
+    check_env(make_env(world, gauss, charging).unwrapped)
+
+
+@pytest.mark.parametrize("charging, robot_dim", [(True, 4), (False, 3)])
+def test_observation_shapes(world, gauss, charging, robot_dim):
+    env = make_env(world, gauss, charging)
+    obs, _ = env.reset(seed=0)
+    assert obs["tasks"].shape == (K, 6)
+    assert obs["robots"].shape == (FLEET, robot_dim)
+    assert obs["robot_mask"].shape == (FLEET,)
+    assert all(value.dtype == np.float32 for value in obs.values())
+    assert env.observation_space.contains(obs)
+    np.testing.assert_array_equal(obs["robot_mask"], 1.0)
+
+
+def test_robots_beyond_the_fleet_are_masked(world, gauss):
+    env = make_env(world, gauss, max_robots=7)
+    for obs in run_episode(env, seed=1)[0]:
+        assert env.observation_space.contains(obs)
+        np.testing.assert_array_equal(obs["robot_mask"], [1, 1, 1, 1, 0, 0, 0])
+        np.testing.assert_array_equal(obs["robots"][FLEET:], 0.0)
+
+
+def test_wait_mode_shows_absent_robots_as_never_free(world, gauss):
+    env = make_env(world, gauss, max_robots=7, absent="wait")
+    masked = make_env(world, gauss, max_robots=7)
+    obs, _ = env.reset(seed=1)
+    np.testing.assert_array_equal(obs["robot_mask"], 1.0)
+    np.testing.assert_array_equal(obs["robots"][FLEET:], [[0, 0, ABSENT_WAIT, 1]] * 3)
+    np.testing.assert_array_equal(obs["robots"][:FLEET], masked.reset(seed=1)[0]["robots"][:FLEET])
+    assert env.observation_space.contains(obs)
+
+
+def test_features_match_the_warehouse(world, gauss):
+    env = make_env(world, gauss, time_scale=50.0)
+    obs, _ = env.reset(seed=2)
+    for _ in range(12):
+        obs, *_ = env.step(1)
+    wh = env.unwrapped.warehouse
+    grid, t = wh.grid, wh.t
+    for row, task in zip(obs["tasks"], wh.la.slots()):
+        (ox, oy), (dx, dy) = grid.xy[wh.task_origin[task]], grid.xy[wh.task_dest[task]]
+        length = wh.distances.d(wh.task_origin[task], wh.task_dest[task])
+        expected = [ox / 64, oy / 64, dx / 64, dy / 64, length / 128, (t - wh.la.t_stamp[task]) / 50]
+        np.testing.assert_allclose(row, expected, rtol=1e-6)
+    for j, row in enumerate(obs["robots"]):
+        x, y = grid.xy[wh.position(j, t)]
+        expected = [x / 64, y / 64, max(wh.free_at[j] - t, 0) / 50, wh.soc_at(j, t) / 100]
+        np.testing.assert_allclose(row, expected, rtol=1e-6)
+
+
+def test_seeded_episodes_repeat(world, gauss):
+    env = make_env(world, gauss)
+    actions = [3, 0, 4, 1, 2]
+    obs_a, rewards_a, _ = run_episode(env, seed=5, actions=actions)
+    obs_b, rewards_b, _ = run_episode(env, seed=5, actions=actions)
+    assert rewards_a == rewards_b
+    assert len(obs_a) == len(obs_b)
+    for a, b in zip(obs_a, obs_b):
+        for key in a:
+            np.testing.assert_array_equal(a[key], b[key])
+    _, rewards_c, _ = run_episode(env, seed=6, actions=actions)
+    assert rewards_c != rewards_a
+
+
+@pytest.mark.parametrize("charging", [True, False])
+def test_return_is_minus_the_episode_cost(world, gauss, charging):
+    env = make_env(world, gauss, charging)
+    observations, rewards, info = run_episode(env, seed=3, actions=[2, 0, 1])
+    summary = env.unwrapped.warehouse.summary()
+    assert sum(rewards) == pytest.approx(-1000 * summary["cost"], rel=1e-12)
+    assert info["episode"] == summary
+    assert info["episode"]["delivered"] == TASKS
+    assert info["episode"]["decisions"] == len(rewards) == TASKS
+    assert env.observation_space.contains(observations[-1])
+
+
+def test_step_info_is_this_steps_cost(world, gauss):
+    env = make_env(world, gauss)
+    env.reset(seed=4)
+    wh = env.unwrapped.warehouse
+    t, slots = wh.t, wh.la.slots()
+    _, reward, _, _, info = env.step(2)
+    params = wh.params.reward
+    assert info["task"] == slots[2] and info["t"] == t and 0 <= info["robot"] < FLEET
+    assert info["cost"] == -reward
+    assert info["cost"] == pytest.approx(info["trto"] + params.alpha * info["ttgt"] + params.beta * info["penalty"])
+
+
+def test_padded_slots_repeat_the_oldest_task(world, gauss):
+    """Near the end of an episode the LA runs short; its free slots are copies of slot 0 (the oldest task)."""
+    env = make_env(world, gauss)
+    obs, _ = env.reset(seed=7)
+    wh = env.unwrapped.warehouse
+    short = 0
+    terminated = False
+    while not terminated:
+        real = len(wh.la)
+        if real < K:
+            short += 1
+            np.testing.assert_array_equal(obs["tasks"][real:], np.repeat(obs["tasks"][:1], K - real, axis=0))
+        obs, _, terminated, _, _ = env.step(K - 1)
+    assert short > 0
