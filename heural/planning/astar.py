@@ -12,7 +12,7 @@ the deeper state, then to the heap's fixed order: no randomness.
 import numpy as np
 from numba import njit
 
-from heural.planning.reservation import _edge_blocked, _vertex_blocked
+from heural.planning.reservation import ALWAYS, _edge_blocked, _vertex_blocked
 
 UNREACHABLE = 65535
 _G_BITS = 20
@@ -82,20 +82,21 @@ def _pop(heap, size):
 
 
 @njit(cache=True)
-def space_time_astar(neighbors, h, res, cells, movable, ignore_movable, robot, start, goal,
+def space_time_astar(neighbors, h, res, cells, movable, movable_until, robot, start, goal,
                      t0, horizon, max_expansions, mark, scratch, heap, path):
     """Shortest collision-free path from `start` at step `t0` to a safe stop on `goal`.
 
     `h[c]` is d(c, goal); `res` and `cells` are the ReservationTable's packed arrays. The
     robot may stop on `goal` only at a step after `last[goal]`
-    and only if no other robot holds it, so that it can stay there indefinitely. With
-    `ignore_movable`, holds of robots flagged in `movable` are ignored: the caller uses
-    that pass to find which parked robots stand in the way. Returns the number of cells
+    and only if no other robot holds it, so that it can stay there indefinitely. Holds of
+    robots flagged in `movable` count only up to step `movable_until` (ALWAYS: they always
+    count): the caller uses that to plan through parked robots it will then send aside,
+    giving them a few steps to clear the way. Returns the number of cells
     written to `path` (the cell at t0, t0 + 1, ...), or -1 if there is no path within
     `horizon` steps or `max_expansions` expansions.
     """
     k = cells[1, goal]
-    if k >= 0 and k != robot and not (ignore_movable and movable[k]):
+    if k >= 0 and k != robot and not (movable[k] and movable_until < ALWAYS):
         return -1
     if h[start] == UNREACHABLE:
         return -1
@@ -127,7 +128,7 @@ def space_time_astar(neighbors, h, res, cells, movable, ignore_movable, robot, s
             v = cell if m == 4 else neighbors[cell, m]
             if v < 0 or h[v] == UNREACHABLE or seen[g1, v] == mark:
                 continue
-            if _vertex_blocked(res, cells, movable, ignore_movable, v, t + 1, robot):
+            if _vertex_blocked(res, cells, movable, movable_until, v, t + 1, robot):
                 continue
             if v != cell and _edge_blocked(res, cell, v, t, robot):
                 continue

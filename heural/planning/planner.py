@@ -1,10 +1,13 @@
 """Plans one leg at a time against everything already planned (SPEC section 5).
 
 `Planner.plan` is the only way a robot gets a path: space-time A* against the reservation
-table; if that fails because parked robots block the way, those robots are sent aside
-first (idle robots, and robots waiting after a failed plan, are movable; robots on their
-way somewhere and charging robots are not), then the leg is planned again. The caller
-(the simulator) owns robot states; the planner owns the reservation table.
+table. If parked robots stand in the way (idle robots, and robots waiting after a failed
+plan, are movable; robots on their way somewhere and charging robots are not), the leg is
+planned through them, giving them `clear_steps` steps to leave, and reserved; then each
+of them is planned aside against it, to the nearest cell where it may stay, in passes
+until all have moved (one parked in a dead end can leave only once the one at its mouth
+has). If some cannot move, everything is taken back and the robot waits. The caller (the
+simulator) owns robot states; the planner owns the reservation table.
 """
 
 from dataclasses import dataclass, field
@@ -13,7 +16,7 @@ import numpy as np
 from numba import njit
 
 from heural.planning.astar import UNREACHABLE, SearchSpace, space_time_astar
-from heural.planning.reservation import ReservationTable
+from heural.planning.reservation import ALWAYS, ReservationTable
 
 
 @dataclass
@@ -49,23 +52,23 @@ class PlanResult:
 class Planner:
     """Space-time A* for every leg, the reservation table they share, and moving robots aside."""
 
-    def __init__(self, neighbors: np.ndarray, distances, n_robots: int, docks: np.ndarray, *,
-                 ring: int = 1024, slack: int = 64, max_expansions: int = 200_000, aside_tries: int = 4):
+    def __init__(self, neighbors: np.ndarray, distances, docks: np.ndarray, *, ring: int = 1024,
+                 slack: int = 64, max_expansions: int = 20_000, clear_steps: int = 2,
+                 aside_tries: int = 4):
         n = neighbors.shape[0]
         self.neighbors = neighbors
         self.distances = distances
         self.table = ReservationTable(n, ring)
         self.space = SearchSpace(n, ring, max_expansions)
         self.slack = slack
+        self.clear_steps = clear_steps
         self.aside_tries = aside_tries
-        self.n_robots = n_robots
-        self._on_path = np.zeros(n, dtype=np.int32)
-        self._is_dock = np.zeros(n, dtype=np.bool_)
-        self._is_dock[docks] = True
-        self._bfs = np.zeros(n, dtype=np.int32)
-        self._bfs_mark = np.zeros(n, dtype=np.int32)
-        self._mark = 0
-        self.calls = 0
+        self.is_dock = np.zeros(n, dtype=np.bool_)
+        self.is_dock[docks] = True
+        self._queue = np.zeros(n, dtype=np.int32)
+        self._visited = np.zeros(n, dtype=np.int32)
+        self._bfs_mark = 0
+        self.searches = 0
 
     def place(self, robot: int, cell: int, t: int) -> None:
         """Put an idle robot on `cell` at step `t` (episode start)."""
@@ -75,31 +78,53 @@ class Planner:
         """Plan `robot` from `start` at step `t0` to a safe stop on `goal`.
 
         `movable[k]` says robot k is parked and may be sent aside; a robot sent aside is
-        cleared in it. On success the leg is reserved; on failure nothing changes for
-        `robot` (it keeps holding `start`), though robots may have been sent aside.
+        cleared in it. On success the leg and the asides are reserved; on failure nothing
+        has changed (the robot keeps holding `start`).
         """
-        holder = int(self.table.hold_robot[goal])
+        tb = self.table
+        holder = int(tb.hold_robot[goal])
         if holder >= 0 and holder != robot and not movable[holder]:
             return PlanResult(None, blocked_by=holder)
-        leg = self._search(robot, start, goal, t0, movable, ignore_movable=False)
+        leg = self._search(robot, start, goal, t0, movable, ALWAYS)
         if leg is not None:
-            self._commit(leg)
+            tb.reserve(robot, t0, leg.cells)
             return PlanResult(leg)
-        probe = self._search(robot, start, goal, t0, movable, ignore_movable=True)
-        if probe is None:
+        leg = self._search(robot, start, goal, t0, movable, t0 + self.clear_steps)
+        if leg is None:
             return PlanResult(None)
+        waiting = self._blockers(leg, movable)
+        undo = [tb.reserve(robot, t0, leg.cells)]
         asides = []
-        for k in self._blockers(probe, movable):
-            aside = self._send_aside(k, probe, t0, movable)
-            if aside is not None:
-                asides.append(aside)
-        leg = self._search(robot, start, goal, t0, movable, ignore_movable=False)
-        if leg is not None:
-            self._commit(leg)
+        while waiting:
+            left = []
+            for k, cell in waiting:
+                aside = self._send_aside(k, cell, t0, movable)
+                if aside is None:
+                    left.append((k, cell))
+                else:
+                    undo.append(tb.reserve(k, t0, aside.cells))
+                    asides.append(aside)
+            if len(left) == len(waiting):
+                for token in reversed(undo):
+                    tb.undo(token)
+                return PlanResult(None)
+            waiting = left
+        for aside in asides:
+            movable[aside.robot] = False
         return PlanResult(leg, asides)
 
-    def _search(self, robot, start, goal, t0, movable, ignore_movable) -> Leg | None:
-        self.calls += 1
+    def extend(self, leg: Leg, steps: int) -> Leg:
+        """`leg` with the robot staying `steps` more steps on its goal (loading or unloading).
+
+        Safe right after `plan`: the goal-hold rule already keeps every other plan off the
+        goal from `leg.t_end` on.
+        """
+        goal = leg.cells[-1]
+        self.table.reserve(leg.robot, leg.t_end, np.full(steps + 1, goal, dtype=leg.cells.dtype))
+        return Leg(leg.robot, leg.t0, np.concatenate([leg.cells, np.full(steps, goal, dtype=leg.cells.dtype)]))
+
+    def _search(self, robot, start, goal, t0, movable, movable_until) -> Leg | None:
+        self.searches += 1
         h = self.distances.row(goal)
         if h[start] == UNREACHABLE:
             return None
@@ -107,67 +132,59 @@ class Planner:
         earliest = max(t0, int(tb.last[goal]) + 1)
         horizon = min(max(int(h[start]), earliest - t0) + self.slack, tb.ring - 1)
         sp = self.space
-        n = space_time_astar(self.neighbors, h, tb.res, tb.cells, movable, ignore_movable, robot,
+        n = space_time_astar(self.neighbors, h, tb.res, tb.cells, movable, movable_until, robot,
                              start, goal, t0, horizon, sp.max_expansions, sp.next_mark(),
                              sp.scratch, sp.heap, sp.path)
         if n < 0:
             return None
         return Leg(robot, t0, sp.path[:n].copy())
 
-    def _commit(self, leg: Leg) -> None:
-        self.table.release(leg.robot, int(leg.cells[0]))
-        self.table.reserve(leg.robot, leg.t0, leg.cells)
-
-    def _blockers(self, probe: Leg, movable: np.ndarray) -> list[int]:
-        """Movable robots whose parked cell the probe path enters at or after their hold."""
+    def _blockers(self, leg: Leg, movable: np.ndarray) -> list[tuple[int, int]]:
+        """(robot, cell) of the parked robots whose cell the leg enters, in the order it does."""
         tb = self.table
-        owners = tb.hold_robot[probe.cells]
-        times = probe.t0 + np.arange(len(probe.cells))
-        hit = (owners >= 0) & (owners != probe.robot) & (tb.hold_from[probe.cells] <= times)
-        seen: list[int] = []
-        for k in owners[hit]:
-            k = int(k)
-            if movable[k] and k not in seen:
-                seen.append(k)
-        return seen
+        owners = tb.hold_robot[leg.cells]
+        times = leg.t0 + np.arange(len(leg.cells))
+        hit = (owners >= 0) & (owners != leg.robot) & (tb.hold_from[leg.cells] <= times)
+        found: list[tuple[int, int]] = []
+        for k, cell in zip(owners[hit], leg.cells[hit]):
+            if movable[k] and all(k != other for other, _ in found):
+                found.append((int(k), int(cell)))
+        return found
 
-    def _send_aside(self, k: int, probe: Leg, t0: int, movable: np.ndarray) -> Leg | None:
-        """Move parked robot k to the nearest cell, off the probe path and not a dock, where it may stay."""
+    def _send_aside(self, k: int, cell: int, t0: int, movable: np.ndarray) -> Leg | None:
+        """A path for parked robot k to the nearest cell, not a dock, that nobody holds or will cross."""
         tb = self.table
-        cell = int(np.flatnonzero(tb.hold_robot == k)[0])
-        self._mark += 1
-        self._on_path[probe.cells] = self._mark
-        candidates = _aside_candidates(self.neighbors, cell, self._on_path, self._mark, self._is_dock,
-                                       tb.hold_robot, tb.last, t0, self.aside_tries,
-                                       self._bfs, self._bfs_mark, self._mark)
+        self._bfs_mark += 1
+        candidates = _aside_candidates(self.neighbors, cell, k, self.is_dock, tb.hold_robot,
+                                       tb.last, t0, self.aside_tries, self._queue, self._visited,
+                                       self._bfs_mark)
         for target in candidates:
-            leg = self._search(k, cell, int(target), t0, movable, ignore_movable=False)
-            if leg is not None and not np.any(self._on_path[leg.cells[-1:]] == self._mark):
-                self._commit(leg)
-                movable[k] = False
+            leg = self._search(k, cell, int(target), t0, movable, ALWAYS)
+            if leg is not None:
                 return leg
         return None
 
 
 @njit(cache=True)
-def _aside_candidates(neighbors, start, on_path, mark, is_dock, hold_robot, last, t0, want, queue, visited, vmark):
-    """Breadth-first from `start`: the first `want` cells off the path that nobody holds or will cross."""
+def _aside_candidates(neighbors, start, robot, is_dock, hold_robot, last, t0, want, queue, visited, mark):
+    """Breadth-first from `start` through cells no other robot holds: the first `want` cells,
+    not docks, that nobody holds and no plan crosses from step `t0` on."""
     out = np.empty(want, dtype=np.int32)
     found = 0
     head = 0
     tail = 1
     queue[0] = start
-    visited[start] = vmark
+    visited[start] = mark
     while head < tail and found < want:
         c = queue[head]
         head += 1
-        if c != start and on_path[c] != mark and not is_dock[c] and hold_robot[c] < 0 and last[c] < t0:
+        if c != start and not is_dock[c] and hold_robot[c] < 0 and last[c] < t0:
             out[found] = c
             found += 1
         for m in range(4):
             v = neighbors[c, m]
-            if v >= 0 and visited[v] != vmark:
-                visited[v] = vmark
+            if v >= 0 and visited[v] != mark and (hold_robot[v] < 0 or hold_robot[v] == robot):
+                visited[v] = mark
                 queue[tail] = v
                 tail += 1
     return out[:found]

@@ -30,10 +30,24 @@ class ReservationTable:
         self.tag, self.robot = self.res
         self.hold_from, self.hold_robot, self.last = self.cells
 
-    def reserve(self, robot: int, t0: int, path: np.ndarray) -> None:
-        """Reserve `path[k]` for `robot` at step `t0 + k`; the robot then holds its last cell."""
+    def reserve(self, robot: int, t0: int, path: np.ndarray) -> tuple:
+        """Reserve `path[k]` for `robot` at step `t0 + k`: it leaves its hold on `path[0]` and
+        then holds its last cell. Returns what `undo` needs to take the reservation back."""
+        start, goal = int(path[0]), int(path[-1])
+        token = (robot, t0, path, self.last[path].copy(), self.cells[:, start].copy(),
+                 self.cells[:, goal].copy())
+        self.release(robot, start)
         _reserve(self.res, self.cells, robot, t0, path)
-        self.hold(robot, int(path[-1]), t0 + len(path) - 1)
+        self.hold(robot, goal, t0 + len(path) - 1)
+        return token
+
+    def undo(self, token: tuple) -> None:
+        """Take back a reservation, the latest not yet undone (undo in reverse order)."""
+        robot, t0, path, last, start_cells, goal_cells = token
+        _unreserve(self.res, robot, t0, path)
+        self.last[path] = last
+        self.cells[:, int(path[-1])] = goal_cells
+        self.cells[:, int(path[0])] = start_cells
 
     def hold(self, robot: int, cell: int, t: int) -> None:
         self.hold_from[cell] = t
@@ -47,7 +61,7 @@ class ReservationTable:
 
     def vertex_blocked(self, cell: int, t: int, robot: int) -> bool:
         """Whether another robot stands on `cell` at step `t` (by plan or by hold)."""
-        return bool(_vertex_blocked(self.res, self.cells, _NONE_MOVABLE, False, cell, t, robot))
+        return bool(_vertex_blocked(self.res, self.cells, _NONE_MOVABLE, ALWAYS, cell, t, robot))
 
     def edge_blocked(self, u: int, v: int, t: int, robot: int) -> bool:
         """Whether the move u -> v over t -> t + 1 swaps cells with another robot."""
@@ -55,6 +69,8 @@ class ReservationTable:
 
 
 _NONE_MOVABLE = np.zeros(1, dtype=np.bool_)
+# `movable_until` for a search that respects every hold.
+ALWAYS = np.iinfo(np.int32).max
 
 
 @njit(cache=True)
@@ -69,14 +85,27 @@ def _reserve(res, cells, robot, t0, path):
             cells[2, c] = t
 
 
+@njit(cache=True)
+def _unreserve(res, robot, t0, path):
+    mask = res.shape[1] - 1
+    for k in range(path.shape[0]):
+        c = path[k]
+        t = t0 + k
+        if res[0, t & mask, c] == t and res[1, t & mask, c] == robot:
+            res[0, t & mask, c] = -1
+            res[1, t & mask, c] = -1
+
+
 @njit(cache=True, inline="always")
-def _vertex_blocked(res, cells, movable, ignore_movable, cell, t, robot):
+def _vertex_blocked(res, cells, movable, movable_until, cell, t, robot):
+    """Another robot's plan or hold covers (cell, t). A hold of a robot flagged in `movable`
+    counts only up to step `movable_until`: after that, the robot can have been sent aside."""
     s = t & (res.shape[1] - 1)
     if res[0, s, cell] == t and res[1, s, cell] != robot:
         return True
     k = cells[1, cell]
     if k >= 0 and k != robot and cells[0, cell] <= t:
-        if not (ignore_movable and movable[k]):
+        if not (movable[k] and t > movable_until):
             return True
     return False
 

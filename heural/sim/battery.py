@@ -3,6 +3,9 @@
 import math
 from dataclasses import dataclass
 
+# Tolerance of SOC comparisons, far below one move's discharge.
+SOC_EPS = 1e-9
+
 
 @dataclass(frozen=True)
 class Battery:
@@ -28,5 +31,9 @@ class Battery:
         return math.ceil((self.charge_to - soc) / self.charge_per_step - 1e-9)
 
     def needs_charge(self, soc: float, moves: int) -> bool:
-        """Whether a trip of `moves` moves from `soc` would end below the threshold."""
-        return soc - moves * self.discharge_per_move < self.threshold
+        """Whether a trip of `moves` moves from `soc` would end below the threshold.
+
+        SOC is a float sum of 0.2 % steps: a trip that ends exactly on the threshold must
+        not count as below it through rounding (32.8 - 14 * 0.2 = 29.999999999999996).
+        """
+        return soc - moves * self.discharge_per_move < self.threshold - SOC_EPS

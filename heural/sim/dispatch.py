@@ -11,13 +11,14 @@ All of it is estimated with the static distance `d`, for every (task, robot) pai
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
-from heural.sim.battery import Battery
+from heural.sim.battery import SOC_EPS, Battery
 
 
 @dataclass(frozen=True)
 class Estimates:
-    """Per (LA slot i, robot j): when j would start and finish task i, from where, and at what SOC."""
+    """Per (task i, robot j): when j would start and finish task i, from where, and at what SOC."""
 
     t_exec: np.ndarray      # int64 [K, N]
     completion: np.ndarray  # int64 [K, N]
@@ -40,48 +41,70 @@ class Dispatcher:
         self.dock_rows = np.stack([distances.row(int(k)) for k in self.docks]).astype(np.int64)
         self.battery = battery
         self.charging = charging
+        self._bat = np.array([battery.discharge_per_move, battery.charge_per_step,
+                              battery.threshold, battery.charge_to])
 
     def estimate(self, origins, dests, now: int, free_at, end_cell, end_soc, dock_free_at) -> Estimates:
         """Estimates for tasks (origins[i], dests[i]) and robots summarised by the three arrays."""
         origins = np.asarray(origins, dtype=np.int64)
-        dests = np.asarray(dests, dtype=np.int64)
-        d = self.distances
-        to_origin = np.stack([d.row(int(o))[end_cell] for o in origins]).astype(np.int64)
-        carry = np.array([d.row(int(b))[a] for a, b in zip(origins, dests)], dtype=np.int64)
-        t_avail = np.maximum(now, free_at)
-        t_exec = np.broadcast_to(t_avail, to_origin.shape).copy()
-        trip = to_origin + carry[:, None]
-        start = np.broadcast_to(end_cell, to_origin.shape).astype(np.int64)
-        trto = to_origin
-        dock = np.full(to_origin.shape, -1, dtype=np.int64)
-        bat = self.battery
-        end_soc_est = end_soc[None, :] - trip * bat.discharge_per_move
-        if self.charging:
-            detour = end_soc_est < bat.threshold
-            if detour.any():
-                k, t_charged = self._charging_detour(t_avail, end_cell, end_soc, dock_free_at)
-                dock_cells = self.docks[k]
-                from_dock = self.dock_rows[k][:, origins].T
-                t_exec = np.where(detour, t_charged[None, :], t_exec)
-                start = np.where(detour, dock_cells[None, :], start)
-                trto = np.where(detour, from_dock, trto)
-                trip = np.where(detour, from_dock + carry[:, None], trip)
-                dock = np.where(detour, k[None, :], dock)
-                end_soc_est = np.where(detour, bat.charge_to - trip * bat.discharge_per_move, end_soc_est)
-        return Estimates(t_exec, t_exec + trip, start, trto, end_soc_est, dock)
-
-    def _charging_detour(self, t_avail, end_cell, end_soc, dock_free_at):
-        """Per robot: the dock where it can start charging earliest, and when it is then full."""
-        to_dock = self.dock_rows[:, end_cell]                        # [D, N]
-        begin = np.maximum(t_avail[None, :] + to_dock, np.asarray(dock_free_at)[:, None])
-        order = np.lexsort((np.arange(len(self.docks))[:, None].repeat(len(end_cell), 1), to_dock, begin), axis=0)
-        k = order[0]
-        cols = np.arange(len(end_cell))
-        soc_at_dock = np.maximum(0.0, end_soc - to_dock[k, cols] * self.battery.discharge_per_move)
-        steps = np.ceil((self.battery.charge_to - soc_at_dock) / self.battery.charge_per_step - 1e-9)
-        return k, begin[k, cols] + np.maximum(steps, 0).astype(np.int64)
+        carry = self.distances.pairs(origins, np.asarray(dests, dtype=np.int64))
+        ints = np.empty((5,) + (len(origins), len(end_cell)), dtype=np.int64)
+        end_soc_out = np.empty(ints.shape[1:])
+        _estimate(self.distances.block(origins, end_cell), carry,
+                  self.dock_rows[:, origins], self.dock_rows[:, end_cell], now, free_at, end_cell,
+                  end_soc, dock_free_at, self.docks, self.charging, self._bat, ints, end_soc_out)
+        return Estimates(ints[0], ints[1], ints[2], ints[3], end_soc_out, ints[4])
 
     def nearest_dock(self, cell: int, t_avail: int, dock_free_at) -> int:
         """The dock index where a robot at `cell`, free at `t_avail`, starts charging earliest."""
-        k, _ = self._charging_detour(np.array([t_avail]), np.array([cell]), np.array([100.0]), dock_free_at)
-        return int(k[0])
+        return int(_best_dock(self.dock_rows[:, cell], t_avail, dock_free_at))
+
+
+@njit(cache=True)
+def _best_dock(to_dock, t_avail, dock_free_at):
+    """The dock where charging starts earliest, then the nearest, then the lowest index.
+
+    A robot sets off for a dock only once the robot before it in that dock's queue has
+    charged (see Warehouse._go_charge), so it starts charging `d(cell, dock)` steps after
+    the later of its own free time and the dock's.
+    """
+    best = 0
+    best_begin = max(t_avail, dock_free_at[0]) + to_dock[0]
+    for k in range(1, to_dock.shape[0]):
+        begin = max(t_avail, dock_free_at[k]) + to_dock[k]
+        if begin < best_begin or (begin == best_begin and to_dock[k] < to_dock[best]):
+            best, best_begin = k, begin
+    return best
+
+
+@njit(cache=True)
+def _estimate(to_origin, carry, from_dock, to_dock, now, free_at, end_cell, end_soc,
+              dock_free_at, docks, charging, bat, ints, end_soc_out):
+    """Fill ints = (t_exec, completion, start, trto, dock) and end_soc_out, each [K, N]."""
+    rate, per_step, threshold, charge_to = bat[0], bat[1], bat[2], bat[3]
+    n_tasks, n_robots = to_origin.shape
+    for j in range(n_robots):
+        t_avail = max(now, free_at[j])
+        k = -1
+        for i in range(n_tasks):
+            trip = to_origin[i, j] + carry[i]
+            soc = end_soc[j] - trip * rate
+            if charging and soc < threshold - SOC_EPS:
+                if k < 0:
+                    k = _best_dock(to_dock[:, j], t_avail, dock_free_at)
+                    begin = max(t_avail, dock_free_at[k]) + to_dock[k, j]
+                    at_dock = max(0.0, end_soc[j] - to_dock[k, j] * rate)
+                    charged = begin + max(0, int(np.ceil((charge_to - at_dock) / per_step - 1e-9)))
+                trip = from_dock[k, i] + carry[i]
+                ints[0, i, j] = charged
+                ints[2, i, j] = docks[k]
+                ints[3, i, j] = from_dock[k, i]
+                ints[4, i, j] = k
+                end_soc_out[i, j] = charge_to - trip * rate
+            else:
+                ints[0, i, j] = t_avail
+                ints[2, i, j] = end_cell[j]
+                ints[3, i, j] = to_origin[i, j]
+                ints[4, i, j] = -1
+                end_soc_out[i, j] = soc
+            ints[1, i, j] = ints[0, i, j] + trip

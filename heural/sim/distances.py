@@ -90,6 +90,18 @@ class DistanceTable:
             self._rows.popitem(last=False)
         return row
 
+    def block(self, goals: np.ndarray, cells: np.ndarray) -> np.ndarray:
+        """int64 [len(goals), len(cells)]: d(cells[j], goals[i]), for many pairs in one call."""
+        if self._table is not None:
+            return self._table[np.ix_(goals, cells)].astype(np.int64)
+        return np.stack([self.row(int(g))[cells] for g in goals]).astype(np.int64)
+
+    def pairs(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """int64 [len(a)]: d(a[i], b[i]) for each i."""
+        if self._table is not None:
+            return self._table[b, a].astype(np.int64)
+        return np.array([self.row(int(y))[x] for x, y in zip(a, b)], dtype=np.int64)
+
     def d(self, a: int, b: int) -> int:
         if self._table is not None:
             return int(self._table[b, a])

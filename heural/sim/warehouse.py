@@ -7,7 +7,8 @@ order: robots' events (ends of legs, in order of time then robot id), then arriv
 the buffer and the LA, then decisions while one is due (SPEC section 4):
 
     while wh.next_decision():
-        wh.decide(policy.choose(wh.view()))
+        view = wh.view()
+        wh.decide(policy.choose(view).slot, view)
 
 With a recorder attached, every step from 0 to the last delivery is written to MCAP.
 """
@@ -46,7 +47,8 @@ class SimParams:
     battery: Battery = Battery()
     ring: int = 1024
     slack: int = 64
-    max_expansions: int = 200_000
+    max_expansions: int = 20_000
+    clear_steps: int = 2
     stuck_bound: int = 2000
 
 
@@ -80,11 +82,7 @@ class DecisionView:
     def estimates(self) -> Estimates:
         """Completion estimates for every (slot, robot) pair, computed once per decision."""
         if self._estimates is None:
-            wh = self._wh
-            ids = np.asarray(self.slots)
-            self._estimates = wh.dispatcher.estimate(
-                wh.task_origin[ids], wh.task_dest[ids], wh.t, wh.free_at, wh.end_cell, wh.end_soc,
-                wh.dock_free_at)
+            self._estimates = self._wh.estimate(np.asarray(self.slots))
         return self._estimates
 
     def step_costs(self, i: int, j: int) -> StepCost:
@@ -116,8 +114,9 @@ class Warehouse:
         robots = dataset.robots
         self.cell = g.cell_of[robots["y"].to_numpy(), robots["x"].to_numpy()].astype(np.int64)
         self.soc = robots["soc"].to_numpy(np.float64).copy() if p.charging else np.full(n, 100.0)
-        self.planner = Planner(g.neighbors, self.distances, n, self.layout.docks, ring=p.ring,
-                               slack=p.slack, max_expansions=p.max_expansions)
+        self.planner = Planner(g.neighbors, self.distances, self.layout.docks, ring=p.ring,
+                               slack=p.slack, max_expansions=p.max_expansions,
+                               clear_steps=p.clear_steps)
         self.la = LookAhead(p.la)
         self.t = 0
         self.next_arrival = 0
@@ -141,6 +140,7 @@ class Warehouse:
         self.end_soc = self.soc.copy()
         self.dock_free_at = np.zeros(len(self.layout.docks), dtype=np.int64)
         self.dock_queue: list[deque] = [deque() for _ in self.layout.docks]
+        self.goal_queue: dict[int, deque] = {}
         self.dock_of = np.full(n, -1, dtype=np.int64)
         self.task_started = np.zeros(self.n_tasks, dtype=np.int64)
         self.metrics = EpisodeMetrics(n)
@@ -171,11 +171,14 @@ class Warehouse:
     def decide(self, slot: int, view: DecisionView | None = None, probs=None) -> Decision:
         """Give the task in LA `slot` to the robot `select_robot` picks; returns equation 1's figures."""
         view = view or self.view()
-        est = view.estimates()
         la_ids = tuple(view.slots)
-        j = est.select_robot(slot)
+        if view._estimates is not None:
+            est, i = view._estimates, slot
+        else:
+            est, i = self.estimate(np.asarray(la_ids[slot:slot + 1])), 0
+        j = est.select_robot(i)
         task, t_stamp = self.la.take(slot)
-        cost = step_cost(est.trto[slot, j], est.t_exec[slot, j], t_stamp, self.t, self.params.reward)
+        cost = step_cost(est.trto[i, j], est.t_exec[i, j], t_stamp, self.t, self.params.reward)
         total = cost.total(self.params.reward)
         m = self.metrics
         m.decisions += 1
@@ -185,9 +188,9 @@ class Warehouse:
         m.cost += total
         self.queue[j].append(task)
         self.outstanding += 1
-        self.free_at[j] = est.completion[slot, j]
+        self.free_at[j] = est.completion[i, j]
         self.end_cell[j] = self.task_dest[task]
-        self.end_soc[j] = est.end_soc[slot, j]
+        self.end_soc[j] = est.end_soc[i, j]
         rec = self.recorder
         if rec is not None:
             rec.task(self.t, task=task, event="assigned", robot=j, **self._task_cells(task))
@@ -198,6 +201,11 @@ class Warehouse:
             self._next_job(j)
         self._fill_la()
         return Decision(self.t, la_ids, int(slot), int(task), j, cost, total)
+
+    def estimate(self, tasks: np.ndarray) -> Estimates:
+        """select_robot's estimates for `tasks` and every robot, as things stand now."""
+        return self.dispatcher.estimate(self.task_origin[tasks], self.task_dest[tasks], self.t,
+                                        self.free_at, self.end_cell, self.end_soc, self.dock_free_at)
 
     def summary(self) -> dict:
         return self.metrics.summary()
@@ -237,7 +245,7 @@ class Warehouse:
             queue = self.dock_queue[self.dock_of[j]]
             queue.popleft()
             if queue:
-                self._push(self.t, queue[0])
+                self._wake(queue[0])
             self._next_job(j)
             return
         self._end_leg(j)
@@ -301,7 +309,7 @@ class Warehouse:
             self.task[j] = task
             self.task_started[task] = self.t
             self._start_leg(j, TO_ORIGIN, o)
-        elif p.charging and self.soc[j] < bat.threshold:
+        elif p.charging and bat.needs_charge(self.soc[j], 0):
             self._go_charge(j)
         else:
             self.state[j] = IDLE
@@ -323,7 +331,7 @@ class Warehouse:
         k = self.dispatcher.nearest_dock(cell, self.t, self.dock_free_at)
         dock = int(self.layout.docks[k])
         dist = self.distances.d(cell, dock)
-        begin = max(self.t + dist, int(self.dock_free_at[k]))
+        begin = max(self.t, int(self.dock_free_at[k])) + dist
         self.dock_free_at[k] = begin + bat.charge_steps(bat.after_moves(self.soc[j], dist))
         self.charge_end[j] = self.dock_free_at[k]
         self.dock_of[j] = k
@@ -331,21 +339,43 @@ class Warehouse:
         self._start_leg(j, TO_DOCK, dock)
 
     def _start_leg(self, j: int, state: int, goal: int) -> None:
-        """Plan robot j's leg to `goal`; if no path is found now, j waits and tries again next step."""
+        """Plan robot j's leg to `goal`; if no path is found now, j waits and tries again later.
+
+        A goal cell is a place to stop that only one robot can have: robots that found it
+        taken queue for it, and a robot may plan to a goal only when nobody queues before
+        it, so that none is starved by robots that happen to plan at a better moment.
+        Docks have their own queues, in booking order.
+        """
         self.state[j] = state
-        if state == TO_DOCK and self.dock_queue[self.dock_of[j]][0] != j:
+        waiters = self.goal_queue.get(goal)
+        if (state == TO_DOCK and self.dock_queue[self.dock_of[j]][0] != j) or (waiters and waiters[0] != j):
+            if waiters and j not in waiters:
+                waiters.append(j)
             self._wait(j, state, goal, retry=None)
             return
+        start = int(self.cell[j])
         self.movable[j] = False
-        result = self.planner.plan(j, int(self.cell[j]), goal, self.t, self.movable)
+        result = self.planner.plan(j, start, goal, self.t, self.movable)
         for aside in result.asides:
             self._begin_aside(aside)
         leg = result.leg
         if leg is None:
+            if result.blocked_by >= 0 and not waiters:
+                self.goal_queue[goal] = deque([j])
             self._fail(j, state, goal, result.blocked_by)
             return
+        if waiters:
+            waiters.popleft()
+            if waiters:
+                self._wake(waiters[0])
+            else:
+                del self.goal_queue[goal]
+        if goal != start:
+            self._left(start)
         self._stop_waiting(j)
         self.intent[j] = None
+        if state in TASK_LEGS and self.params.service_steps:
+            leg = self.planner.extend(leg, self.params.service_steps)
         self.legs[j] = leg
         if self.recorder is not None:
             self._record_plan(leg, STATE_NAMES[state])
@@ -374,7 +404,7 @@ class Warehouse:
                 carry = d(int(self.task_origin[task]), cell)
                 t, soc = t + carry, soc - carry * bat.discharge_per_move
         for task in self.queue[j]:
-            est = self.dispatcher.estimate([self.task_origin[task]], [self.task_dest[task]], t,
+            est = self.dispatcher.estimate(self.task_origin[task:task + 1], self.task_dest[task:task + 1], t,
                                            np.array([t]), np.array([cell]), np.array([soc]), self.dock_free_at)
             t, cell, soc = int(est.completion[0, 0]), int(self.task_dest[task]), float(est.end_soc[0, 0])
         self.free_at[j], self.end_cell[j], self.end_soc[j] = t, cell, soc
@@ -408,6 +438,17 @@ class Warehouse:
         if retry is not None:
             self._push(retry, j)
 
+    def _wake(self, j: int) -> None:
+        """Let a waiting robot try its leg again now (a robot on its way aside tries when it arrives)."""
+        if self.waiting[j]:
+            self._push(self.t, j)
+
+    def _left(self, cell: int) -> None:
+        """A robot just left `cell`: the first robot queued to stop there may try now."""
+        waiters = self.goal_queue.get(cell)
+        if waiters:
+            self._wake(waiters[0])
+
     def _stop_waiting(self, j: int) -> None:
         if self.waiting[j]:
             self.metrics.wait_steps += self.t - int(self.wait_since[j])
@@ -419,12 +460,15 @@ class Warehouse:
         k = leg.robot
         if not self.waiting[k]:
             self.intent[k] = None
+            self.free_at[k] = leg.t_end
+            self.end_cell[k] = leg.cells[-1]
         self._stop_waiting(k)
         self.state[k] = ASIDE
         self.legs[k] = leg
         if self.recorder is not None:
             self._record_plan(leg, "aside")
         self._push(leg.t_end, k)
+        self._left(int(leg.cells[0]))
 
     # ----------------------------------------------------------------- the LA
     def _admit_arrivals(self) -> None:

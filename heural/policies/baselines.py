@@ -1,0 +1,98 @@
+"""The rule-based allocators the agent is measured against (SPEC section 6 "Baselines").
+
+`fifo` and `bruteforce` are the paper's two baselines; `random` is the floor; `greedy_cost`
+and `bruteforce_aging` are ours: the myopic optimum of equation 1, and bruteforce plus the
+paper's own explanation of why its agent beats bruteforce (no task left to pass the
+penalty threshold), written as a rule. All of them choose only the task; the robot is
+`select_robot`'s, so for a slot i the pair is (i, argmin_j completion[i, j]).
+"""
+
+import numpy as np
+
+from heural.errors import ConfigError
+from heural.policies.base import Choice, Policy
+
+
+def _bruteforce_slot(completion: np.ndarray) -> int:
+    """The slot of the (task, robot) pair that finishes earliest; ties to the lower slot, then robot."""
+    return int(np.argmin(completion, axis=None)) // completion.shape[1]
+
+
+class Fifo(Policy):
+    """The task that entered the LA first: slot 0, since the LA keeps entry order."""
+
+    name = "fifo"
+
+    def choose(self, view) -> Choice:
+        return Choice(0)
+
+
+class Bruteforce(Policy):
+    """The paper's "brute-force optimal": over every LA task x robot pair, the earliest completion by `d`."""
+
+    name = "bruteforce"
+
+    def choose(self, view) -> Choice:
+        return Choice(_bruteforce_slot(view.estimates().completion))
+
+
+class Random(Policy):
+    """A slot drawn uniformly from the K slots (copies included, as the action space is)."""
+
+    name = "random"
+
+    def __init__(self, seed: int | None = None):
+        self.reset(seed)
+
+    def reset(self, seed: int | None) -> None:
+        self.rng = np.random.default_rng(seed)
+
+    def choose(self, view) -> Choice:
+        k = len(view.slots)
+        return Choice(int(self.rng.integers(k)), np.full(k, 1.0 / k))
+
+
+class GreedyCost(Policy):
+    """The slot with the lowest step cost of equation 1, given the robot select_robot would pick.
+
+    Same figures as `view.step_costs(i, select_robot(i))`, computed for all slots at once;
+    ties go to the lower slot.
+    """
+
+    name = "greedy_cost"
+
+    def choose(self, view) -> Choice:
+        est = view.estimates()
+        reward = view.params.reward
+        rows = np.arange(len(view.slots))
+        j = np.argmin(est.completion, axis=1)
+        waited = view.t - view.t_stamp
+        cost = (est.trto[rows, j] + reward.alpha * (est.t_exec[rows, j] - view.t_stamp)
+                + reward.beta * np.where(waited > reward.t_threshold, reward.penalty, 0.0))
+        return Choice(int(np.argmin(cost)))
+
+
+class BruteforceAging(Policy):
+    """Bruteforce, except that a task about to pass `t_threshold` in the LA is taken first.
+
+    A task whose LA age `t - t_stamp` lies in `[t_threshold - lead, t_threshold]` would soon
+    cost the penalty but does not yet; the oldest such task is taken (ties to the lower
+    slot), else bruteforce's choice. This is SPEC section 6's rule-based version of the
+    paper's own explanation of why its agent beats bruteforce: it keeps tasks from
+    staying in the LA past the threshold. Tasks already past it are left to bruteforce.
+    """
+
+    name = "bruteforce_aging"
+
+    def __init__(self, lead: int = 10):
+        if isinstance(lead, bool) or not isinstance(lead, int) or lead < 0:
+            raise ConfigError(f"policy bruteforce_aging: policy.lead={lead!r} is out of range; allowed an integer >= 0")
+        self.lead = lead
+
+    def choose(self, view) -> Choice:
+        threshold = view.params.reward.t_threshold
+        age = view.t - view.t_stamp
+        due = (age >= threshold - self.lead) & (age <= threshold)
+        if due.any():
+            return Choice(int(np.argmax(np.where(due, age, -1))))
+        return Choice(_bruteforce_slot(view.estimates().completion))

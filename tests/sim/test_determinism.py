@@ -1,0 +1,55 @@
+"""The same seed gives the same episode, bit for bit (SPEC section 8), on both shipped layouts."""
+
+from pathlib import Path
+
+import pytest
+import yaml
+
+from heural.policies import POLICIES, make_policy
+from heural.sim.datasets import generate
+from heural.sim.distances import DistanceTable
+from heural.sim.layout import load_layout
+from heural.sim.warehouse import SimParams, Warehouse
+
+CONF = Path(__file__).resolve().parents[2] / "conf"
+FLEET, TASKS = 10, 60
+
+
+@pytest.fixture(scope="module", params=["open64", "sorting64"])
+def world(request):
+    layout = load_layout(yaml.safe_load((CONF / "layout" / f"{request.param}.yaml").read_text()))
+    return layout, DistanceTable(layout.grid)
+
+
+def episode(world, policy_name: str, charging: bool, seed: int) -> dict:
+    layout, distances = world
+    dataset = generate(yaml.safe_load((CONF / "dataset" / "gauss.yaml").read_text()), TASKS, layout, FLEET, charging, seed)
+    wh = Warehouse(layout, distances, SimParams(la=5, charging=charging), fleet=FLEET)
+    wh.reset(dataset)
+    policy = make_policy(policy_name)
+    policy.reset(seed)
+    while wh.next_decision():
+        view = wh.view()
+        choice = policy.choose(view)
+        wh.decide(choice.slot, view, choice.probs)
+    return wh.summary()
+
+
+@pytest.mark.parametrize("charging", [True, False])
+@pytest.mark.parametrize("policy_name", sorted(POLICIES))
+def test_same_seed_same_summary(world, policy_name, charging):
+    first = episode(world, policy_name, charging, seed=3)
+    assert first["delivered"] == TASKS
+    assert episode(world, policy_name, charging, seed=3) == first
+
+
+def test_another_seed_another_episode(world):
+    assert episode(world, "fifo", True, seed=3) != episode(world, "fifo", True, seed=4)
+
+
+def test_pinned_fifo_cost_open64():
+    """Regression figures: fifo on open64, gauss seed 0, 60 tasks, 10 robots, no charging, K = 5."""
+    layout = load_layout(yaml.safe_load((CONF / "layout" / "open64.yaml").read_text()))
+    summary = episode((layout, DistanceTable(layout.grid)), "fifo", False, seed=0)
+    assert (summary["cost"], summary["trto"], summary["ttgt"], summary["penalty"]) == (3.2005, 1.561, 2.186, 0.0)
+    assert (summary["makespan"], summary["moves"], summary["delivered"]) == (1027, 4150, 60)
