@@ -18,6 +18,7 @@ class EpisodeMetrics:
     moves: int = 0
     wait_steps: int = 0
     charging_visits: int = 0
+    empty_moves: int = 0
     busy_steps: int = 0
     latencies: list[int] = field(default_factory=list)
     makespan: int = 0
@@ -39,5 +40,6 @@ class EpisodeMetrics:
             "moves": self.moves,
             "wait_steps": self.wait_steps,
             "charging_visits": self.charging_visits,
+            "empty_moves": self.empty_moves,
             "utilization": self.busy_steps / (self.n_robots * span),
         }

@@ -20,7 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from heural.planning.planner import Leg, Planner
-from heural.sim.battery import Battery
+from heural.sim.battery import SOC_EPS, Battery
 from heural.sim.dispatch import Dispatcher, Estimates
 from heural.sim.look_ahead import LookAhead
 from heural.sim.metrics import EpisodeMetrics
@@ -286,7 +286,10 @@ class Warehouse:
         moves = leg.moves
         self.metrics.moves += moves
         self.metrics.wait_steps += len(leg.cells) - 1 - moves
-        self.soc[j] = self.params.battery.after_moves(self.soc[j], moves) if self.params.charging else 100.0
+        if self.params.charging:
+            bat = self.params.battery
+            self.metrics.empty_moves += max(0, moves - int(self.soc[j] / bat.discharge_per_move + SOC_EPS))
+            self.soc[j] = bat.after_moves(self.soc[j], moves)
         self.cell[j] = leg.cells[-1]
         self.legs[j] = None
 
@@ -295,14 +298,19 @@ class Warehouse:
         return self.state[j] == IDLE and not self.waiting[j]
 
     def _next_job(self, j: int) -> None:
-        """Start robot j's next queued task, charging first if the trip would end below the threshold."""
+        """Start robot j's next queued task, charging first if the trip would end below the threshold.
+
+        A fully charged robot starts the task whatever it needs: charging cannot help, and
+        config.check_battery_covers_trips guarantees that it still reaches a dock afterwards.
+        """
         p = self.params
         bat = p.battery
         if self.queue[j]:
             task = self.queue[j][0]
             o, d = int(self.task_origin[task]), int(self.task_dest[task])
             trip = self.distances.d(int(self.cell[j]), o) + self.distances.d(o, d)
-            if p.charging and bat.needs_charge(self.soc[j], trip):
+            full = self.soc[j] >= bat.charge_to - SOC_EPS
+            if p.charging and bat.needs_charge(self.soc[j], trip) and not full:
                 self._go_charge(j)
                 return
             self.queue[j].popleft()

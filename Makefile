@@ -1,0 +1,34 @@
+# heural: make help lists the targets. Every target creates .venv and installs what it needs.
+
+PYTHON ?= python3
+VENV := .venv
+PY := $(VENV)/bin/python
+STAMP := $(VENV)/.installed
+
+.PHONY: help run test test-all bench clean
+
+help: ## List the targets
+	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | awk -F':.*## ' '{printf "  make %-10s %s\n", $$1, $$2}'
+
+# The CPU build of torch goes in first, pinned: any other version or range fetches a CUDA build of several GB.
+$(STAMP): pyproject.toml
+	$(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install --quiet torch==2.13.0
+	$(PY) -m pip install --quiet -e '.[test]'
+	touch $(STAMP)
+
+run: $(STAMP) ## Install, then run the default experiment (fifo and the baselines on the test sets, episodes recorded)
+	$(PY) -m heural.run
+
+test: $(STAMP) ## Install, then run the test suite (without the slow tests)
+	$(PY) -m pytest -q
+
+test-all: $(STAMP) ## Install, then run every test, slow ones included
+	$(PY) -m pytest -q -m ''
+
+bench: $(STAMP) ## Install, then time the simulator per task and print a Markdown table with the machine's details
+	$(PY) -m heural.bench
+
+clean: ## Remove the virtual environment and caches (runs/ is kept)
+	rm -rf $(VENV) .pytest_cache
+	find . -name __pycache__ -type d -prune -exec rm -rf {} +

@@ -1,0 +1,70 @@
+# heural: python -m heural.run [group=option ...] [key=value ...]
+# One run trains the policy if it learns, evaluates it and the baselines on the fixed test
+# sets, records episodes to MCAP and writes eval.parquet into its run directory under runs/.
+
+defaults:
+  # Arrival distribution of the training task lists: gauss | uniform | gauss_moderate.
+  - dataset: gauss
+  # Warehouse floor (map, docks, stations): open64 | sorting64 | movingai (layout.map=PATH).
+  - layout: open64
+  # Battery model; it applies when charging is true.
+  - battery: default
+  # Task-selection policy: fifo | bruteforce | random | greedy_cost | bruteforce_aging.
+  - policy: fifo
+  # Test sets, the baselines run beside the policy, and what is recorded.
+  - eval: default
+  - _self_
+
+# Number of robots N (integer >= 1, at most the free non-dock cells).
+fleet: 10
+# Look-ahead length K: tasks the policy chooses from (integer >= 1).
+la: 5
+# Whether robots discharge, go to docks and charge (bool; battery parameters in battery/).
+charging: true
+# Tasks per episode (integer >= 1).
+tasks: 505
+# Training seed (integer >= 0); test sets use their own fixed seeds (eval.test_seed).
+seed: 0
+
+# Equation 1: r = -(TRTO + alpha * TTGT + beta * penalty). The paper gives no values; these are SPEC's.
+reward:
+  # Weight of TTGT, the wait from entering the LA to the start of execution (>= 0).
+  alpha: 0.75
+  # Weight of the penalty (>= 0).
+  beta: 1.0
+  # The penalty p for a task chosen after more than t_threshold steps in the LA (>= 0).
+  penalty: 25.0
+  # Steps a task may wait in the LA before its choice is penalised (integer >= 0).
+  t_threshold: 75
+
+# Rules of the episode beyond the map and the fleet.
+sim:
+  # Decisions are taken while assigned-but-undelivered tasks < fleet x this (integer >= 1).
+  outstanding_per_robot: 1
+  # Steps a robot stays on the origin and on the destination to load and unload (integer >= 0).
+  service_steps: 0
+
+# Space-time A* and the reservation table (SPEC section 5).
+planner:
+  # Steps the reservation ring spans; a plan is at most this long (a power of two, >= 64).
+  ring: 1024
+  # Search horizon beyond max(d(start, goal), earliest allowed arrival) (integer >= 1).
+  slack: 64
+  # Expansions one search may make before it gives up and the robot waits (integer >= 100).
+  max_expansions: 20000
+  # Steps a parked robot is given to clear a cell before a plan through it may enter (integer >= 1).
+  clear_steps: 2
+  # Steps a robot may fail to find any path before the episode stops as stuck (integer >= 1).
+  stuck_bound: 2000
+
+hydra:
+  run:
+    # One folder per run, named by its policy, dataset and layout.
+    dir: runs/${now:%Y-%m-%d}/${now:%H-%M-%S}_${policy.name}_${dataset.name}_${layout.name}
+  sweep:
+    # One folder per sweep, one subfolder per job named by its overrides.
+    dir: runs/multirun/${now:%Y-%m-%d}/${now:%H-%M-%S}
+    subdir: ${hydra.job.override_dirname}
+  job:
+    # Stay in the directory the run was started from; outputs go to the run directory.
+    chdir: false

@@ -1,0 +1,199 @@
+"""The one place a run's config is checked and turned into the objects the simulator needs.
+
+Every value a user can set is checked here (or, for layouts and datasets, by their own
+loaders, which this calls), so that a bad one stops the run with one line naming the key
+and the allowed range (SPEC section 8) before anything is computed.
+"""
+
+import math
+import zlib
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from omegaconf import DictConfig, OmegaConf
+from omegaconf.errors import MissingMandatoryValue, OmegaConfBaseException
+
+from heural.errors import ConfigError
+from heural.sim.battery import Battery
+from heural.sim.distances import UNREACHABLE, DistanceTable
+from heural.sim.layout import Layout, load_layout
+from heural.sim.reward import RewardParams
+from heural.sim.warehouse import SimParams
+
+CONF_DIR = Path(__file__).resolve().parent.parent / "conf"
+GROUPS = ("dataset", "layout", "battery", "policy", "eval", "trainer", "experiment")
+# Seed streams: training lists, validation lists and test lists never share a seed.
+TRAIN_STREAM, VALIDATION_STREAM = 1, 2
+
+
+@dataclass(frozen=True, eq=False)
+class Setup:
+    """What every episode of a run shares: the floor, its distances and the episode rules."""
+
+    layout: Layout
+    distances: DistanceTable
+    params: SimParams
+    fleet: int
+    n_tasks: int
+
+
+def plain(cfg) -> dict:
+    """A config node as plain Python containers (a missing mandatory value is a ConfigError)."""
+    if isinstance(cfg, DictConfig):
+        try:
+            return OmegaConf.to_container(cfg, resolve=True, throw_on_missing=True)
+        except MissingMandatoryValue as err:
+            raise ConfigError(f"{err.full_key} is required: set {err.full_key}=VALUE on the command line") from None
+        except OmegaConfBaseException as err:
+            raise ConfigError(f"config: {str(err).splitlines()[0]}") from None
+    return dict(cfg)
+
+
+def _int(value, key: str, low: int, high: float = math.inf) -> int:
+    if isinstance(value, bool) or not isinstance(value, int) or not low <= value <= high:
+        allowed = f">= {low}" if high == math.inf else f"{low}..{high}"
+        raise ConfigError(f"{key}={value!r}: allowed an integer {allowed}")
+    return value
+
+
+def _number(value, key: str, ok, allowed: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value) or not ok(value):
+        raise ConfigError(f"{key}={value!r}: allowed a number {allowed}")
+    return float(value)
+
+
+def _bool(value, key: str) -> bool:
+    if not isinstance(value, bool):
+        raise ConfigError(f"{key}={value!r}: allowed true or false")
+    return value
+
+
+def battery_from(cfg: dict) -> Battery:
+    """The `battery` group as a Battery, every value in range."""
+    known = {"discharge_per_move", "charge_factor", "threshold", "charge_to"}
+    if set(cfg) != known:
+        raise ConfigError(f"battery: keys {sorted(set(cfg) ^ known)} unknown or missing; allowed {sorted(known)}")
+    rate = _number(cfg["discharge_per_move"], "battery.discharge_per_move", lambda v: 0 < v <= 100, "in (0, 100]")
+    factor = _number(cfg["charge_factor"], "battery.charge_factor", lambda v: v > 0, "> 0")
+    charge_to = _number(cfg["charge_to"], "battery.charge_to", lambda v: 0 < v <= 100, "in (0, 100]")
+    threshold = _number(cfg["threshold"], "battery.threshold", lambda v: 0 <= v < charge_to, f"in [0, charge_to={charge_to:g})")
+    return Battery(rate, factor, threshold, charge_to)
+
+
+def check_threshold_reaches_docks(layout: Layout, distances: DistanceTable, battery: Battery) -> None:
+    """Refuse a threshold that does not cover the trip from the farthest free cell to its nearest dock."""
+    cells = np.flatnonzero(layout.component)
+    nearest = np.min(np.stack([distances.row(int(k))[cells] for k in layout.docks]), axis=0)
+    if (nearest == UNREACHABLE).any():
+        x, y = layout.grid.xy[cells[np.argmax(nearest)]]
+        raise ConfigError(f"layout {layout.name}: no dock is reachable from ({x}, {y})")
+    worst = int(np.argmax(nearest))
+    need = int(nearest[worst]) * battery.discharge_per_move
+    if need > battery.threshold:
+        x, y = layout.grid.xy[cells[worst]]
+        raise ConfigError(f"battery.threshold={battery.threshold:g} cannot reach a dock: ({x}, {y}) is {nearest[worst]} "
+                          f"moves = {need:g} % from its nearest dock on layout {layout.name}; allowed >= {need:g}")
+
+
+def check_battery_covers_trips(layout: Layout, distances: DistanceTable, battery: Battery) -> None:
+    """Refuse a battery whose full charge may not cover a task and the way to a dock after it.
+
+    A fully charged robot starts any task (Warehouse._next_job); the trip to the origin and
+    on to the destination is at most twice the map's diameter, and the way to the nearest
+    dock after it at most the largest such distance, so that much must fit in charge_to.
+    """
+    cells = np.flatnonzero(layout.component)
+    nearest = np.min(np.stack([distances.row(int(k))[cells] for k in layout.docks]), axis=0)
+    diameter = max(int(distances.row(int(c))[cells].max()) for c in cells)
+    need = (2 * diameter + int(nearest.max())) * battery.discharge_per_move
+    if need > battery.charge_to:
+        raise ConfigError(f"battery.discharge_per_move={battery.discharge_per_move:g}: a task on layout {layout.name} "
+                          f"may take {2 * diameter} moves plus {int(nearest.max())} to a dock = {need:g} % SOC, "
+                          f"more than charge_to={battery.charge_to:g}; allowed <= "
+                          f"{battery.charge_to / (2 * diameter + int(nearest.max())):.4g}")
+
+
+def check_eval(cfg) -> None:
+    """The `eval` group: list counts in range, baselines that exist."""
+    ev = plain(cfg.eval)
+    _int(ev["lists"], "eval.lists", 1)
+    _int(ev["record"], "eval.record", 0)
+    _int(ev["test_seed"], "eval.test_seed", 0)
+    _bool(ev["validate"], "eval.validate")
+    for name in ev["baselines"]:
+        load_group("policy", name)
+
+
+def build(cfg) -> Setup:
+    """Check the run's config and build the layout, its distances and the episode rules."""
+    check_eval(cfg)
+    layout = load_layout(plain(cfg.layout))
+    fleet = _int(cfg.fleet, "fleet", 1)
+    starts = int(np.count_nonzero(layout.component)) - len(layout.docks)
+    if fleet > starts:
+        raise ConfigError(f"fleet={fleet}: layout {layout.name} has only {starts} free non-dock cells; allowed 1..{starts}")
+    la = _int(cfg.la, "la", 1)
+    n_tasks = _int(cfg.tasks, "tasks", 1)
+    _int(cfg.seed, "seed", 0)
+    charging = _bool(cfg.charging, "charging")
+    r = plain(cfg.reward)
+    reward = RewardParams(
+        alpha=_number(r["alpha"], "reward.alpha", lambda v: v >= 0, ">= 0"),
+        beta=_number(r["beta"], "reward.beta", lambda v: v >= 0, ">= 0"),
+        penalty=_number(r["penalty"], "reward.penalty", lambda v: v >= 0, ">= 0"),
+        t_threshold=_int(r["t_threshold"], "reward.t_threshold", 0),
+    )
+    battery = battery_from(plain(cfg.battery))
+    p = plain(cfg.planner)
+    ring = _int(p["ring"], "planner.ring", 64, 1 << 16)
+    if ring & (ring - 1):
+        raise ConfigError(f"planner.ring={ring}: allowed a power of two in 64..65536")
+    params = SimParams(
+        la=la, charging=charging,
+        outstanding_per_robot=_int(cfg.sim.outstanding_per_robot, "sim.outstanding_per_robot", 1),
+        service_steps=_int(cfg.sim.service_steps, "sim.service_steps", 0),
+        reward=reward, battery=battery, ring=ring,
+        slack=_int(p["slack"], "planner.slack", 1, ring // 2),
+        max_expansions=_int(p["max_expansions"], "planner.max_expansions", 100),
+        clear_steps=_int(p["clear_steps"], "planner.clear_steps", 1),
+        stuck_bound=_int(p["stuck_bound"], "planner.stuck_bound", 1),
+    )
+    distances = DistanceTable(layout.grid)
+    if charging:
+        check_threshold_reaches_docks(layout, distances, battery)
+        check_battery_covers_trips(layout, distances, battery)
+    return Setup(layout, distances, params, fleet, n_tasks)
+
+
+def group_options(group: str) -> list[str]:
+    """The options of a config group: the YAML files in conf/<group>/."""
+    return sorted(p.stem for p in (CONF_DIR / group).glob("*.yaml"))
+
+
+def load_group(group: str, name: str) -> dict:
+    """conf/<group>/<name>.yaml as a plain dict (test sets name dataset configs this way)."""
+    path = CONF_DIR / group / f"{name}.yaml"
+    if not path.is_file():
+        raise ConfigError(f"{group}={name!r} is unknown; allowed {', '.join(group_options(group))}")
+    return plain(OmegaConf.load(path))
+
+
+def check_overrides(args: list[str]) -> None:
+    """Refuse an unknown config-group option on the command line before Hydra sees it.
+
+    Hydra would print a multi-line error and exit 1; SPEC section 8 asks for one line and 2.
+    """
+    for arg in args:
+        key, sep, value = arg.partition("=")
+        key = key.lstrip("+~")
+        if not sep or key not in GROUPS or not (CONF_DIR / key).is_dir():
+            continue
+        for option in value.split(","):
+            if option and option != "null" and not (CONF_DIR / key / f"{option}.yaml").is_file():
+                raise ConfigError(f"{key}={option!r} is unknown; allowed {', '.join(group_options(key))}")
+
+
+def seed_of_test_list(stream: int, dataset: str, i: int) -> tuple[int, int, int]:
+    """The seed of test list i drawn from `dataset`: fixed, and disjoint from training seeds."""
+    return (stream, zlib.crc32(dataset.encode()), i)

@@ -1,0 +1,141 @@
+"""The evaluation protocol: every policy on the fixed test sets, into eval.parquet (SPEC sections 2, 7).
+
+A test set is `eval.lists` task lists drawn from one dataset config with seeds that no
+training or validation list uses, so every run, of any policy, sees the same lists. Each
+(policy, test set, list) is one episode and one row of eval.parquet; the run's own policy
+also records its first `eval.record` lists of each test set to MCAP, and the independent
+validator checks each recording.
+"""
+
+import os
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from heural.config import Setup, load_group, plain, seed_of_test_list
+from heural.errors import ConfigError
+from heural.planning.validator import validate_episode
+from heural.policies import Policy
+from heural.record import EpisodeWriter, load_episode
+from heural.sim.datasets import Dataset, generate
+from heural.sim.warehouse import Warehouse
+
+
+@dataclass(frozen=True, eq=False)
+class EvalSet:
+    """A named test set ("similar", ...) of task lists drawn from the dataset config `source`."""
+
+    name: str
+    source: str
+    lists: list[Dataset]
+
+
+def eval_sets(cfg, setup: Setup) -> list[EvalSet]:
+    """The fixed test sets for the run's training distribution (eval.test_sets).
+
+    With `dataset.file` set, the run is evaluated on that task list alone (test set "file").
+    """
+    charging = bool(cfg.charging)
+    dataset_cfg = plain(cfg.dataset)
+    if dataset_cfg["file"] is not None:
+        source = Path(dataset_cfg["file"]).stem
+        return [EvalSet("file", source, [generate(dataset_cfg, setup.n_tasks, setup.layout, setup.fleet, charging, 0)])]
+    by_training = plain(cfg.eval.test_sets)
+    trained_on = cfg.dataset.name
+    if trained_on not in by_training:
+        raise ConfigError(f"eval.test_sets has no entry for dataset {trained_on!r}; it has {', '.join(by_training)}")
+    sets = []
+    for name, source in by_training[trained_on].items():
+        dataset_cfg = load_group("dataset", source)
+        lists = [generate(dataset_cfg, setup.n_tasks, setup.layout, setup.fleet, charging,
+                          seed_of_test_list(cfg.eval.test_seed, source, i)) for i in range(cfg.eval.lists)]
+        sets.append(EvalSet(name, source, lists))
+    return sets
+
+
+def run_episode(setup: Setup, policy: Policy, dataset: Dataset, recorder=None) -> dict:
+    """One episode of `policy` on `dataset`: its summary, plus wall time per task and per decision."""
+    wh = Warehouse(setup.layout, setup.distances, setup.params, setup.fleet)
+    started = time.perf_counter()
+    wh.reset(dataset, recorder=recorder)
+    while wh.next_decision():
+        view = wh.view()
+        choice = policy.choose(view)
+        wh.decide(choice.slot, view, probs=choice.probs)
+    seconds = time.perf_counter() - started
+    summary = wh.summary()
+    summary["seconds"] = seconds
+    summary["s_per_task"] = seconds / len(dataset.tasks)
+    summary["decisions_per_s"] = summary["decisions"] / seconds if seconds > 0 else float("inf")
+    return summary
+
+
+def episode_header(cfg, setup: Setup, policy: str) -> dict:
+    """The /episode message: the config and the floor, so a recording replays on its own."""
+    grid, layout = setup.layout.grid, setup.layout
+    ys, xs = np.nonzero(~grid.passable)
+    xy = grid.xy
+    stations = None
+    if layout.has_stations:
+        stations = {"origins": xy[layout.origins].tolist(), "destinations": xy[layout.destinations].tolist()}
+    return dict(config=plain(cfg), seed=int(cfg.seed), policy=policy, layout=layout.name,
+                width=grid.width, height=grid.height, obstacles=np.stack([xs, ys], 1).tolist(),
+                docks=xy[layout.docks].tolist(), stations=stations)
+
+
+def evaluate(cfg, setup: Setup, policies: dict[str, Policy], out_dir: Path, record_policy: str) -> pd.DataFrame:
+    """Run every policy on every test list; record `record_policy`'s first lists; write eval.parquet."""
+    out_dir = Path(out_dir)
+    rows = []
+    for test in eval_sets(cfg, setup):
+        for i, dataset in enumerate(test.lists):
+            for name, policy in policies.items():
+                policy.reset(int(cfg.seed))
+                path = None
+                if name == record_policy and i < cfg.eval.record:
+                    path = out_dir / "episodes" / f"{name}_{test.source}_{i}.mcap"
+                    with EpisodeWriter(path) as rec:
+                        rec.episode(**episode_header(cfg, setup, name))
+                        summary = run_episode(setup, policy, dataset, recorder=rec)
+                    if cfg.eval.validate:
+                        check_recording(path, setup)
+                else:
+                    summary = run_episode(setup, policy, dataset)
+                rows.append({"policy": name, "train_dataset": cfg.dataset.name, "test_set": test.name,
+                             "test_dataset": test.source, "list": i, "seed": int(cfg.seed),
+                             "layout": setup.layout.name, "fleet": setup.fleet, "la": setup.params.la,
+                             "charging": setup.params.charging, "tasks": setup.n_tasks,
+                             "recorded": path is not None, **summary})
+    frame = pd.DataFrame(rows)
+    write_parquet_atomically(frame, out_dir / "eval.parquet")
+    return frame
+
+
+def check_recording(path: Path, setup: Setup) -> None:
+    """Run the independent validator on a recorded episode; a violation is a simulator bug."""
+    errors = validate_episode(load_episode(path), setup.layout.grid.passable, setup.n_tasks)
+    if errors:
+        raise AssertionError(f"{path}: the validator found {len(errors)} violations, first: {errors[0]}")
+
+
+def write_parquet_atomically(frame: pd.DataFrame, path: Path) -> None:
+    """Write to a temporary file beside `path`, then rename: a killed run leaves no half file."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.tmp")
+    frame.to_parquet(tmp, index=False)
+    os.replace(tmp, path)
+
+
+def cost_table(frame: pd.DataFrame) -> str:
+    """Mean episode cost (x 10^3) per policy and test set, and seconds per task, as text.
+
+    Seconds per task are over the episodes that were not recorded: writing MCAP is not the
+    policy's cost.
+    """
+    table = frame.pivot_table(index="policy", columns="test_set", values="cost", aggfunc="mean", sort=False)
+    timed = frame[~frame["recorded"]] if (~frame["recorded"]).any() else frame
+    table["s/task"] = timed.groupby("policy", sort=False)["s_per_task"].mean()
+    return table.to_string(float_format=lambda v: f"{v:.4f}" if v < 1 else f"{v:.2f}")

@@ -1,0 +1,61 @@
+"""The Hydra entry point: `python -m heural.run [group=option ...] [key=value ...]`.
+
+`run(cfg, out_dir)` is the plain function that does the work (tests call it through
+Hydra's compose API); `main` is the thin command-line wrapper that turns a bad input into
+one line on stderr and exit code 2 (SPEC section 8).
+"""
+
+import sys
+from pathlib import Path
+
+import hydra
+import pandas as pd
+from hydra.core.hydra_config import HydraConfig
+from omegaconf import DictConfig
+
+from heural.config import build, check_overrides, load_group, plain
+from heural.errors import ConfigError
+from heural.evaluate import cost_table, evaluate
+from heural.policies import make_policy
+
+
+def run(cfg: DictConfig, out_dir: Path) -> pd.DataFrame:
+    """Evaluate the configured policy and the baselines on the fixed test sets; returns eval.parquet's rows."""
+    setup = build(cfg)
+    policy_cfg = plain(cfg.policy)
+    policy = make_policy(**policy_cfg)
+    policies = {policy.name: policy}
+    for name in cfg.eval.baselines:
+        if name not in policies:
+            policies[name] = make_policy(**load_group("policy", name))
+    frame = evaluate(cfg, setup, policies, out_dir, record_policy=policy.name)
+    charging = "on" if setup.params.charging else "off"
+    print(f"cost x 10^3, mean over {cfg.eval.lists} lists: {setup.layout.name}, {setup.fleet} robots, "
+          f"LA {setup.params.la}, {setup.n_tasks} tasks, charging {charging}, trained on {cfg.dataset.name}")
+    print(cost_table(frame))
+    print(f"results: {Path(out_dir) / 'eval.parquet'}")
+    if frame["recorded"].any():
+        print(f"episodes: {Path(out_dir) / 'episodes'}")
+    return frame
+
+
+@hydra.main(version_base="1.3", config_path="../conf", config_name="config")
+def _hydra_main(cfg: DictConfig) -> None:
+    try:
+        run(cfg, Path(HydraConfig.get().runtime.output_dir))
+    except ConfigError as err:
+        print(f"error: {err}", file=sys.stderr)
+        raise SystemExit(2) from None
+
+
+def main() -> None:
+    try:
+        check_overrides(sys.argv[1:])
+    except ConfigError as err:
+        print(f"error: {err}", file=sys.stderr)
+        raise SystemExit(2) from None
+    _hydra_main()
+
+
+if __name__ == "__main__":
+    main()
