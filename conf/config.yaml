@@ -54,6 +54,8 @@ planner:
   max_expansions: 20000
   # Steps a parked robot is given to clear a cell before a plan through it may enter (integer >= 1).
   clear_steps: 2
+  # Longest wait between two tries of a robot whose plans keep failing; it doubles from 1 (integer >= 1).
+  max_backoff: 8
   # Steps a robot may fail to find any path before the episode stops as stuck (integer >= 1).
   stuck_bound: 2000
 

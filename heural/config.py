@@ -157,6 +157,7 @@ def build(cfg) -> Setup:
         slack=_int(p["slack"], "planner.slack", 1, ring // 2),
         max_expansions=_int(p["max_expansions"], "planner.max_expansions", 100),
         clear_steps=_int(p["clear_steps"], "planner.clear_steps", 1),
+        max_backoff=_int(p["max_backoff"], "planner.max_backoff", 1),
         stuck_bound=_int(p["stuck_bound"], "planner.stuck_bound", 1),
     )
     distances = DistanceTable(layout.grid)

@@ -92,8 +92,8 @@ def space_time_astar(neighbors, h, res, cells, movable, movable_until, robot, st
     robots flagged in `movable` count only up to step `movable_until` (ALWAYS: they always
     count): the caller uses that to plan through parked robots it will then send aside,
     giving them a few steps to clear the way. Returns the number of cells
-    written to `path` (the cell at t0, t0 + 1, ...), or -1 if there is no path within
-    `horizon` steps or `max_expansions` expansions.
+    written to `path` (the cell at t0, t0 + 1, ...), -1 if there is no path within
+    `horizon` steps, -2 if the search gave up after `max_expansions` expansions.
     """
     k = cells[1, goal]
     if k >= 0 and k != robot and not (movable[k] and movable_until < ALWAYS):
@@ -120,7 +120,7 @@ def space_time_astar(neighbors, h, res, cells, movable, movable_until, robot, st
             return n
         expansions += 1
         if expansions > max_expansions:
-            return -1
+            return -2
         g1 = t + 1 - t0
         if g1 > horizon:
             continue

@@ -26,14 +26,14 @@ class Leg:
     robot: int
     t0: int
     cells: np.ndarray
+    moves: int = field(init=False)
+
+    def __post_init__(self):
+        self.moves = int(np.count_nonzero(self.cells[1:] != self.cells[:-1]))
 
     @property
     def t_end(self) -> int:
         return self.t0 + len(self.cells) - 1
-
-    @property
-    def moves(self) -> int:
-        return int(np.count_nonzero(self.cells[1:] != self.cells[:-1]))
 
 
 @dataclass
@@ -89,11 +89,13 @@ class Planner:
         if leg is not None:
             tb.reserve(robot, t0, leg.cells)
             return PlanResult(leg)
-        leg = self._search(robot, start, goal, t0, movable, t0 + self.clear_steps)
+        # Through parked robots: if they were what blocked the way, the path is close to
+        # free and quick to find, so this search gets a quarter of the budget.
+        leg = self._search(robot, start, goal, t0, movable, t0 + self.clear_steps, self.space.max_expansions // 4)
         if leg is None:
             return PlanResult(None)
         waiting = self._blockers(leg, movable)
-        undo = [tb.reserve(robot, t0, leg.cells)]
+        undo = [tb.reserve(robot, t0, leg.cells, undoable=True)]
         asides = []
         while waiting:
             left = []
@@ -102,7 +104,7 @@ class Planner:
                 if aside is None:
                     left.append((k, cell))
                 else:
-                    undo.append(tb.reserve(k, t0, aside.cells))
+                    undo.append(tb.reserve(k, t0, aside.cells, undoable=True))
                     asides.append(aside)
             if len(left) == len(waiting):
                 for token in reversed(undo):
@@ -123,7 +125,7 @@ class Planner:
         self.table.reserve(leg.robot, leg.t_end, np.full(steps + 1, goal, dtype=leg.cells.dtype))
         return Leg(leg.robot, leg.t0, np.concatenate([leg.cells, np.full(steps, goal, dtype=leg.cells.dtype)]))
 
-    def _search(self, robot, start, goal, t0, movable, movable_until) -> Leg | None:
+    def _search(self, robot, start, goal, t0, movable, movable_until, budget=None) -> Leg | None:
         self.searches += 1
         h = self.distances.row(goal)
         if h[start] == UNREACHABLE:
@@ -133,7 +135,7 @@ class Planner:
         horizon = min(max(int(h[start]), earliest - t0) + self.slack, tb.ring - 1)
         sp = self.space
         n = space_time_astar(self.neighbors, h, tb.res, tb.cells, movable, movable_until, robot,
-                             start, goal, t0, horizon, sp.max_expansions, sp.next_mark(),
+                             start, goal, t0, horizon, budget or sp.max_expansions, sp.next_mark(),
                              sp.scratch, sp.heap, sp.path)
         if n < 0:
             return None

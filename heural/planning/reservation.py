@@ -30,12 +30,14 @@ class ReservationTable:
         self.tag, self.robot = self.res
         self.hold_from, self.hold_robot, self.last = self.cells
 
-    def reserve(self, robot: int, t0: int, path: np.ndarray) -> tuple:
+    def reserve(self, robot: int, t0: int, path: np.ndarray, undoable: bool = False) -> tuple | None:
         """Reserve `path[k]` for `robot` at step `t0 + k`: it leaves its hold on `path[0]` and
-        then holds its last cell. Returns what `undo` needs to take the reservation back."""
+        then holds its last cell. With `undoable`, returns what `undo` needs to take it back."""
         start, goal = int(path[0]), int(path[-1])
-        token = (robot, t0, path, self.last[path].copy(), self.cells[:, start].copy(),
-                 self.cells[:, goal].copy())
+        token = None
+        if undoable:
+            token = (robot, t0, path, self.last[path].copy(), self.cells[:, start].copy(),
+                     self.cells[:, goal].copy())
         self.release(robot, start)
         _reserve(self.res, self.cells, robot, t0, path)
         self.hold(robot, goal, t0 + len(path) - 1)

@@ -49,6 +49,7 @@ class SimParams:
     slack: int = 64
     max_expansions: int = 20_000
     clear_steps: int = 2
+    max_backoff: int = 8
     stuck_bound: int = 2000
 
 
@@ -418,7 +419,7 @@ class Warehouse:
         self.free_at[j], self.end_cell[j], self.end_soc[j] = t, cell, soc
 
     def _fail(self, j: int, state: int, goal: int, blocked_by: int) -> None:
-        """No path now: wait and try again, at the step after the goal's holder can move, or the next.
+        """No path now: wait and try again, after the goal's holder can move, or after a back-off.
 
         A robot that keeps failing past `stuck_bound` steps is reported, not looped on.
         """
@@ -429,7 +430,10 @@ class Warehouse:
             gx, gy = self.grid.xy[goal]
             raise Stuck(f"step {self.t}: robot {j} at ({x}, {y}) found no path to ({gx}, {gy}) "
                         f"for {self.t - self.fail_since[j]} steps ({STATE_NAMES[state]})")
-        retry = self.t + 1
+        # Back off while the way stays blocked (1, 2, 4, ... steps since the first failure,
+        # at most max_backoff): a failed search is the dearest thing the planner does.
+        waited = self.t - int(self.fail_since[j])
+        retry = self.t + min(max(1, waited), self.params.max_backoff)
         if blocked_by >= 0:
             holder = self.legs[blocked_by]
             busy_until = holder.t_end if holder is not None else int(self.charge_end[blocked_by])
