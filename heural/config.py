@@ -11,11 +11,15 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+from hydra import compose, initialize_config_dir
+from hydra.core.override_parser.overrides_parser import OverridesParser
+from hydra.errors import HydraException, OverrideParseException
 from omegaconf import DictConfig, OmegaConf
 from omegaconf.errors import MissingMandatoryValue, OmegaConfBaseException
 
 from heural.errors import ConfigError
 from heural.sim.battery import Battery
+from heural.sim.datasets import read_config as read_dataset_config
 from heural.sim.distances import UNREACHABLE, DistanceTable
 from heural.sim.layout import Layout, load_layout
 from heural.sim.reward import RewardParams
@@ -128,6 +132,7 @@ def check_eval(cfg) -> None:
 def build(cfg) -> Setup:
     """Check the run's config and build the layout, its distances and the episode rules."""
     check_eval(cfg)
+    read_dataset_config(plain(cfg.dataset))
     layout = load_layout(plain(cfg.layout))
     fleet = _int(cfg.fleet, "fleet", 1)
     starts = int(np.count_nonzero(layout.component)) - len(layout.docks)
@@ -180,18 +185,43 @@ def load_group(group: str, name: str) -> dict:
     return plain(OmegaConf.load(path))
 
 
-def check_overrides(args: list[str]) -> None:
-    """Refuse an unknown config-group option on the command line before Hydra sees it.
+def check_command_line(args: list[str]) -> None:
+    """Refuse a bad command line before Hydra sees it: Hydra would print a multi-line error and
+    exit 1, SPEC section 8 asks for one line and exit 2.
 
-    Hydra would print a multi-line error and exit 1; SPEC section 8 asks for one line and 2.
+    Checks every option of every group override (sweeps included), then composes the config
+    with the first value of each sweep, which catches misspelt keys, bad syntax and unknown
+    Hydra options (a launcher that is not installed, say).
     """
+    check_overrides(args)
+    overrides = [a for a in args if not a.startswith("-")]
+    parser = OverridesParser.create()
+    parsed = []
+    for arg in overrides:
+        try:
+            parsed += parser.parse_overrides([arg])
+        except OverrideParseException as err:
+            raise ConfigError(f"override {arg!r}: {str(err).splitlines()[0]}") from None
+    single = []
+    for o in parsed:
+        value = next(iter(o.sweep_string_iterator())) if o.is_sweep_override() else o.get_value_element_as_str()
+        single.append(f"{o.get_key_element()}={value}")
+    try:
+        with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
+            compose("config", overrides=single, return_hydra_config=True)
+    except (HydraException, OmegaConfBaseException) as err:
+        raise ConfigError(" ".join(str(err).split("Set the environment")[0].split())) from None
+
+
+def check_overrides(args: list[str]) -> None:
+    """Refuse an unknown config-group option (every value of a sweep) with one line."""
     for arg in args:
         key, sep, value = arg.partition("=")
         key = key.lstrip("+~")
         if not sep or key not in GROUPS or not (CONF_DIR / key).is_dir():
             continue
         for option in value.split(","):
-            if option and option != "null" and not (CONF_DIR / key / f"{option}.yaml").is_file():
+            if option != "null" and not (CONF_DIR / key / f"{option}.yaml").is_file():
                 raise ConfigError(f"{key}={option!r} is unknown; allowed {', '.join(group_options(key))}")
 
 

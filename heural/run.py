@@ -13,7 +13,7 @@ import pandas as pd
 from hydra.core.hydra_config import HydraConfig
 from omegaconf import DictConfig
 
-from heural.config import build, check_overrides, load_group, plain
+from heural.config import CONF_DIR, build, check_command_line, load_group, plain
 from heural.errors import ConfigError
 from heural.evaluate import cost_table, evaluate
 from heural.policies import make_policy
@@ -39,7 +39,7 @@ def run(cfg: DictConfig, out_dir: Path) -> pd.DataFrame:
     return frame
 
 
-@hydra.main(version_base="1.3", config_path="../conf", config_name="config")
+@hydra.main(version_base="1.3", config_path=str(CONF_DIR), config_name="config")
 def _hydra_main(cfg: DictConfig) -> None:
     try:
         run(cfg, Path(HydraConfig.get().runtime.output_dir))
@@ -50,7 +50,7 @@ def _hydra_main(cfg: DictConfig) -> None:
 
 def main() -> None:
     try:
-        check_overrides(sys.argv[1:])
+        check_command_line(sys.argv[1:])
     except ConfigError as err:
         print(f"error: {err}", file=sys.stderr)
         raise SystemExit(2) from None

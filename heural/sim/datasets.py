@@ -50,7 +50,7 @@ class Dataset:
     meta: dict
 
 
-def _read_config(cfg) -> tuple[str, str, dict, str | None]:
+def read_config(cfg) -> tuple[str, str, dict, str | None]:
     """(name, kind, params, file) from the `dataset` config group, every key checked."""
     if isinstance(cfg, DictConfig):
         cfg = OmegaConf.to_container(cfg, resolve=True)
@@ -108,7 +108,7 @@ def generate(cfg, n_tasks: int, layout: Layout, fleet: int, charging: bool, seed
     coincide; robots start on distinct free non-dock cells of the main component with SOC
     U[50, 100] % (0.1 steps) when charging, 100 % otherwise.
     """
-    name, kind, params, file = _read_config(cfg)
+    name, kind, params, file = read_config(cfg)
     if file is not None:
         return _load_matching(file, layout, n_tasks, fleet, charging)
     if isinstance(n_tasks, bool) or not isinstance(n_tasks, int) or n_tasks < 1:

@@ -8,44 +8,19 @@ from pathlib import Path
 from types import SimpleNamespace
 
 import numpy as np
-import pandas as pd
 import pytest
 import yaml
 
 from heural.errors import ConfigError
 from heural.policies import POLICIES, Choice, Policy, make_policy
-from heural.sim.datasets import Dataset
 from heural.sim.dispatch import Estimates
-from heural.sim.distances import DistanceTable
-from heural.sim.grid import Grid
-from heural.sim.layout import Layout
 from heural.sim.reward import RewardParams
 from heural.sim.warehouse import SimParams, Warehouse
 
 CONF = Path(__file__).resolve().parents[2] / "conf" / "policy"
 
 
-def tiny_warehouse(params: SimParams, tasks, robots) -> Warehouse:
-    """An 8 x 5 open floor with one dock at (0, 4); tasks (t_gen, ox, oy, dx, dy), robots (x, y, soc)."""
-    grid = Grid.from_passable(np.ones((5, 8), bool))
-    free = np.arange(grid.n_free, dtype=np.int32)
-    docks = np.array([grid.index(0, 4)], dtype=np.int32)
-    stations = free[~np.isin(free, docks)]
-    layout = Layout("tiny", grid, docks, stations, stations, False, np.ones(grid.n_free, bool))
-    task_frame = pd.DataFrame(tasks, columns=["t_gen", "ox", "oy", "dx", "dy"], dtype=np.int64)
-    task_frame.insert(0, "task_id", np.arange(len(tasks), dtype=np.int64))
-    robot_frame = pd.DataFrame({
-        "robot": np.arange(len(robots), dtype=np.int64),
-        "x": np.array([r[0] for r in robots], dtype=np.int64),
-        "y": np.array([r[1] for r in robots], dtype=np.int64),
-        "soc": np.array([r[2] for r in robots], dtype=np.float64),
-    })
-    wh = Warehouse(layout, DistanceTable(grid), params, fleet=len(robots))
-    wh.reset(Dataset(task_frame, robot_frame, {}))
-    return wh
-
-
-def first_view_three_tasks():
+def first_view_three_tasks(tiny_warehouse):
     """t = 0, two idle robots, three tasks; every policy but fifo and greedy_cost prefers slot 2.
 
     r0 at (0, 0), r1 at (7, 4). completion = d(robot, o) + d(o, d):
@@ -65,7 +40,7 @@ def first_view_three_tasks():
     return view
 
 
-def aged_view(t_threshold=6):
+def aged_view(tiny_warehouse, t_threshold=6):
     """t = 8, one robot, LA ages 8, 5 and 2 against t_threshold 6.
 
     r0 at (0, 0) takes task 0 (0,1)->(7,1) at t = 0 and delivers it at (7, 1) at t = 8;
@@ -91,8 +66,8 @@ def aged_view(t_threshold=6):
 
 
 @pytest.mark.parametrize("name, slot", [("fifo", 0), ("bruteforce", 2), ("greedy_cost", 1), ("bruteforce_aging", 2)])
-def test_choice_at_t0(name, slot):
-    assert make_policy(name).choose(first_view_three_tasks()) == Choice(slot)
+def test_choice_at_t0(tiny_warehouse, name, slot):
+    assert make_policy(name).choose(first_view_three_tasks(tiny_warehouse)) == Choice(slot)
 
 
 @pytest.mark.parametrize("name, kwargs, slot", [
@@ -106,13 +81,13 @@ def test_choice_at_t0(name, slot):
     # window [-4, 6]: tasks 2 (age 5) and 3 (age 2); the oldest is task 2.
     ("bruteforce_aging", {}, 1),
 ])
-def test_choice_with_aged_tasks(name, kwargs, slot):
-    assert make_policy(name, **kwargs).choose(aged_view()).slot == slot
+def test_choice_with_aged_tasks(tiny_warehouse, name, kwargs, slot):
+    assert make_policy(name, **kwargs).choose(aged_view(tiny_warehouse)).slot == slot
 
 
-def test_aging_counts_a_task_exactly_at_the_threshold_as_due():
+def test_aging_counts_a_task_exactly_at_the_threshold_as_due(tiny_warehouse):
     # t_threshold 5: task 2's age 5 is at it, not past it (no penalty yet), so it is still due.
-    assert make_policy("bruteforce_aging", lead=0).choose(aged_view(t_threshold=5)).slot == 1
+    assert make_policy("bruteforce_aging", lead=0).choose(aged_view(tiny_warehouse, t_threshold=5)).slot == 1
 
 
 def fake_view(completion, t=0, t_stamp=None, trto=None, t_exec=None, params=SimParams()):
@@ -186,7 +161,7 @@ ROBOTS = [(2, 2, 31.0), (5, 2, 32.0), (7, 4, 33.0)]
 
 @pytest.mark.parametrize("name", sorted(POLICIES))
 @pytest.mark.parametrize("charging", [True, False])
-def test_every_policy_delivers_every_task(name, charging):
+def test_every_policy_delivers_every_task(tiny_warehouse, name, charging):
     policy = make_policy(name)
     policy.reset(0)
     summary = drive(tiny_warehouse(SimParams(la=3, charging=charging), TASKS, ROBOTS), policy)
@@ -194,7 +169,7 @@ def test_every_policy_delivers_every_task(name, charging):
     assert (summary["charging_visits"] > 0) == charging
 
 
-def test_greedy_cost_matches_the_step_cost_of_select_robots_robot_at_every_decision():
+def test_greedy_cost_matches_the_step_cost_of_select_robots_robot_at_every_decision(tiny_warehouse):
     def check(view, choice):
         reward = view.params.reward
         est = view.estimates()

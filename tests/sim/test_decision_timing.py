@@ -1,16 +1,9 @@
 """When decisions are due (SPEC section 4, the paper's Algorithm 1), on the open 8 x 5 floor."""
 
 import numpy as np
-import pandas as pd
 import pytest
 
-from heural.sim.datasets import Dataset
-from heural.sim.distances import DistanceTable
-from heural.sim.grid import Grid
-from heural.sim.layout import Layout
 from heural.sim.warehouse import SimParams, Warehouse
-
-GRID = Grid.from_passable(np.ones((5, 8), bool))
 
 
 class Log:
@@ -38,22 +31,6 @@ class Log:
         pass
 
 
-def warehouse(params: SimParams, tasks, robots, log=None) -> Warehouse:
-    """Tasks (t_gen, ox, oy, dx, dy), robots (x, y), full batteries, one dock at (0, 4)."""
-    free = np.arange(GRID.n_free, dtype=np.int32)
-    dock = GRID.index(0, 4)
-    layout = Layout("tiny", GRID, np.array([dock], dtype=np.int32), free[free != dock], free[free != dock], False,
-                    np.ones(GRID.n_free, bool))
-    task_frame = pd.DataFrame(tasks, columns=["t_gen", "ox", "oy", "dx", "dy"], dtype=np.int64)
-    task_frame.insert(0, "task_id", np.arange(len(tasks), dtype=np.int64))
-    xy = np.array(robots, dtype=np.int64).reshape(-1, 2)
-    robot_frame = pd.DataFrame({"robot": np.arange(len(robots), dtype=np.int64), "x": xy[:, 0], "y": xy[:, 1],
-                                "soc": np.full(len(robots), 100.0)})
-    wh = Warehouse(layout, DistanceTable(GRID), params, fleet=len(robots))
-    wh.reset(Dataset(task_frame, robot_frame, {}), recorder=log)
-    return wh
-
-
 def decision_log(wh: Warehouse, slot=0) -> list[tuple]:
     """(t, LA slots, t_stamps, assigned-but-undelivered before deciding) of every decision."""
     seen = []
@@ -64,38 +41,38 @@ def decision_log(wh: Warehouse, slot=0) -> list[tuple]:
     return seen
 
 
-def test_decisions_at_t0_take_every_arrived_task_while_robots_are_idle():
+def test_decisions_at_t0_take_every_arrived_task_while_robots_are_idle(tiny_warehouse):
     tasks = [(0, 1, 1, 6, 3), (0, 7, 0, 2, 4), (0, 3, 2, 3, 0), (0, 5, 4, 0, 1)]
-    seen = decision_log(warehouse(SimParams(la=3, charging=False), tasks, [(0, 0), (7, 4), (3, 3)]))
+    seen = decision_log(tiny_warehouse(SimParams(la=3, charging=False), tasks, [(0, 0), (7, 4), (3, 3)]))
     # Three robots, so three decisions at t = 0; the fourth task waits for the first delivery.
     assert [s[:3] for s in seen[:3]] == [(0, [0, 1, 2], [0, 0, 0]), (0, [1, 2, 3], [0, 0, 0]), (0, [2, 3, 2], [0, 0, 0])]
     assert seen[3][0] > 0 and seen[3][3] == 2
 
 
-def test_a_task_arriving_at_t_gen_enters_the_la_and_is_decided_at_t_gen():
+def test_a_task_arriving_at_t_gen_enters_the_la_and_is_decided_at_t_gen(tiny_warehouse):
     tasks = [(7, 1, 1, 6, 3), (20, 7, 0, 2, 4), (20, 3, 2, 3, 0)]
-    seen = decision_log(warehouse(SimParams(la=3, charging=False), tasks, [(0, 0), (7, 4)]))
+    seen = decision_log(tiny_warehouse(SimParams(la=3, charging=False), tasks, [(0, 0), (7, 4)]))
     assert [s[:3] for s in seen] == [(7, [0, 0, 0], [7, 7, 7]), (20, [1, 2, 1], [20, 20, 20]), (20, [2, 2, 2], [20, 20, 20])]
 
 
-def test_no_decision_while_the_la_is_empty():
+def test_no_decision_while_the_la_is_empty(tiny_warehouse):
     # Both tasks are delivered at 2, long before the next arrival: nothing is decided in between.
     # Task 2 (3,2)->(3,3) goes to robot 0, at (2,0) since 2: 60 + 3 + 1 = 64 (robot 1 at (5,4): 65).
     log = Log()
-    wh = warehouse(SimParams(la=2, charging=False), [(0, 1, 0, 2, 0), (0, 6, 4, 5, 4), (60, 3, 2, 3, 3)],
-                   [(0, 0), (7, 4)], log)
+    wh = tiny_warehouse(SimParams(la=2, charging=False), [(0, 1, 0, 2, 0), (0, 6, 4, 5, 4), (60, 3, 2, 3, 3)],
+                        [(0, 0), (7, 4)], log)
     assert [s[0] for s in decision_log(wh)] == [0, 0, 60]
     assert log.at("delivered") == [2, 2, 64]
 
 
-def test_the_next_decision_comes_at_the_step_a_robot_delivers():
+def test_the_next_decision_comes_at_the_step_a_robot_delivers(tiny_warehouse):
     """One robot at (0, 0), K = 2, all tasks at t = 0, so every later decision waits for a delivery.
 
     Task 0 (0,1)->(7,1): delivered 1 + 7 = 8. Task 1 (7,3)->(7,4): 8 + 2 + 1 = 11.
     Task 2 (6,4)->(1,4): 11 + 1 + 5 = 17.
     """
     log = Log()
-    wh = warehouse(SimParams(la=2, charging=False), [(0, 0, 1, 7, 1), (0, 7, 3, 7, 4), (0, 6, 4, 1, 4)], [(0, 0)], log)
+    wh = tiny_warehouse(SimParams(la=2, charging=False), [(0, 0, 1, 7, 1), (0, 7, 3, 7, 4), (0, 6, 4, 1, 4)], [(0, 0)], log)
     seen = decision_log(wh)
     assert [s[0] for s in seen] == [0, 8, 11]
     assert log.at("delivered") == [8, 11, 17]
@@ -103,14 +80,14 @@ def test_the_next_decision_comes_at_the_step_a_robot_delivers():
 
 
 @pytest.mark.parametrize("per_robot", [1, 2])
-def test_assigned_undelivered_tasks_stay_below_the_cap_at_every_decision(per_robot):
+def test_assigned_undelivered_tasks_stay_below_the_cap_at_every_decision(tiny_warehouse, per_robot):
     rng = np.random.default_rng(5)
     cells = [(x, y) for y in range(5) for x in range(8) if (x, y) != (0, 4)]
     pairs = [rng.choice(len(cells), size=2, replace=False) for _ in range(30)]
     t_gen = np.sort(rng.integers(0, 40, size=30))
     tasks = [(int(t), *cells[a], *cells[b]) for t, (a, b) in zip(t_gen, pairs)]
     log = Log()
-    wh = warehouse(SimParams(la=4, charging=False, outstanding_per_robot=per_robot), tasks, [(0, 0), (7, 0), (3, 2)], log)
+    wh = tiny_warehouse(SimParams(la=4, charging=False, outstanding_per_robot=per_robot), tasks, [(0, 0), (7, 0), (3, 2)], log)
     seen = decision_log(wh, slot=1)
     cap = 3 * per_robot
     assert max(s[3] for s in seen) == cap - 1
@@ -126,9 +103,9 @@ def test_assigned_undelivered_tasks_stay_below_the_cap_at_every_decision(per_rob
     assert wh.summary()["delivered"] == 30
 
 
-def test_service_steps_delay_the_delivery():
+def test_service_steps_delay_the_delivery(tiny_warehouse):
     # Task 0 (0,1)->(7,1) from (0, 0): 1 + 7 moves, delivered at 8 with service_steps 0.
     log = Log()
-    wh = warehouse(SimParams(la=1, charging=False, service_steps=3), [(0, 0, 1, 7, 1)], [(0, 0)], log)
+    wh = tiny_warehouse(SimParams(la=1, charging=False, service_steps=3), [(0, 0, 1, 7, 1)], [(0, 0)], log)
     decision_log(wh)
     assert log.at("delivered")[0] > 8

@@ -5,16 +5,13 @@ On the open floor d is the Manhattan distance. Battery defaults: 0.2 % per move,
 """
 
 import numpy as np
-import pandas as pd
 import pytest
 
 from heural.sim.battery import Battery
-from heural.sim.datasets import Dataset
 from heural.sim.dispatch import Dispatcher
 from heural.sim.distances import DistanceTable
 from heural.sim.grid import Grid
-from heural.sim.layout import Layout
-from heural.sim.warehouse import SimParams, Warehouse
+from heural.sim.warehouse import SimParams
 
 GRID = Grid.from_passable(np.ones((5, 8), bool))
 DIST = DistanceTable(GRID)
@@ -113,15 +110,9 @@ def test_exact_threshold_survives_floating_point():
     assert est.dock[0, 0] == -1
 
 
-def test_the_warehouse_runs_the_detour_it_estimated():
+def test_the_warehouse_runs_the_detour_it_estimated(tiny_warehouse):
     """One robot at (4,2) with 31 % and the detour task above: it docks, charges, delivers at 40."""
-    free = np.arange(GRID.n_free, dtype=np.int32)
-    docks = np.array([c(0, 4)], dtype=np.int32)
-    layout = Layout("tiny", GRID, docks, free[free != docks[0]], free[free != docks[0]], False, np.ones(GRID.n_free, bool))
-    tasks = pd.DataFrame([(0, 0, 4, 0, 7, 1)], columns=["task_id", "t_gen", "ox", "oy", "dx", "dy"], dtype=np.int64)
-    robots = pd.DataFrame({"robot": np.array([0]), "x": np.array([4]), "y": np.array([2]), "soc": np.array([31.0])})
-    wh = Warehouse(layout, DIST, SimParams(la=1, charging=True), fleet=1)
-    wh.reset(Dataset(tasks, robots, {}))
+    wh = tiny_warehouse(SimParams(la=1, charging=True), [(0, 4, 0, 7, 1)], [(4, 2, 31.0)])
     assert wh.next_decision()
     decision = wh.decide(0)
     assert (decision.robot, decision.cost.trto, decision.cost.ttgt) == (0, 8.0, 28.0)
@@ -131,19 +122,12 @@ def test_the_warehouse_runs_the_detour_it_estimated():
     assert wh.soc[0] == pytest.approx(97.6)
 
 
-def test_a_robot_on_its_way_aside_is_estimated_from_where_it_goes():
+def test_a_robot_on_its_way_aside_is_estimated_from_where_it_goes(tiny_warehouse):
     """r0 at (2,0) takes (2,1)->(3,0) at t = 0; r1 parks on (3,0) and is sent aside when r0 plans
     its carry leg at t = 1, the step task 1 (7,4)->(6,4) arrives and is decided."""
     from heural.sim.warehouse import ASIDE
 
-    free = np.arange(GRID.n_free, dtype=np.int32)
-    docks = np.array([c(0, 4)], dtype=np.int32)
-    layout = Layout("tiny", GRID, docks, free[free != docks[0]], free[free != docks[0]], False, np.ones(GRID.n_free, bool))
-    tasks = pd.DataFrame([(0, 0, 2, 1, 3, 0), (1, 1, 7, 4, 6, 4)], columns=["task_id", "t_gen", "ox", "oy", "dx", "dy"],
-                         dtype=np.int64)
-    robots = pd.DataFrame({"robot": np.array([0, 1]), "x": np.array([2, 3]), "y": np.array([0, 0]), "soc": np.full(2, 100.0)})
-    wh = Warehouse(layout, DIST, SimParams(la=1, charging=False), fleet=2)
-    wh.reset(Dataset(tasks, robots, {}))
+    wh = tiny_warehouse(SimParams(la=1, charging=False), [(0, 2, 1, 3, 0), (1, 7, 4, 6, 4)], [(2, 0), (3, 0)])
     assert wh.next_decision()
     wh.decide(0)
     assert wh.next_decision() and wh.t == 1

@@ -1,33 +1,9 @@
 """Equation 1's figures (SPEC section 4): TRTO, TTGT, the penalty, and the episode cost they sum to."""
 
-import numpy as np
-import pandas as pd
 import pytest
 
-from heural.sim.datasets import Dataset
-from heural.sim.distances import DistanceTable
-from heural.sim.grid import Grid
-from heural.sim.layout import Layout
 from heural.sim.reward import RewardParams, StepCost, step_cost
 from heural.sim.warehouse import SimParams, Warehouse
-
-GRID = Grid.from_passable(np.ones((5, 8), bool))
-
-
-def warehouse(params: SimParams, tasks, robots) -> Warehouse:
-    """The open 8 x 5 floor, one dock at (0, 4); tasks (t_gen, ox, oy, dx, dy), robots (x, y, soc)."""
-    free = np.arange(GRID.n_free, dtype=np.int32)
-    dock = GRID.index(0, 4)
-    layout = Layout("tiny", GRID, np.array([dock], dtype=np.int32), free[free != dock], free[free != dock], False,
-                    np.ones(GRID.n_free, bool))
-    task_frame = pd.DataFrame(tasks, columns=["t_gen", "ox", "oy", "dx", "dy"], dtype=np.int64)
-    task_frame.insert(0, "task_id", np.arange(len(tasks), dtype=np.int64))
-    xy = np.array([r[:2] for r in robots], dtype=np.int64).reshape(-1, 2)
-    robot_frame = pd.DataFrame({"robot": np.arange(len(robots), dtype=np.int64), "x": xy[:, 0], "y": xy[:, 1],
-                                "soc": np.array([r[2] for r in robots], dtype=np.float64)})
-    wh = Warehouse(layout, DistanceTable(GRID), params, fleet=len(robots))
-    wh.reset(Dataset(task_frame, robot_frame, {}))
-    return wh
 
 
 def run(wh: Warehouse, slot=0) -> list:
@@ -53,15 +29,15 @@ def test_penalty_only_after_more_than_t_threshold_in_the_la(waited, penalty):
     assert cost.ttgt == 500.0
 
 
-def test_busy_robot_ttgt_counts_its_queue_and_trto_starts_at_its_last_destination():
+def test_busy_robot_ttgt_counts_its_queue_and_trto_starts_at_its_last_destination(tiny_warehouse):
     """One robot at (0, 0), outstanding_per_robot 2, so the second task is given while it is busy.
 
     Task 0 (0,1)->(7,1) at t = 0: TRTO 1, TTGT 0, cost 1; delivered at 8.
     Task 1 (7,3)->(7,4) arrives at 2 and is decided at 2: the robot is free at 8 at (7,1), so
     TRTO d((7,1), (7,3)) = 2, TTGT 8 - 2 = 6, cost 2 + 0.75 * 6 = 6.5; delivered at 8 + 2 + 1 = 11.
     """
-    wh = warehouse(SimParams(la=2, charging=False, outstanding_per_robot=2),
-                   [(0, 0, 1, 7, 1), (2, 7, 3, 7, 4)], [(0, 0, 100.0)])
+    wh = tiny_warehouse(SimParams(la=2, charging=False, outstanding_per_robot=2),
+                        [(0, 0, 1, 7, 1), (2, 7, 3, 7, 4)], [(0, 0, 100.0)])
     first, second = run(wh)
     assert (first.t, first.cost, first.total) == (0, StepCost(1.0, 0.0, 0.0), 1.0)
     assert (second.t, second.cost, second.total) == (2, StepCost(2.0, 6.0, 0.0), 6.5)
@@ -70,17 +46,17 @@ def test_busy_robot_ttgt_counts_its_queue_and_trto_starts_at_its_last_destinatio
 
 
 @pytest.mark.parametrize("t_threshold, penalty", [(6, 0.0), (5, 25.0)])
-def test_penalty_in_the_warehouse(t_threshold, penalty):
+def test_penalty_in_the_warehouse(tiny_warehouse, t_threshold, penalty):
     """As above with one outstanding task per robot: task 1 enters the LA at 2, is chosen at 8 (waited 6)."""
     params = SimParams(la=2, charging=False, reward=RewardParams(t_threshold=t_threshold))
-    _, second = run(warehouse(params, [(0, 0, 1, 7, 1), (2, 7, 3, 7, 4)], [(0, 0, 100.0)]))
+    _, second = run(tiny_warehouse(params, [(0, 0, 1, 7, 1), (2, 7, 3, 7, 4)], [(0, 0, 100.0)]))
     assert (second.t, second.cost) == (8, StepCost(2.0, 6.0, penalty))
     assert second.total == 6.5 + penalty
 
 
-def test_charging_detour_trto_is_from_the_dock_and_ttgt_runs_to_the_end_of_the_charge():
+def test_charging_detour_trto_is_from_the_dock_and_ttgt_runs_to_the_end_of_the_charge(tiny_warehouse):
     # See test_dispatch: 31 % at (4,2), task (4,0)->(7,1): charged at the dock (0,4) at 28, 8 from there.
-    (decision,) = run(warehouse(SimParams(la=1), [(0, 4, 0, 7, 1)], [(4, 2, 31.0)]))
+    (decision,) = run(tiny_warehouse(SimParams(la=1), [(0, 4, 0, 7, 1)], [(4, 2, 31.0)]))
     assert decision.cost == StepCost(8.0, 28.0, 0.0)
 
 
@@ -89,8 +65,8 @@ TASKS = [(0, 1, 1, 6, 3), (0, 7, 0, 2, 4), (1, 3, 2, 3, 0), (2, 5, 4, 0, 1), (4,
 
 
 @pytest.mark.parametrize("charging", [True, False])
-def test_episode_cost_is_the_sum_of_step_costs(charging):
-    wh = warehouse(SimParams(la=3, charging=charging), TASKS, [(2, 2, 31.0), (5, 2, 32.0), (7, 4, 33.0)])
+def test_episode_cost_is_the_sum_of_step_costs(tiny_warehouse, charging):
+    wh = tiny_warehouse(SimParams(la=3, charging=charging), TASKS, [(2, 2, 31.0), (5, 2, 32.0), (7, 4, 33.0)])
     decisions = run(wh, slot=2)
     params = wh.params.reward
     for d in decisions:

@@ -1,0 +1,64 @@
+"""Fixtures shared by the suite: small run configs through Hydra's compose API, and the tiny floor.
+
+`compose_cfg(*overrides)` builds the config `python -m heural.run` would, on top of a small
+default (40 tasks, 4 robots, one list per test set, no baselines), so tests can call the
+plain `run(cfg, out_dir)`. `tiny_warehouse(params, tasks, robots)` is the open 8 x 5 floor
+the simulator and policy tests work their figures out on by hand.
+"""
+
+import numpy as np
+import pandas as pd
+import pytest
+from hydra import compose, initialize_config_dir
+
+from heural.config import CONF_DIR
+from heural.sim.datasets import Dataset
+from heural.sim.distances import DistanceTable
+from heural.sim.grid import Grid
+from heural.sim.layout import Layout
+from heural.sim.warehouse import SimParams, Warehouse
+
+# A run small enough for a test: the overrides come first, so a test's own win.
+SMALL = ("tasks=40", "fleet=4", "eval.lists=1", "eval.baselines=[]", "eval.record=1")
+
+
+@pytest.fixture
+def compose_cfg():
+    """compose_cfg(*overrides) -> the composed DictConfig, SMALL defaults plus `overrides`."""
+
+    def compose_cfg(*overrides: str):
+        with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
+            return compose("config", overrides=[*SMALL, *overrides], return_hydra_config=False)
+
+    return compose_cfg
+
+
+@pytest.fixture
+def tiny_warehouse():
+    """make(params, tasks, robots, log=None) -> a reset Warehouse on the open 8 x 5 floor.
+
+    x 0..7, y 0..4, no obstacles (d is the Manhattan distance), one dock at (0, 4), every
+    other cell a station. Tasks are (t_gen, ox, oy, dx, dy), ids in list order; robots are
+    (x, y) or (x, y, soc), SOC 100 % when left out; `log` is the recorder, if any.
+    """
+    grid = Grid.from_passable(np.ones((5, 8), bool))
+    free = np.arange(grid.n_free, dtype=np.int32)
+    dock = grid.index(0, 4)
+    layout = Layout("tiny", grid, np.array([dock], dtype=np.int32), free[free != dock], free[free != dock], False,
+                    np.ones(grid.n_free, bool))
+    distances = DistanceTable(grid)
+
+    def make(params: SimParams, tasks, robots, log=None) -> Warehouse:
+        task_frame = pd.DataFrame(tasks, columns=["t_gen", "ox", "oy", "dx", "dy"], dtype=np.int64)
+        task_frame.insert(0, "task_id", np.arange(len(tasks), dtype=np.int64))
+        robot_frame = pd.DataFrame({
+            "robot": np.arange(len(robots), dtype=np.int64),
+            "x": np.array([r[0] for r in robots], dtype=np.int64),
+            "y": np.array([r[1] for r in robots], dtype=np.int64),
+            "soc": np.array([r[2] if len(r) > 2 else 100.0 for r in robots], dtype=np.float64),
+        })
+        wh = Warehouse(layout, distances, params, fleet=len(robots))
+        wh.reset(Dataset(task_frame, robot_frame, {}), recorder=log)
+        return wh
+
+    return make

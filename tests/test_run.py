@@ -1,0 +1,264 @@
+"""The entry point (SPEC sections 7-8): what `run(cfg, out_dir)` writes, and what the command line says to bad input.
+
+`run` is called directly on configs built with Hydra's compose API. The command line is
+`python -m heural.run`: a few cases run it as a real subprocess; the full list of bad inputs
+calls `heural.run.main` in-process with `sys.argv` patched, which takes the same path
+(check_overrides, then Hydra, then run) in a fraction of the time.
+"""
+
+import itertools
+import os
+import subprocess
+import sys
+
+import pandas as pd
+import pyarrow.parquet as pq
+import pytest
+import yaml
+
+from heural.config import CONF_DIR
+from heural.record import load_episode
+from heural.run import main, run
+from heural.sim.datasets import Dataset, generate, save_parquet
+from heural.sim.layout import load_layout
+
+# The figures of eval.parquet a table needs (SPEC section 7), beyond the run's own keys.
+COLUMNS = ["policy", "train_dataset", "test_set", "test_dataset", "list", "seed", "layout", "fleet", "la", "charging",
+           "tasks", "recorded", "cost", "trto", "ttgt", "penalty", "decisions", "delivered", "makespan", "latency_mean",
+           "latency_p95", "moves", "wait_steps", "charging_visits", "utilization", "s_per_task"]
+# Wall-clock figures: the only columns two runs of one config may disagree on.
+TIMING = ["seconds", "s_per_task", "decisions_per_s"]
+TEST_SETS = {"similar": "gauss", "moderately_different": "gauss_moderate", "totally_different": "uniform"}
+# A 10 x 6 floor whose corner (9, 0) is a free pocket walled off by (8, 0), (8, 1) and (9, 1).
+POCKET_MAP = ["........@.", "........@@", "..........", "..........", "..........", ".........."]
+MALFORMED_MAPS = {
+    "empty": ("", "file ends inside the 4-line header"),
+    "no_rows": ("type octile\nheight 2\nwidth 2\n", "file ends inside the 4-line header"),
+    "type": ("typo octile\nheight 2\nwidth 2\nmap\n..\n..\n", "expected 'type octile'"),
+    "height": ("type octile\nheight x\nwidth 2\nmap\n..\n..\n", "height must be an integer >= 1"),
+    "rows": ("type octile\nheight 3\nwidth 2\nmap\n..\n..\n", "expected 3 map rows"),
+    "width": ("type octile\nheight 2\nwidth 2\nmap\n...\n..\n", "row has 3 cells, expected width 2"),
+    "cell": ("type octile\nheight 2\nwidth 2\nmap\n.x\n..\n", "unknown cell 'x' at column 1"),
+    "all_blocked": ("type octile\nheight 2\nwidth 2\nmap\n@@\n@@\n", "the map has no free cell"),
+}
+# The pocket floor's run: the size of the task list written for it.
+POCKET_RUN = ("layout=movingai", "layout.map={d}/pocket.map", "tasks=10", "fleet=2")
+
+
+def write_map(path, rows) -> None:
+    path.write_text(f"type octile\nheight {len(rows)}\nwidth {len(rows[0])}\nmap\n" + "\n".join(rows) + "\n")
+
+
+@pytest.fixture(scope="module")
+def files(tmp_path_factory):
+    """A folder of inputs: the pocket map, malformed maps, and task lists for it, good and bad."""
+    d = tmp_path_factory.mktemp("inputs")
+    write_map(d / "pocket.map", POCKET_MAP)
+    for name, (text, _) in MALFORMED_MAPS.items():
+        (d / f"{name}.map").write_text(text)
+    (d / "binary.map").write_bytes(b"\xff\xfe\x00\x01")
+
+    layout_cfg = yaml.safe_load((CONF_DIR / "layout" / "movingai.yaml").read_text())
+    layout = load_layout({**layout_cfg, "map": str(d / "pocket.map")})
+    dataset_cfg = yaml.safe_load((CONF_DIR / "dataset" / "gauss.yaml").read_text())
+    ds = generate(dataset_cfg, 10, layout, 2, True, 0)
+    save_parquet(ds, d / "good.parquet")
+    for name, (x, y) in {"blocked": (8, 0), "pocket": (9, 0), "outside": (10, 2), "negative": (-1, 0)}.items():
+        tasks = ds.tasks.copy()
+        tasks.loc[3, ["ox", "oy"]] = [x, y]
+        save_parquet(Dataset(tasks, ds.robots, ds.meta), d / f"{name}.parquet")
+    pq.write_table(pq.read_table(d / "good.parquet").drop(["dy"]), d / "no_dy.parquet")
+    (d / "csv.parquet").write_text("task_id,t_gen,ox,oy,dx,dy\n0,1,0,0,1,1\n")
+    return d
+
+
+# ------------------------------------------------------------------------------------------ run(cfg, out_dir)
+def test_run_writes_one_row_per_policy_test_set_and_list(compose_cfg, tmp_path):
+    frame = run(compose_cfg("policy=bruteforce", "eval.baselines=[fifo, bruteforce]", "eval.lists=2"), tmp_path)
+
+    saved = pd.read_parquet(tmp_path / "eval.parquet")
+    pd.testing.assert_frame_equal(saved, frame)
+    assert set(COLUMNS) <= set(saved.columns)
+    keys = sorted(zip(saved["policy"], saved["test_set"], saved["list"]))
+    assert keys == sorted(itertools.product(["bruteforce", "fifo"], TEST_SETS, [0, 1]))
+    assert (saved["test_dataset"] == saved["test_set"].map(TEST_SETS)).all()
+    assert (saved[["train_dataset", "layout", "fleet", "la", "tasks", "seed"]].drop_duplicates().values.tolist()
+            == [["gauss", "open64", 4, 5, 40, 0]])
+    assert (saved["delivered"] == 40).all() and (saved["decisions"] == 40).all()
+    # Equation 1 with the config's alpha 0.75 and beta 1; every figure in units of 10^3.
+    for row in saved.itertuples():
+        assert row.cost == pytest.approx(row.trto + 0.75 * row.ttgt + row.penalty, rel=1e-12, abs=1e-12)
+    assert (saved["cost"] > 0).all() and (saved["penalty"] >= 0).all()
+    assert ((saved["utilization"] > 0) & (saved["utilization"] <= 1)).all()
+    assert ((saved["makespan"] > 0) & (saved["moves"] > 0) & (saved["s_per_task"] > 0)).all()
+    # Charging is on by default: every robot starts at 50-100 % and some go to a dock.
+    assert saved["charging"].all() and (saved["charging_visits"] > 0).any()
+    # Only the run's own policy is recorded, on the first `eval.record` lists.
+    assert (saved["recorded"] == ((saved["policy"] == "bruteforce") & (saved["list"] == 0))).all()
+
+
+def test_run_records_the_first_list_of_each_test_set_to_mcap(compose_cfg, tmp_path):
+    frame = run(compose_cfg("policy=greedy_cost", "eval.baselines=[fifo]"), tmp_path)
+
+    names = sorted(p.name for p in (tmp_path / "episodes").iterdir())
+    assert names == sorted(f"greedy_cost_{source}_0.mcap" for source in TEST_SETS.values())
+    for test_set, source in TEST_SETS.items():
+        episode = load_episode(tmp_path / "episodes" / f"greedy_cost_{source}_0.mcap")
+        assert episode.complete
+        assert (episode.episode["policy"], episode.episode["layout"]) == ("greedy_cost", "open64")
+        assert (episode.episode["width"], episode.episode["height"], len(episode.episode["docks"])) == (64, 64, 8)
+        assert len(episode.decisions) == 40
+        (row,) = frame[(frame["policy"] == "greedy_cost") & (frame["test_set"] == test_set)].itertuples()
+        assert {key: episode.summary[key] for key in ("cost", "trto", "ttgt", "penalty", "makespan", "moves")} == {
+            "cost": row.cost, "trto": row.trto, "ttgt": row.ttgt, "penalty": row.penalty,
+            "makespan": row.makespan, "moves": row.moves}
+
+
+def test_the_same_config_gives_the_same_numbers_bit_for_bit(compose_cfg, tmp_path):
+    cfg = compose_cfg("policy=random", "eval.baselines=[greedy_cost]", "seed=3")
+    first = run(cfg, tmp_path / "a").drop(columns=TIMING)
+    again = run(cfg, tmp_path / "b").drop(columns=TIMING)
+    pd.testing.assert_frame_equal(first, again, check_exact=True)
+    assert first["cost"].tolist() == again["cost"].tolist()
+    for path in sorted((tmp_path / "a" / "episodes").iterdir()):
+        assert path.read_bytes() == (tmp_path / "b" / "episodes" / path.name).read_bytes(), path.name
+    other = run(compose_cfg("policy=random", "eval.baselines=[greedy_cost]", "seed=4"), tmp_path / "c")
+    assert other[other["policy"] == "random"]["cost"].tolist() != first[first["policy"] == "random"]["cost"].tolist()
+
+
+def test_the_policy_is_not_run_twice_when_it_is_also_a_baseline(compose_cfg, tmp_path):
+    frame = run(compose_cfg("policy=fifo", "eval.baselines=[fifo]"), tmp_path)
+    assert frame["policy"].tolist() == ["fifo"] * 3
+
+
+# ------------------------------------------------------------------------------------------ the command line
+def subprocess_env() -> dict:
+    """The environment without HYDRA_* variables (HYDRA_FULL_ERROR would turn one line into a traceback)."""
+    return {key: value for key, value in os.environ.items() if not key.startswith("HYDRA_")}
+
+
+def test_the_command_line_on_small_defaults_prints_the_cost_table(tmp_path):
+    args = ["tasks=40", "fleet=4", "eval.lists=1", "eval.baselines=[fifo]", "eval.record=1", "policy=bruteforce"]
+    done = subprocess.run([sys.executable, "-m", "heural.run", *args], cwd=tmp_path, env=subprocess_env(),
+                          capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    assert "Traceback" not in done.stderr
+    lines = done.stdout.splitlines()
+    assert lines[0] == ("cost x 10^3, mean over 1 lists: open64, 4 robots, LA 5, 40 tasks, charging on, "
+                        "trained on gauss")
+    assert lines[1].split() == ["test_set", *TEST_SETS, "s/task"]
+    assert [line.split()[0] for line in lines[3:5]] == ["bruteforce", "fifo"]
+    # The run directory is Hydra's, under runs/ of the working directory, named policy_dataset_layout.
+    (out,) = (tmp_path / "runs").glob("*/*_bruteforce_gauss_open64")
+    assert lines[5:] == [f"results: {out / 'eval.parquet'}", f"episodes: {out / 'episodes'}"]
+    assert (out / ".hydra" / "config.yaml").is_file()
+    frame = pd.read_parquet(out / "eval.parquet")
+    assert len(frame) == 6
+    table = {line.split()[0]: [float(v) for v in line.split()[1:4]] for line in lines[3:5]}
+    for policy, costs in table.items():
+        by_set = frame[frame["policy"] == policy].set_index("test_set")["cost"]
+        assert costs == pytest.approx([by_set[name] for name in TEST_SETS], abs=0.005)
+    assert sorted(p.name for p in (out / "episodes").iterdir()) == sorted(
+        f"bruteforce_{source}_0.mcap" for source in TEST_SETS.values())
+
+
+# Every bad input of SPEC section 8 that the run can meet so far: (id, overrides, a piece of the one line).
+# {d} is the folder of the `files` fixture.
+BAD_INPUTS = [
+    ("la_0", ["la=0"], "la=0: allowed an integer >= 1"),
+    ("la_negative", ["la=-3"], "la=-3: allowed an integer >= 1"),
+    ("fleet_0", ["fleet=0"], "fleet=0: allowed an integer >= 1"),
+    ("fleet_not_int", ["fleet=abc"], "fleet='abc': allowed an integer >= 1"),
+    ("fleet_over_free_cells", ["fleet=5000"], "fleet=5000: layout open64 has only 4088 free non-dock cells; allowed 1..4088"),
+    ("fleet_over_pocket_floor", [*POCKET_RUN, "fleet=49"], "fleet=49: layout movingai has only 48 free non-dock cells"),
+    ("tasks_0", ["tasks=0"], "tasks=0: allowed an integer >= 1"),
+    ("unknown_layout", ["layout=nope"], "layout='nope' is unknown; allowed movingai, open64, sorting64"),
+    ("unknown_policy", ["policy=nope"], "policy='nope' is unknown; allowed bruteforce, bruteforce_aging, fifo"),
+    ("unknown_dataset", ["dataset=nope"], "dataset='nope' is unknown; allowed gauss, gauss_moderate, uniform"),
+    ("unknown_battery", ["battery=nope"], "battery='nope' is unknown; allowed default"),
+    ("unknown_in_sweep", ["-m", "layout=open64,nope"], "layout='nope' is unknown"),
+    ("unknown_baseline", ["eval.baselines=[nope]"], "policy='nope' is unknown"),
+    ("threshold_open64", ["battery.threshold=1"],
+     "battery.threshold=1 cannot reach a dock: (31, 31) is 46 moves = 9.2 % from its nearest dock on layout open64"),
+    ("threshold_sorting64", ["layout=sorting64", "battery.threshold=5"], "battery.threshold=5 cannot reach a dock"),
+    ("charging_maybe", ["charging=maybe"], "charging='maybe': allowed true or false"),
+    ("movingai_without_map", ["layout=movingai"], "layout.map is required"),
+    ("map_not_found", ["layout=movingai", "layout.map={d}/missing.map"], "is neither in"),
+    *((f"map_{name}", ["layout=movingai", f"layout.map={{d}}/{name}.map"], fragment)
+      for name, (_, fragment) in MALFORMED_MAPS.items()),
+    ("map_binary", ["layout=movingai", "layout.map={d}/binary.map"], "cannot read a text .map file"),
+    ("dock_unreachable", [*POCKET_RUN, "layout.docks=[[9,0]]", "layout.n_docks=null"],
+     "dock [9, 0] lies outside the largest connected region of free cells"),
+    ("dock_blocked", [*POCKET_RUN, "layout.docks=[[8,0]]", "layout.n_docks=null"], "dock [8, 0] is a blocked cell"),
+    ("dock_outside", ["layout.docks=[[64,0]]"], "dock [64, 0] is outside the 64 x 64 map"),
+    ("task_blocked", [*POCKET_RUN, "dataset.file={d}/blocked.parquet"], "task 3 origin (8, 0) is a blocked cell"),
+    ("task_cut_off", [*POCKET_RUN, "dataset.file={d}/pocket.parquet"], "task 3 origin (9, 0) is cut off"),
+    ("task_out_of_range", [*POCKET_RUN, "dataset.file={d}/outside.parquet"], "task 3 origin (10, 2) is outside the 10 x 6 map"),
+    ("task_negative", [*POCKET_RUN, "dataset.file={d}/negative.parquet"], "task 3 origin (-1, 0) is outside"),
+    ("dataset_missing_column", [*POCKET_RUN, "dataset.file={d}/no_dy.parquet"], "missing task columns dy"),
+    ("dataset_not_parquet", [*POCKET_RUN, "dataset.file={d}/csv.parquet"], "not a readable Parquet file"),
+    ("dataset_not_found", [*POCKET_RUN, "dataset.file={d}/nothere.parquet"], "file not found"),
+    ("dataset_other_size", [*POCKET_RUN, "tasks=11", "dataset.file={d}/good.parquet"], "holds 10 tasks but tasks=11"),
+    # Mistakes Hydra itself would report in many lines with exit code 1.
+    ("misspelt_key", ["fleeet=4"], "fleeet"),
+    ("empty_group_option", ["policy="], "policy"),
+    ("override_syntax", ["fleet=[1"], "fleet"),
+    ("unknown_launcher", ["hydra/launcher=nope"], "launcher"),
+    # The run's own dataset group is checked even when the test sets come from conf/dataset/.
+    ("dataset_std_0", ["dataset.std=0"], "dataset.std=0"),
+    ("dataset_kind_unknown", ["dataset.kind=nope"], "dataset.kind='nope'"),
+]
+
+
+def cli_args(overrides, d, run_dir) -> list[str]:
+    small = ["tasks=20", "fleet=4", "eval.lists=1", "eval.baselines=[]", "eval.record=0",
+             f"hydra.run.dir={run_dir}", f"hydra.sweep.dir={run_dir}"]
+    return [*small, *(arg.format(d=d) for arg in overrides)]
+
+
+def assert_one_line(err: str, fragment: str) -> None:
+    assert "Traceback" not in err
+    lines = err.splitlines()
+    assert len(lines) == 1 and lines[0].strip(), err
+    assert fragment in lines[0]
+
+
+def main_in_process(args, monkeypatch, capsys) -> tuple[object, str]:
+    """Call heural.run.main as `python -m heural.run ARGS` would; (exit code, stderr)."""
+    monkeypatch.delenv("HYDRA_FULL_ERROR", raising=False)
+    monkeypatch.setattr(sys, "argv", ["heural.run", *args])
+    code = 0
+    try:
+        main()
+    except SystemExit as exit_:
+        code = exit_.code
+    return code, capsys.readouterr().err
+
+
+@pytest.mark.parametrize("overrides, fragment", [case[1:] for case in BAD_INPUTS], ids=[case[0] for case in BAD_INPUTS])
+def test_bad_input_gives_one_line_and_exit_code_2(overrides, fragment, files, tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    code, err = main_in_process(cli_args(overrides, files, tmp_path / "run"), monkeypatch, capsys)
+    assert code == 2, err
+    assert_one_line(err, fragment)
+    assert not (tmp_path / "run" / "eval.parquet").exists()
+
+
+@pytest.mark.parametrize("case", ["la_0", "unknown_layout", "map_cell", "task_blocked"])
+def test_bad_input_on_the_real_command_line(case, files, tmp_path):
+    (overrides, fragment), = [c[1:] for c in BAD_INPUTS if c[0] == case]
+    done = subprocess.run([sys.executable, "-m", "heural.run", *cli_args(overrides, files, tmp_path / "run")],
+                          cwd=tmp_path, env=subprocess_env(), capture_output=True, text=True, timeout=120)
+    assert done.returncode == 2, done.stderr
+    assert_one_line(done.stderr, fragment)
+    assert not (tmp_path / "runs").exists()
+
+
+def test_main_works_when_imported(tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.delenv("HYDRA_MAIN_MODULE", raising=False)
+    monkeypatch.setattr(sys, "argv", ["heural", "la=0", f"hydra.run.dir={tmp_path / 'run'}"])
+    with pytest.raises(SystemExit) as exit_:
+        main()
+    assert exit_.value.code == 2
+    assert_one_line(capsys.readouterr().err, "la=0")
