@@ -6,7 +6,8 @@ plan, are movable; robots on their way somewhere and charging robots are not), t
 planned through them, giving them `clear_steps` steps to leave, and reserved; then each
 of them is planned aside against it, to the nearest cell where it may stay, in passes
 until all have moved (one parked in a dead end can leave only once the one at its mouth
-has). If some cannot move, everything is taken back and the robot waits. The caller (the
+has). If some cannot move, everything is taken back and tried once more with the
+blockers spread out; if that fails too, the robot waits. The caller (the
 simulator) owns robot states; the planner owns the reservation table.
 """
 
@@ -66,6 +67,8 @@ class Planner:
         self.is_dock = np.zeros(n, dtype=np.bool_)
         self.is_dock[docks] = True
         self._queue = np.zeros(n, dtype=np.int32)
+        self._avoid = np.zeros(n, dtype=np.int32)
+        self._avoid_mark = 0
         self._visited = np.zeros(n, dtype=np.int32)
         self._bfs_mark = 0
         self.searches = 0
@@ -94,26 +97,78 @@ class Planner:
         leg = self._search(robot, start, goal, t0, movable, t0 + self.clear_steps, self.space.max_expansions // 4)
         if leg is None:
             return PlanResult(None)
-        waiting = self._blockers(leg, movable)
-        undo = [tb.reserve(robot, t0, leg.cells, undoable=True)]
+        blockers = self._blockers(leg, movable)
+        asides = self._clear_way(leg, blockers, movable, spread=False)
+        if asides is None and len(blockers) > 1:
+            asides = self._clear_way(leg, blockers, movable, spread=True)
+        if asides is None:
+            leg, asides = self._make_room_first(leg, blockers, movable)
+        if leg is None:
+            return PlanResult(None)
+        for aside in asides:
+            movable[aside.robot] = False
+        return PlanResult(leg, asides)
+
+    def _clear_way(self, leg: Leg, blockers: list[tuple[int, int]], movable: np.ndarray,
+                   spread: bool) -> list[Leg] | None:
+        """Reserve `leg` and send its blockers aside, in passes; undo it all if some cannot go.
+
+        Each blocker goes to the nearest free cell; with `spread`, the i-th of B blockers (in
+        the order the leg meets them) skips its B - 1 - i nearest, so that robots leaving a
+        dead end one after another do not wall each other in.
+        """
+        self._avoid_cells(leg)
+        undo = [self.table.reserve(leg.robot, leg.t0, leg.cells, undoable=True)]
+        return self._send_all_aside(leg, blockers, movable, spread, undo, through=leg.robot)
+
+    def _avoid_cells(self, leg: Leg) -> None:
+        """No robot is sent aside onto a cell of `leg`."""
+        self._avoid_mark += 1
+        self._avoid[leg.cells] = self._avoid_mark
+
+    def _make_room_first(self, probe: Leg, blockers: list[tuple[int, int]],
+                         movable: np.ndarray) -> tuple[Leg | None, list[Leg]]:
+        """Send the blockers aside off the probe's cells first, then plan the leg after them.
+
+        The leg reserved first keeps its shortest timing, and a blocker beyond it may then have
+        no time to get out of the way (two robots in a row in front of a turn); planned after
+        them, the leg waits until they have passed.
+        """
+        self._avoid_cells(probe)
+        undo: list[tuple] = []
+        asides = self._send_all_aside(probe, blockers, movable, True, undo, through=-1)
+        if asides is None:
+            return None, []
+        start, goal = int(probe.cells[0]), int(probe.cells[-1])
+        leg = self._search(probe.robot, start, goal, probe.t0, movable, ALWAYS)
+        if leg is None:
+            for token in reversed(undo):
+                self.table.undo(token)
+            return None, []
+        self.table.reserve(probe.robot, probe.t0, leg.cells)
+        return leg, asides
+
+    def _send_all_aside(self, leg: Leg, blockers, movable, spread: bool, undo: list, through: int) -> list[Leg] | None:
+        """Send every blocker aside, in passes, reserving each; undo everything if some cannot go."""
+        tb = self.table
         asides = []
+        waiting = list(enumerate(blockers))
         while waiting:
             left = []
-            for k, cell in waiting:
-                aside = self._send_aside(k, cell, t0, movable)
+            for i, (k, cell) in waiting:
+                skip = len(blockers) - 1 - i if spread else 0
+                aside = self._send_aside(k, cell, leg.t0, movable, through, skip)
                 if aside is None:
-                    left.append((k, cell))
+                    left.append((i, (k, cell)))
                 else:
-                    undo.append(tb.reserve(k, t0, aside.cells, undoable=True))
+                    undo.append(tb.reserve(k, leg.t0, aside.cells, undoable=True))
                     asides.append(aside)
             if len(left) == len(waiting):
                 for token in reversed(undo):
                     tb.undo(token)
-                return PlanResult(None)
+                return None
             waiting = left
-        for aside in asides:
-            movable[aside.robot] = False
-        return PlanResult(leg, asides)
+        return asides
 
     def extend(self, leg: Leg, steps: int) -> Leg:
         """`leg` with the robot staying `steps` more steps on its goal (loading or unloading).
@@ -153,14 +208,16 @@ class Planner:
                 found.append((int(k), int(cell)))
         return found
 
-    def _send_aside(self, k: int, cell: int, t0: int, movable: np.ndarray) -> Leg | None:
-        """A path for parked robot k to the nearest cell, not a dock, that nobody holds or will cross."""
+    def _send_aside(self, k: int, cell: int, t0: int, movable: np.ndarray, through: int, skip: int) -> Leg | None:
+        """A path for parked robot k to one of the nearest cells (past the `skip` nearest)
+        that nobody holds, off the leg and not a dock; robot `through`'s cells may be crossed
+        in time, as its plan is already reserved."""
         tb = self.table
         self._bfs_mark += 1
-        candidates = _aside_candidates(self.neighbors, cell, k, self.is_dock, tb.hold_robot,
-                                       tb.last, t0, self.aside_tries, self._queue, self._visited,
-                                       self._bfs_mark)
-        for target in candidates:
+        candidates = _aside_candidates(self.neighbors, cell, k, through, self.is_dock, tb.hold_robot,
+                                       self.aside_tries + skip, self._queue, self._visited,
+                                       self._bfs_mark, self._avoid, self._avoid_mark)
+        for target in candidates[min(skip, max(len(candidates) - 1, 0)):]:
             leg = self._search(k, cell, int(target), t0, movable, ALWAYS)
             if leg is not None:
                 return leg
@@ -168,9 +225,11 @@ class Planner:
 
 
 @njit(cache=True)
-def _aside_candidates(neighbors, start, robot, is_dock, hold_robot, last, t0, want, queue, visited, mark):
-    """Breadth-first from `start` through cells no other robot holds: the first `want` cells,
-    not docks, that nobody holds and no plan crosses from step `t0` on."""
+def _aside_candidates(neighbors, start, robot, through, is_dock, hold_robot, want, queue, visited, mark,
+                      avoid, avoid_mark):
+    """Breadth-first from `start` through cells held by nobody, by `robot` or by `through`:
+    the first `want` cells that nobody holds, not docks nor marked in `avoid`. (Space-time
+    A* then arrives on one only after the last plan that crosses it.)"""
     out = np.empty(want, dtype=np.int32)
     found = 0
     head = 0
@@ -180,12 +239,13 @@ def _aside_candidates(neighbors, start, robot, is_dock, hold_robot, last, t0, wa
     while head < tail and found < want:
         c = queue[head]
         head += 1
-        if c != start and not is_dock[c] and hold_robot[c] < 0 and last[c] < t0:
+        if c != start and not is_dock[c] and avoid[c] != avoid_mark and hold_robot[c] < 0:
             out[found] = c
             found += 1
         for m in range(4):
             v = neighbors[c, m]
-            if v >= 0 and visited[v] != mark and (hold_robot[v] < 0 or hold_robot[v] == robot):
+            if v >= 0 and visited[v] != mark and (hold_robot[v] < 0 or hold_robot[v] == robot
+                                                  or hold_robot[v] == through):
                 visited[v] = mark
                 queue[tail] = v
                 tail += 1

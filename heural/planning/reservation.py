@@ -107,7 +107,7 @@ def _vertex_blocked(res, cells, movable, movable_until, cell, t, robot):
         return True
     k = cells[1, cell]
     if k >= 0 and k != robot and cells[0, cell] <= t:
-        if not (movable[k] and t > movable_until):
+        if not (t > movable_until and movable[k]):
             return True
     return False
 

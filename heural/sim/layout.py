@@ -79,12 +79,16 @@ def largest_component(grid: Grid) -> np.ndarray:
 def auto_docks(grid: Grid, allowed: np.ndarray, n_docks: int, where: str) -> np.ndarray:
     """Spread `n_docks` docks by farthest-point placement over the allowed open-floor cells.
 
-    Candidates are allowed cells whose 4 neighbours are all free, so a dock never blocks a
-    single-width aisle (all allowed cells if no cell qualifies). The first dock is the
+    Candidates are allowed cells whose 4 neighbours and at least 2 diagonal neighbours are
+    free, so a dock never blocks a single-width aisle nor sits on a crossing of two, where
+    robots queueing to charge would cut both (all allowed cells if no cell qualifies). The first dock is the
     lowest-indexed candidate; each next one maximises the distance to its nearest chosen dock,
     ties to the lowest index, so placement is deterministic.
     """
-    open_floor = allowed & (grid.neighbors >= 0).all(axis=1)
+    padded = np.pad(grid.passable, 1, constant_values=False)
+    x, y = grid.xy[:, 0] + 1, grid.xy[:, 1] + 1
+    diagonals = sum(padded[y + dy, x + dx].astype(int) for dx in (-1, 1) for dy in (-1, 1))
+    open_floor = allowed & (grid.neighbors >= 0).all(axis=1) & (diagonals >= 2)
     candidates = np.flatnonzero(open_floor if open_floor.any() else allowed).astype(np.int32)
     if n_docks > candidates.size:
         raise ConfigError(f"{where}: n_docks={n_docks} but only {candidates.size} cells can take a dock (allowed 1..{candidates.size})")

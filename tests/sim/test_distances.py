@@ -1,15 +1,13 @@
 """Static distances: known path lengths around a wall, symmetry, pockets, and both storage paths."""
 
-from pathlib import Path
-
 import numpy as np
 import pytest
 
 from heural.sim.distances import UNREACHABLE, DistanceTable
 from heural.sim.grid import Grid, load_map
+from heural.sim.layout import MAPS_DIR as MAPS
 
-MAPS = Path(__file__).resolve().parents[2] / "heural" / "maps"
-WAREHOUSE = Path(__file__).resolve().parents[3] / "shared" / "maps" / "warehouse-10-20-10-2-1.map"
+WAREHOUSE = MAPS / "warehouse-10-20-10-2-1.map"
 
 
 def grid_of(rows):
@@ -64,7 +62,6 @@ def test_table_is_symmetric_and_per_goal_rows_match_it():
     assert small.d(5, 3000) == table.d(5, 3000) == table.d(3000, 5)
 
 
-@pytest.mark.skipif(not WAREHOUSE.is_file(), reason="the Moving AI warehouse map is not in shared/maps")
 def test_warehouse_all_pairs_table_builds():
     grid = load_map(WAREHOUSE)
     table = DistanceTable(grid)

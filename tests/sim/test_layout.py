@@ -9,10 +9,10 @@ from omegaconf import OmegaConf
 
 from heural.errors import ConfigError
 from heural.sim.distances import UNREACHABLE, DistanceTable
-from heural.sim.layout import load_layout
+from heural.sim.layout import MAPS_DIR, load_layout
 
 CONF = Path(__file__).resolve().parents[2] / "conf" / "layout"
-WAREHOUSE = Path(__file__).resolve().parents[3] / "shared" / "maps" / "warehouse-10-20-10-2-1.map"
+WAREHOUSE = MAPS_DIR / "warehouse-10-20-10-2-1.map"
 
 
 def config(name, **changes):
@@ -51,15 +51,19 @@ def test_sorting64_stations_docks_and_connectivity():
     assert max(table.row(goal).max() for goal in range(grid.n_free)) < UNREACHABLE
 
 
-@pytest.mark.skipif(not WAREHOUSE.is_file(), reason="the Moving AI warehouse map is not in shared/maps")
 def test_warehouse_loads_with_deterministic_auto_docks_on_open_floor():
-    cfg = {"name": "movingai", "map": str(WAREHOUSE), "docks": "auto", "n_docks": 8, "origins": None, "destinations": None}
+    cfg = {"name": "movingai", "map": "warehouse-10-20-10-2-1.map", "docks": "auto", "n_docks": 8,
+           "origins": None, "destinations": None}
     layout = load_layout(cfg)
     grid = layout.grid
     assert (grid.width, grid.height, grid.n_free) == (161, 63, 5699)
-    assert cells(layout, layout.docks) == [[2, 2], [158, 60], [80, 31], [136, 2], [24, 60], [47, 10], [113, 52], [102, 10]]
+    # The shelf area has only 1-wide aisles, so every dock is on the open floor at either end.
+    assert cells(layout, layout.docks) == [[2, 2], [158, 60], [136, 2], [24, 60], [25, 19], [158, 20], [5, 39], [138, 40]]
     np.testing.assert_array_equal(load_layout(cfg).docks, layout.docks)
     assert (grid.neighbors[layout.docks] >= 0).all()
+    x, y = grid.xy[layout.docks].T
+    diagonals = sum(grid.passable[y + dy, x + dx].astype(int) for dx in (-1, 1) for dy in (-1, 1))
+    assert (diagonals >= 2).all()
     assert layout.origins.size == 5699 - 8 and not layout.has_stations
 
 
