@@ -6,9 +6,11 @@ plan, are movable; robots on their way somewhere and charging robots are not), t
 planned through them, giving them `clear_steps` steps to leave, and reserved; then each
 of them is planned aside against it, to the nearest cell where it may stay, in passes
 until all have moved (one parked in a dead end can leave only once the one at its mouth
-has). If some cannot move, everything is taken back and tried once more with the
-blockers spread out; if that fails too, the robot waits. The caller (the
-simulator) owns robot states; the planner owns the reservation table.
+has). A blocker whose way out is held by other parked robots pushes them aside in turn,
+up to `push_depth` deep. If some cannot move, everything is taken back and tried again
+with the blockers spread out, then with the blockers sent aside before the leg is
+planned; if that fails too, the robot waits. The caller (the simulator) owns robot
+states; the planner owns the reservation table.
 """
 
 from dataclasses import dataclass, field
@@ -50,12 +52,41 @@ class PlanResult:
     blocked_by: int = -1
 
 
+class _Moves:
+    """The reservations made to clear the way for one leg, to be taken back together."""
+
+    def __init__(self, table: ReservationTable, movable: np.ndarray):
+        self.table = table
+        self.movable = movable
+        self.tokens: list[tuple] = []
+        self.asides: list[Leg] = []
+
+    def reserve(self, leg: Leg, aside: bool) -> None:
+        """Reserve `leg`; a robot sent aside is no longer movable (it must not be pushed twice)."""
+        self.tokens.append(self.table.reserve(leg.robot, leg.t0, leg.cells, undoable=True))
+        if aside:
+            self.asides.append(leg)
+            self.movable[leg.robot] = False
+
+    def mark(self) -> tuple[int, int]:
+        return len(self.tokens), len(self.asides)
+
+    def rollback(self, to: tuple[int, int] = (0, 0)) -> None:
+        """Take back everything reserved since `to` (a `mark`), newest first."""
+        tokens, asides = to
+        for token in reversed(self.tokens[tokens:]):
+            self.table.undo(token)
+        for leg in self.asides[asides:]:
+            self.movable[leg.robot] = True
+        del self.tokens[tokens:], self.asides[asides:]
+
+
 class Planner:
     """Space-time A* for every leg, the reservation table they share, and moving robots aside."""
 
     def __init__(self, neighbors: np.ndarray, distances, docks: np.ndarray, *, ring: int = 1024,
                  slack: int = 64, max_expansions: int = 20_000, clear_steps: int = 2,
-                 aside_tries: int = 4):
+                 aside_tries: int = 4, push_depth: int = 2):
         n = neighbors.shape[0]
         self.neighbors = neighbors
         self.distances = distances
@@ -64,13 +95,14 @@ class Planner:
         self.slack = slack
         self.clear_steps = clear_steps
         self.aside_tries = aside_tries
+        self.push_depth = push_depth
         self.is_dock = np.zeros(n, dtype=np.bool_)
         self.is_dock[docks] = True
         self._queue = np.zeros(n, dtype=np.int32)
-        self._avoid = np.zeros(n, dtype=np.int32)
-        self._avoid_mark = 0
         self._visited = np.zeros(n, dtype=np.int32)
         self._bfs_mark = 0
+        self._avoid = np.zeros(n, dtype=np.int32)
+        self._avoid_mark = 0
         self.searches = 0
 
     def place(self, robot: int, cell: int, t: int) -> None:
@@ -94,40 +126,34 @@ class Planner:
             return PlanResult(leg)
         # Through parked robots: if they were what blocked the way, the path is close to
         # free and quick to find, so this search gets a quarter of the budget.
-        leg = self._search(robot, start, goal, t0, movable, t0 + self.clear_steps, self.space.max_expansions // 4)
+        probe = self._search(robot, start, goal, t0, movable, t0 + self.clear_steps, self.space.max_expansions // 4)
+        if probe is None:
+            return PlanResult(None)
+        blockers = self._blockers(probe, movable)
+        moves = _Moves(tb, movable)
+        for spread in (False, True) if len(blockers) > 1 else (False,):
+            if self._clear_way(probe, blockers, moves, spread):
+                return PlanResult(probe, moves.asides)
+        leg = self._make_room_first(probe, blockers, moves)
         if leg is None:
             return PlanResult(None)
-        blockers = self._blockers(leg, movable)
-        asides = self._clear_way(leg, blockers, movable, spread=False)
-        if asides is None and len(blockers) > 1:
-            asides = self._clear_way(leg, blockers, movable, spread=True)
-        if asides is None:
-            leg, asides = self._make_room_first(leg, blockers, movable)
-        if leg is None:
-            return PlanResult(None)
-        for aside in asides:
-            movable[aside.robot] = False
-        return PlanResult(leg, asides)
+        return PlanResult(leg, moves.asides)
 
-    def _clear_way(self, leg: Leg, blockers: list[tuple[int, int]], movable: np.ndarray,
-                   spread: bool) -> list[Leg] | None:
-        """Reserve `leg` and send its blockers aside, in passes; undo it all if some cannot go.
+    def _clear_way(self, leg: Leg, blockers: list[tuple[int, int]], moves: _Moves, spread: bool) -> bool:
+        """Reserve `leg` and send its blockers aside; take it all back if some cannot go.
 
         Each blocker goes to the nearest free cell; with `spread`, the i-th of B blockers (in
         the order the leg meets them) skips its B - 1 - i nearest, so that robots leaving a
         dead end one after another do not wall each other in.
         """
         self._avoid_cells(leg)
-        undo = [self.table.reserve(leg.robot, leg.t0, leg.cells, undoable=True)]
-        return self._send_all_aside(leg, blockers, movable, spread, undo, through=leg.robot)
+        moves.reserve(leg, aside=False)
+        if self._send_all_aside(blockers, leg.t0, moves, leg.robot, spread, depth=0):
+            return True
+        moves.rollback()
+        return False
 
-    def _avoid_cells(self, leg: Leg) -> None:
-        """No robot is sent aside onto a cell of `leg`."""
-        self._avoid_mark += 1
-        self._avoid[leg.cells] = self._avoid_mark
-
-    def _make_room_first(self, probe: Leg, blockers: list[tuple[int, int]],
-                         movable: np.ndarray) -> tuple[Leg | None, list[Leg]]:
+    def _make_room_first(self, probe: Leg, blockers: list[tuple[int, int]], moves: _Moves) -> Leg | None:
         """Send the blockers aside off the probe's cells first, then plan the leg after them.
 
         The leg reserved first keeps its shortest timing, and a blocker beyond it may then have
@@ -135,40 +161,69 @@ class Planner:
         them, the leg waits until they have passed.
         """
         self._avoid_cells(probe)
-        undo: list[tuple] = []
-        asides = self._send_all_aside(probe, blockers, movable, True, undo, through=-1)
-        if asides is None:
-            return None, []
+        if not self._send_all_aside(blockers, probe.t0, moves, -1, True, depth=0):
+            return None
         start, goal = int(probe.cells[0]), int(probe.cells[-1])
-        leg = self._search(probe.robot, start, goal, probe.t0, movable, ALWAYS)
+        leg = self._search(probe.robot, start, goal, probe.t0, moves.movable, ALWAYS)
         if leg is None:
-            for token in reversed(undo):
-                self.table.undo(token)
-            return None, []
+            moves.rollback()
+            return None
         self.table.reserve(probe.robot, probe.t0, leg.cells)
-        return leg, asides
+        return leg
 
-    def _send_all_aside(self, leg: Leg, blockers, movable, spread: bool, undo: list, through: int) -> list[Leg] | None:
-        """Send every blocker aside, in passes, reserving each; undo everything if some cannot go."""
-        tb = self.table
-        asides = []
+    def _avoid_cells(self, leg: Leg) -> None:
+        """From now until the next call, no robot is sent aside onto a cell of `leg`."""
+        self._avoid_mark += 1
+        self._avoid[leg.cells] = self._avoid_mark
+
+    def _send_all_aside(self, blockers, t0: int, moves: _Moves, through: int, spread: bool, depth: int) -> bool:
+        """Send every blocker aside, in passes until none is left; False (and all taken back
+        since the call) if a pass moves nobody."""
+        start = moves.mark()
         waiting = list(enumerate(blockers))
         while waiting:
-            left = []
-            for i, (k, cell) in waiting:
-                skip = len(blockers) - 1 - i if spread else 0
-                aside = self._send_aside(k, cell, leg.t0, movable, through, skip)
-                if aside is None:
-                    left.append((i, (k, cell)))
-                else:
-                    undo.append(tb.reserve(k, leg.t0, aside.cells, undoable=True))
-                    asides.append(aside)
+            # A blocker may already have been pushed aside by another one.
+            left = [(i, (k, cell)) for i, (k, cell) in waiting if moves.movable[k]
+                    and not self._send_aside(k, cell, t0, moves, through, len(blockers) - 1 - i if spread else 0, depth)]
             if len(left) == len(waiting):
-                for token in reversed(undo):
-                    tb.undo(token)
-                return None
+                moves.rollback(start)
+                return False
             waiting = left
-        return asides
+        return True
+
+    def _send_aside(self, k: int, cell: int, t0: int, moves: _Moves, through: int, skip: int, depth: int) -> bool:
+        """Send parked robot k to one of the nearest cells (past the `skip` nearest) that nobody
+        holds, off the legs being cleared and not a dock; robot `through`'s cells may be
+        crossed in time, its plan being reserved. If other parked robots hold k's way out,
+        k plans through them and pushes them aside in turn, up to `push_depth` deep."""
+        for push in (False, True) if depth < self.push_depth else (False,):
+            for target in self._aside_targets(k, cell, through, skip, push, moves.movable):
+                if not push:
+                    leg = self._search(k, cell, int(target), t0, moves.movable, ALWAYS)
+                    if leg is not None:
+                        moves.reserve(leg, aside=True)
+                        return True
+                    continue
+                leg = self._search(k, cell, int(target), t0, moves.movable, t0 + self.clear_steps,
+                                   self.space.max_expansions // 4)
+                if leg is None:
+                    continue
+                start, avoided = moves.mark(), self._avoid[leg.cells]
+                self._avoid[leg.cells] = self._avoid_mark
+                moves.reserve(leg, aside=True)
+                if self._send_all_aside(self._blockers(leg, moves.movable), t0, moves, k, False, depth + 1):
+                    return True
+                moves.rollback(start)
+                self._avoid[leg.cells] = avoided
+        return False
+
+    def _aside_targets(self, k: int, cell: int, through: int, skip: int, push: bool, movable) -> np.ndarray:
+        """Where robot k may go aside, nearest first, past the `skip` nearest (if there are more)."""
+        self._bfs_mark += 1
+        candidates = _aside_candidates(self.neighbors, cell, k, through, push, movable, self.is_dock,
+                                       self.table.hold_robot, self.aside_tries + skip, self._queue,
+                                       self._visited, self._bfs_mark, self._avoid, self._avoid_mark)
+        return candidates[min(skip, max(len(candidates) - 1, 0)):]
 
     def extend(self, leg: Leg, steps: int) -> Leg:
         """`leg` with the robot staying `steps` more steps on its goal (loading or unloading).
@@ -208,28 +263,14 @@ class Planner:
                 found.append((int(k), int(cell)))
         return found
 
-    def _send_aside(self, k: int, cell: int, t0: int, movable: np.ndarray, through: int, skip: int) -> Leg | None:
-        """A path for parked robot k to one of the nearest cells (past the `skip` nearest)
-        that nobody holds, off the leg and not a dock; robot `through`'s cells may be crossed
-        in time, as its plan is already reserved."""
-        tb = self.table
-        self._bfs_mark += 1
-        candidates = _aside_candidates(self.neighbors, cell, k, through, self.is_dock, tb.hold_robot,
-                                       self.aside_tries + skip, self._queue, self._visited,
-                                       self._bfs_mark, self._avoid, self._avoid_mark)
-        for target in candidates[min(skip, max(len(candidates) - 1, 0)):]:
-            leg = self._search(k, cell, int(target), t0, movable, ALWAYS)
-            if leg is not None:
-                return leg
-        return None
-
 
 @njit(cache=True)
-def _aside_candidates(neighbors, start, robot, through, is_dock, hold_robot, want, queue, visited, mark,
-                      avoid, avoid_mark):
-    """Breadth-first from `start` through cells held by nobody, by `robot` or by `through`:
-    the first `want` cells that nobody holds, not docks nor marked in `avoid`. (Space-time
-    A* then arrives on one only after the last plan that crosses it.)"""
+def _aside_candidates(neighbors, start, robot, through, push, movable, is_dock, hold_robot, want, queue,
+                      visited, mark, avoid, avoid_mark):
+    """Breadth-first from `start` through cells held by nobody, by `robot` or by `through`
+    (with `push`, by movable robots too): the first `want` cells that nobody holds, not docks
+    nor marked in `avoid`. (Space-time A* then arrives on one only after the last plan
+    that crosses it.)"""
     out = np.empty(want, dtype=np.int32)
     found = 0
     head = 0
@@ -244,8 +285,10 @@ def _aside_candidates(neighbors, start, robot, through, is_dock, hold_robot, wan
             found += 1
         for m in range(4):
             v = neighbors[c, m]
-            if v >= 0 and visited[v] != mark and (hold_robot[v] < 0 or hold_robot[v] == robot
-                                                  or hold_robot[v] == through):
+            if v < 0 or visited[v] == mark:
+                continue
+            k = hold_robot[v]
+            if k < 0 or k == robot or k == through or (push and movable[k]):
                 visited[v] = mark
                 queue[tail] = v
                 tail += 1

@@ -167,13 +167,13 @@ def test_robot_at_the_mouth_and_on_the_goal_behind_it_both_get_out_of_a_longer_l
     s.assert_valid()
 
 
-def test_first_blocker_can_leave_only_after_the_second_has_a_second_pass():
-    # Robot 1 on (1, 0) can only get out past robot 2 on (3, 0): it fails the first pass,
-    # robot 2 goes to (4, 1), then robot 1 goes on to (5, 1) in the second pass.
+def test_first_blocker_can_leave_only_by_pushing_the_second():
+    # Robot 1 on (1, 0) can only get out past robot 2 on (3, 0): it plans through it to the
+    # nearest bay (4, 1) and pushes robot 2 on to the other bay (5, 1).
     s = Scene(["........", "####..##"], {0: (0, 0), 1: (1, 0), 2: (3, 0)})
     result = s.plan(0, (7, 0))
     assert result.leg is not None
-    assert [(a.robot, s.xy(a.cells[-1])) for a in result.asides] == [(2, (4, 1)), (1, (5, 1))]
+    assert [(a.robot, s.xy(a.cells[-1])) for a in result.asides] == [(1, (4, 1)), (2, (5, 1))]
     # Robot 1's hold counted up to step t0 + clear_steps = 2: robot 0 enters (1, 0) at 3.
     assert int(np.flatnonzero(result.leg.cells == s.c(1, 0))[0]) == 3
     assert len(result.leg.cells) - 1 == 9

@@ -168,12 +168,6 @@ def test_aisles_dense_12_robots_deliver_every_task(tmp_path):
     aisle_episode(tmp_path, fleet=12, n_tasks=100, seed=5, charging=False)
 
 
-@pytest.mark.xfail(strict=True, raises=Stuck, reason=(
-    "a chain of parked robots beyond the leg: robot 6 at (13, 8) bound for (11, 8) along the 1-wide "
-    "aisle y = 8 must pass robot 19 on (12, 8) and robot 23 on its goal; their only way out, to the "
-    "left, is held by robot 8 on (10, 8), which is not on the leg and so is never sent aside "
-    "(move-aside does not push recursively); Stuck at step 3282. 12 robots pass on every seed tried, "
-    "25 robots on 5 of 6, 40 robots on none"))
 def test_aisles_dense_25_robots_deliver_every_task(tmp_path):
     aisle_episode(tmp_path, fleet=25, n_tasks=300, seed=0, charging=False)
 
