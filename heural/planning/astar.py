@@ -5,8 +5,8 @@ move is blocked. Every action (a move or a wait) costs one step, so g = t - t0 a
 state is pushed at most once. The heuristic is `h = max(d(cell, goal), earliest - t)`,
 where `earliest` is the first step the robot may park on its goal (after the last
 reservation of that cell): it stays admissible and consistent, and it stops the search
-from flooding the space-time cone while it waits for a goal to clear. Ties on f go to
-the deeper state, then to the heap's fixed order: no randomness.
+from flooding the space-time cone while it waits for a goal to clear. The open list is a
+bucket per f value; ties on f go to the state pushed last: no randomness.
 """
 
 import numpy as np
@@ -15,17 +15,18 @@ from numba import njit
 from heural.planning.reservation import ALWAYS, _edge_blocked, _vertex_blocked
 
 UNREACHABLE = 65535
-_G_BITS = 20
-_G_MAX = (1 << _G_BITS) - 1
+_MARK_MAX = int(np.iinfo(np.int32).max)
 
 
 class SearchSpace:
     """Scratch buffers for space-time A*, allocated once per map and reused by every search."""
 
     def __init__(self, n_cells: int, ring: int, max_expansions: int):
-        # (seen stamp, parent cell) per (relative step, cell); (key, cell, t) per heap entry.
+        # (seen stamp, parent cell) per (relative step, cell); (next, cell, t) per open node;
+        # (first node, stamp) per f bucket, f - f0 being at most 2 x the horizon.
         self.scratch = np.zeros((2, ring, n_cells), dtype=np.int32)
-        self.heap = np.zeros((3, 5 * max_expansions + 8), dtype=np.int64)
+        self.nodes = np.zeros((3, 5 * max_expansions + 8), dtype=np.int64)
+        self.buckets = np.zeros((2, 2 * ring + 2), dtype=np.int64)
         self.path = np.zeros(ring, dtype=np.int32)
         self.max_expansions = max_expansions
         self.mark = 0
@@ -33,57 +34,15 @@ class SearchSpace:
     def next_mark(self) -> int:
         """A fresh stamp: states seen by earlier searches then count as unseen, with no clearing."""
         self.mark += 1
-        if self.mark == np.iinfo(np.int32).max:
+        if self.mark == _MARK_MAX:
             self.scratch[0] = 0
             self.mark = 1
         return self.mark
 
 
-@njit(cache=True, inline="always")
-def _push(heap, size, key, cell, t):
-    i = size
-    while i > 0:
-        p = (i - 1) >> 1
-        if heap[0, p] <= key:
-            break
-        heap[0, i] = heap[0, p]
-        heap[1, i] = heap[1, p]
-        heap[2, i] = heap[2, p]
-        i = p
-    heap[0, i] = key
-    heap[1, i] = cell
-    heap[2, i] = t
-    return size + 1
-
-
-@njit(cache=True, inline="always")
-def _pop(heap, size):
-    size -= 1
-    key = heap[0, size]
-    cell = heap[1, size]
-    t = heap[2, size]
-    i = 0
-    while True:
-        c = 2 * i + 1
-        if c >= size:
-            break
-        if c + 1 < size and heap[0, c + 1] < heap[0, c]:
-            c += 1
-        if heap[0, c] >= key:
-            break
-        heap[0, i] = heap[0, c]
-        heap[1, i] = heap[1, c]
-        heap[2, i] = heap[2, c]
-        i = c
-    heap[0, i] = key
-    heap[1, i] = cell
-    heap[2, i] = t
-    return size
-
-
 @njit(cache=True)
 def space_time_astar(neighbors, h, res, cells, movable, movable_until, robot, start, goal,
-                     t0, horizon, max_expansions, mark, scratch, heap, path):
+                     t0, horizon, max_expansions, mark, scratch, nodes, buckets, path):
     """Shortest collision-free path from `start` at step `t0` to a safe stop on `goal`.
 
     `h[c]` is d(c, goal); `res` and `cells` are the ReservationTable's packed arrays. The
@@ -105,12 +64,22 @@ def space_time_astar(neighbors, h, res, cells, movable, movable_until, robot, st
     earliest = max(t0, cells[2, goal] + 1)
     f0 = max(np.int64(h[start]), np.int64(earliest - t0))
     seen[0, start] = mark
-    size = _push(heap, 0, (f0 << _G_BITS) | _G_MAX, start, t0)
+    # Open list: one LIFO stack per f (f never drops along a path, h being consistent), so
+    # ties go to the state pushed last, the deepest one.
+    nodes[0, 0], nodes[1, 0], nodes[2, 0] = -1, start, t0
+    n_nodes = 1
+    buckets[0, 0], buckets[1, 0] = 0, mark
+    fb = 0
     expansions = 0
-    while size > 0:
-        cell = heap[1, 0]
-        t = heap[2, 0]
-        size = _pop(heap, size)
+    while True:
+        while fb < buckets.shape[1] and (buckets[1, fb] != mark or buckets[0, fb] < 0):
+            fb += 1
+        if fb == buckets.shape[1]:
+            return -1
+        node = buckets[0, fb]
+        buckets[0, fb] = nodes[0, node]
+        cell = nodes[1, node]
+        t = nodes[2, node]
         if cell == goal and t >= earliest:
             n = t - t0 + 1
             c = cell
@@ -134,6 +103,9 @@ def space_time_astar(neighbors, h, res, cells, movable, movable_until, robot, st
                 continue
             seen[g1, v] = mark
             parent[g1, v] = cell
-            f = g1 + max(np.int64(h[v]), np.int64(earliest - t - 1))
-            size = _push(heap, size, (f << _G_BITS) | (_G_MAX - g1), v, t + 1)
-    return -1
+            b = g1 + max(np.int64(h[v]), np.int64(earliest - t - 1)) - f0
+            if buckets[1, b] != mark:
+                buckets[0, b], buckets[1, b] = -1, mark
+            nodes[0, n_nodes], nodes[1, n_nodes], nodes[2, n_nodes] = buckets[0, b], v, t + 1
+            buckets[0, b] = n_nodes
+            n_nodes += 1

@@ -246,7 +246,7 @@ class Planner:
         sp = self.space
         n = space_time_astar(self.neighbors, h, tb.res, tb.cells, movable, movable_until, robot,
                              start, goal, t0, horizon, budget or sp.max_expansions, sp.next_mark(),
-                             sp.scratch, sp.heap, sp.path)
+                             sp.scratch, sp.nodes, sp.buckets, sp.path)
         if n < 0:
             return None
         return Leg(robot, t0, sp.path[:n].copy())

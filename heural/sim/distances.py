@@ -93,7 +93,7 @@ class DistanceTable:
     def block(self, goals: np.ndarray, cells: np.ndarray) -> np.ndarray:
         """int64 [len(goals), len(cells)]: d(cells[j], goals[i]), for many pairs in one call."""
         if self._table is not None:
-            return self._table[np.ix_(goals, cells)].astype(np.int64)
+            return self._table[np.asarray(goals)[:, None], cells].astype(np.int64)
         return np.stack([self.row(int(g))[cells] for g in goals]).astype(np.int64)
 
     def pairs(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:

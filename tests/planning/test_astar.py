@@ -74,7 +74,7 @@ class World:
         sp = self.space
         n = space_time_astar(self.grid.neighbors, h, self.table.res, self.table.cells, movable, until, robot,
                              start, goal, t0, horizon, sp.max_expansions, sp.next_mark(), sp.scratch,
-                             sp.heap, sp.path)
+                             sp.nodes, sp.buckets, sp.path)
         return None if n < 0 else sp.path[:n].copy()
 
     def reserve_xy(self, robot: int, t0: int, xys) -> np.ndarray:

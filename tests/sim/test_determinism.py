@@ -51,5 +51,5 @@ def test_pinned_fifo_cost_open64():
     """Regression figures: fifo on open64, gauss seed 0, 60 tasks, 10 robots, no charging, K = 5."""
     layout = load_layout(yaml.safe_load((CONF / "layout" / "open64.yaml").read_text()))
     summary = episode((layout, DistanceTable(layout.grid)), "fifo", False, seed=0)
-    assert (summary["cost"], summary["trto"], summary["ttgt"], summary["penalty"]) == (3.2005, 1.561, 2.186, 0.0)
-    assert (summary["makespan"], summary["moves"], summary["delivered"]) == (1027, 4150, 60)
+    assert (summary["cost"], summary["trto"], summary["ttgt"], summary["penalty"]) == (3.23125, 1.609, 2.163, 0.0)
+    assert (summary["makespan"], summary["moves"], summary["delivered"]) == (1029, 4162, 60)
