@@ -122,7 +122,7 @@ def table(results: list[tuple[Row, dict]], episodes: int) -> str:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--episodes", type=int, default=3, help="timed episodes per row (>= 3 for the issue's medians)")
+    parser.add_argument("--episodes", type=int, default=5, help="timed episodes per row (>= 3 for the issue's medians)")
     parser.add_argument("--row", type=int, help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.row is not None:

@@ -33,14 +33,12 @@ class ReservationTable:
     def reserve(self, robot: int, t0: int, path: np.ndarray, undoable: bool = False) -> tuple | None:
         """Reserve `path[k]` for `robot` at step `t0 + k`: it leaves its hold on `path[0]` and
         then holds its last cell. With `undoable`, returns what `undo` needs to take it back."""
-        start, goal = int(path[0]), int(path[-1])
         token = None
         if undoable:
+            start, goal = int(path[0]), int(path[-1])
             token = (robot, t0, path, self.last[path].copy(), self.cells[:, start].copy(),
                      self.cells[:, goal].copy())
-        self.release(robot, start)
         _reserve(self.res, self.cells, robot, t0, path)
-        self.hold(robot, goal, t0 + len(path) - 1)
         return token
 
     def undo(self, token: tuple) -> None:
@@ -77,6 +75,11 @@ ALWAYS = np.iinfo(np.int32).max
 
 @njit(cache=True)
 def _reserve(res, cells, robot, t0, path):
+    """Release the robot's hold on path[0], write the path's entries, hold path[-1]."""
+    start = path[0]
+    if cells[1, start] == robot:
+        cells[0, start] = NO_HOLD
+        cells[1, start] = -1
     mask = res.shape[1] - 1
     for k in range(path.shape[0]):
         c = path[k]
@@ -85,6 +88,8 @@ def _reserve(res, cells, robot, t0, path):
         res[1, t & mask, c] = robot
         if t > cells[2, c]:
             cells[2, c] = t
+    cells[0, path[-1]] = t0 + path.shape[0] - 1
+    cells[1, path[-1]] = robot
 
 
 @njit(cache=True)

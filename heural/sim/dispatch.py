@@ -47,12 +47,12 @@ class Dispatcher:
     def estimate(self, origins, dests, now: int, free_at, end_cell, end_soc, dock_free_at) -> Estimates:
         """Estimates for tasks (origins[i], dests[i]) and robots summarised by the three arrays."""
         origins = np.asarray(origins, dtype=np.int64)
+        rows, row_of = self.distances.rows_for(origins)
         carry = self.distances.pairs(origins, np.asarray(dests, dtype=np.int64))
-        ints = np.empty((5,) + (len(origins), len(end_cell)), dtype=np.int64)
+        ints = np.empty((5, len(origins), len(end_cell)), dtype=np.int64)
         end_soc_out = np.empty(ints.shape[1:])
-        _estimate(self.distances.block(origins, end_cell), carry,
-                  self.dock_rows[:, origins], self.dock_rows[:, end_cell], now, free_at, end_cell,
-                  end_soc, dock_free_at, self.docks, self.charging, self._bat, ints, end_soc_out)
+        _estimate(rows, row_of, origins, carry, self.dock_rows, now, free_at, end_cell, end_soc,
+                  dock_free_at, self.docks, self.charging, self._bat, ints, end_soc_out)
         return Estimates(ints[0], ints[1], ints[2], ints[3], end_soc_out, ints[4])
 
     def nearest_dock(self, cell: int, t_avail: int, dock_free_at) -> int:
@@ -78,33 +78,41 @@ def _best_dock(to_dock, t_avail, dock_free_at):
 
 
 @njit(cache=True)
-def _estimate(to_origin, carry, from_dock, to_dock, now, free_at, end_cell, end_soc,
+def _estimate(rows, row_of, origins, carry, dock_rows, now, free_at, end_cell, end_soc,
               dock_free_at, docks, charging, bat, ints, end_soc_out):
-    """Fill ints = (t_exec, completion, start, trto, dock) and end_soc_out, each [K, N]."""
+    """Fill ints = (t_exec, completion, start, trto, dock) and end_soc_out, each [K, N].
+
+    `rows[row_of[i]]` holds the distances from every cell to origins[i]; `dock_rows[k]` to dock k.
+    """
     rate, per_step, threshold, charge_to = bat[0], bat[1], bat[2], bat[3]
-    n_tasks, n_robots = to_origin.shape
+    n_tasks, n_robots = ints.shape[1], ints.shape[2]
+    to_dock = np.empty(dock_rows.shape[0], dtype=np.int64)
     for j in range(n_robots):
         t_avail = max(now, free_at[j])
         k = -1
         for i in range(n_tasks):
-            trip = to_origin[i, j] + carry[i]
+            to_origin = np.int64(rows[row_of[i], end_cell[j]])
+            trip = to_origin + carry[i]
             soc = end_soc[j] - trip * rate
             if charging and soc < threshold - SOC_EPS:
                 if k < 0:
-                    k = _best_dock(to_dock[:, j], t_avail, dock_free_at)
-                    begin = max(t_avail, dock_free_at[k]) + to_dock[k, j]
-                    at_dock = max(0.0, end_soc[j] - to_dock[k, j] * rate)
+                    for d in range(to_dock.shape[0]):
+                        to_dock[d] = dock_rows[d, end_cell[j]]
+                    k = _best_dock(to_dock, t_avail, dock_free_at)
+                    begin = max(t_avail, dock_free_at[k]) + to_dock[k]
+                    at_dock = max(0.0, end_soc[j] - to_dock[k] * rate)
                     charged = begin + max(0, int(np.ceil((charge_to - at_dock) / per_step - 1e-9)))
-                trip = from_dock[k, i] + carry[i]
+                from_dock = dock_rows[k, origins[i]]
+                trip = from_dock + carry[i]
                 ints[0, i, j] = charged
                 ints[2, i, j] = docks[k]
-                ints[3, i, j] = from_dock[k, i]
+                ints[3, i, j] = from_dock
                 ints[4, i, j] = k
                 end_soc_out[i, j] = charge_to - trip * rate
             else:
                 ints[0, i, j] = t_avail
                 ints[2, i, j] = end_cell[j]
-                ints[3, i, j] = to_origin[i, j]
+                ints[3, i, j] = to_origin
                 ints[4, i, j] = -1
                 end_soc_out[i, j] = soc
             ints[1, i, j] = ints[0, i, j] + trip

@@ -90,11 +90,12 @@ class DistanceTable:
             self._rows.popitem(last=False)
         return row
 
-    def block(self, goals: np.ndarray, cells: np.ndarray) -> np.ndarray:
-        """int64 [len(goals), len(cells)]: d(cells[j], goals[i]), for many pairs in one call."""
+    def rows_for(self, goals: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(rows, index) with rows[index[i]] = row(goals[i]): for a numba kernel, without copies
+        when the whole table is there."""
         if self._table is not None:
-            return self._table[np.asarray(goals)[:, None], cells].astype(np.int64)
-        return np.stack([self.row(int(g))[cells] for g in goals]).astype(np.int64)
+            return self._table, goals
+        return np.stack([self.row(int(g)) for g in goals]), np.arange(len(goals))
 
     def pairs(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
         """int64 [len(a)]: d(a[i], b[i]) for each i."""
