@@ -1,0 +1,33 @@
+"""Seed-pinned episode costs of the baselines on the default config's first "similar" test list.
+
+Any change to the simulator, the planner or a policy that moves these figures must be a
+deliberate one: update the numbers and say why in the commit.
+"""
+
+import pytest
+
+from heural.config import build, load_group, seed_of_test_list
+from heural.evaluate import run_episode
+from heural.policies import make_policy
+from heural.sim.datasets import generate
+
+# (policy, charging) -> episode cost x 10^3 on open64, 10 robots, LA 5, 505 tasks, gauss list 0.
+PINNED = {
+    ("fifo", True): 38.91775,
+    ("bruteforce", True): 39.2705,
+    ("greedy_cost", True): 38.66175,
+    ("fifo", False): 27.539,
+    ("bruteforce", False): 27.0025,
+    ("greedy_cost", False): 27.31675,
+}
+
+
+@pytest.mark.parametrize("policy, charging", list(PINNED))
+def test_pinned_cost_on_the_first_similar_list(compose_cfg, policy, charging):
+    cfg = compose_cfg(f"charging={str(charging).lower()}", "tasks=505", "fleet=10")
+    setup = build(cfg)
+    dataset = generate(load_group("dataset", "gauss"), 505, setup.layout, 10, charging,
+                       seed_of_test_list(cfg.eval.test_seed, "gauss", 0))
+    summary = run_episode(setup, make_policy(**load_group("policy", policy)), dataset)
+    assert summary["delivered"] == 505
+    assert summary["cost"] == PINNED[policy, charging]
