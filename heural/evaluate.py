@@ -130,12 +130,12 @@ def write_parquet_atomically(frame: pd.DataFrame, path: Path) -> None:
 
 
 def cost_table(frame: pd.DataFrame) -> str:
-    """Mean episode cost (x 10^3) per policy and test set, and seconds per task, as text.
+    """Mean episode cost (x 10^3) per policy and test set, and milliseconds per task, as text.
 
-    Seconds per task are over the episodes that were not recorded: writing MCAP is not the
+    The time per task is over the episodes that were not recorded: writing MCAP is not the
     policy's cost.
     """
     table = frame.pivot_table(index="policy", columns="test_set", values="cost", aggfunc="mean", sort=False)
     timed = frame[~frame["recorded"]] if (~frame["recorded"]).any() else frame
-    table["s/task"] = timed.groupby("policy", sort=False)["s_per_task"].mean()
-    return table.to_string(float_format=lambda v: f"{v:.4f}" if v < 1 else f"{v:.2f}")
+    table["ms/task"] = 1e3 * timed.groupby("policy", sort=False)["s_per_task"].mean()
+    return table.to_string(float_format=lambda v: f"{v:.3f}" if v < 1 else f"{v:.2f}")

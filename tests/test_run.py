@@ -146,7 +146,7 @@ def test_the_command_line_on_small_defaults_prints_the_cost_table(tmp_path):
     lines = done.stdout.splitlines()
     assert lines[0] == ("cost x 10^3, mean over 1 lists: open64, 4 robots, LA 5, 40 tasks, charging on, "
                         "trained on gauss")
-    assert lines[1].split() == ["test_set", *TEST_SETS, "s/task"]
+    assert lines[1].split() == ["test_set", *TEST_SETS, "ms/task"]
     assert [line.split()[0] for line in lines[3:5]] == ["bruteforce", "fifo"]
     # The run directory is Hydra's, under runs/ of the working directory, named policy_dataset_layout.
     (out,) = (tmp_path / "runs").glob("*/*_bruteforce_gauss_open64")
