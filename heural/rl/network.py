@@ -1,0 +1,96 @@
+"""The HeuRAL-MATE actor-critic network (paper section 5.2, Figure 2; SPEC section 6).
+
+Robots and LA tasks are encoded row by row by small shared MLPs and pooled by learned
+attention weights, so the network is a function of the *sets* of robots and tasks: its
+size does not depend on the fleet size N or the LA length K, shuffling the robots changes
+nothing, and permuting the LA slots permutes the logits the same way. Robots with
+robot_mask 0 are left out of the pooled sum, which is what lets one trained agent run any
+fleet up to the N it was built for; the paper's own trick (absent robots present, with a
+huge wait) goes through the same code with mask 1.
+"""
+
+import numpy as np
+import torch
+from torch import Tensor, nn
+
+from heural.sim.observation import TASK_FEATURES
+
+
+def _encoder(features: int, hidden: int) -> nn.Sequential:
+    """E = W2 ReLU(W1 F): the paper's two embedding layers [features, hidden, hidden]."""
+    return nn.Sequential(nn.Linear(features, hidden), nn.ReLU(), nn.Linear(hidden, hidden))
+
+
+def _attention(hidden: int) -> nn.Sequential:
+    """a = Sigmoid(W4 Tanh(W3 E)): one weight in (0, 1) per row, the paper's [hidden, hidden, 1] layers."""
+    return nn.Sequential(nn.Linear(hidden, hidden), nn.Tanh(), nn.Linear(hidden, 1), nn.Sigmoid())
+
+
+def _head(inputs: int, head: int) -> nn.Sequential:
+    """W2 ReLU(W1 x) to one number: the slot logit [3 hidden, head, 1] and the value [2 hidden, head, 1]."""
+    return nn.Sequential(nn.Linear(inputs, head), nn.ReLU(), nn.Linear(head, 1))
+
+
+class HeuralNet(nn.Module):
+    """Logits over the K LA slots and the state value, from the observation of `observe`.
+
+    With E^R_j and E^P_i the robot and task embeddings and a_j, a_i their attention
+    weights, slot i's logit is W2 ReLU(W1 (sum_j m_j a_j E^R_j, sum_i a_i E^P_i, E^P_i)),
+    m_j the robot mask, and the value is the same kind of head on the two pooled vectors.
+    The paper's widths are hidden 16 and head 8; they are arguments for a width ablation.
+    Biases are kept on every layer (the paper's equations leave them out, as is usual).
+    """
+
+    def __init__(self, robot_features: int, hidden: int = 16, head: int = 8):
+        super().__init__()
+        if robot_features not in (3, 4):
+            raise ValueError(f"robot_features={robot_features}: 3 without charging, 4 with it")
+        self.robot_features, self.hidden, self.head = robot_features, hidden, head
+        self.robot_encoder = _encoder(robot_features, hidden)
+        self.robot_attention = _attention(hidden)
+        self.task_encoder = _encoder(TASK_FEATURES, hidden)
+        self.task_attention = _attention(hidden)
+        self.slot_head = _head(3 * hidden, head)
+        self.value_head = _head(2 * hidden, head)
+
+    def forward(self, obs: dict[str, Tensor]) -> tuple[Tensor, Tensor]:
+        """(logits [B, K], value [B]) from tasks [B, K, 6], robots [B, N, F], robot_mask [B, N].
+
+        An unbatched observation (tasks [K, 6], ...) gives logits [K] and a 0-d value.
+        """
+        tasks, robots, mask = obs["tasks"], obs["robots"], obs["robot_mask"]
+        unbatched = tasks.dim() == 2
+        if unbatched:
+            tasks, robots, mask = tasks.unsqueeze(0), robots.unsqueeze(0), mask.unsqueeze(0)
+
+        e_r = self.robot_encoder(robots)
+        e_p = self.task_encoder(tasks)
+        # Masked robots get weight 0, so they add nothing to the robot sum whatever their features.
+        a_r = self.robot_attention(e_r) * mask.unsqueeze(-1)
+        a_p = self.task_attention(e_p)
+        pooled_r = (a_r * e_r).sum(dim=1)
+        pooled_p = (a_p * e_p).sum(dim=1)
+
+        pooled = torch.cat([pooled_r, pooled_p], dim=-1)
+        per_slot = torch.cat([pooled.unsqueeze(1).expand(-1, e_p.shape[1], -1), e_p], dim=-1)
+        logits = self.slot_head(per_slot).squeeze(-1)
+        value = self.value_head(pooled).squeeze(-1)
+        if unbatched:
+            return logits.squeeze(0), value.squeeze(0)
+        return logits, value
+
+
+def parameter_count(module: nn.Module) -> int:
+    """The number of trainable parameters of `module`."""
+    return sum(p.numel() for p in module.parameters() if p.requires_grad)
+
+
+def describe(module: HeuralNet) -> str:
+    """One line for the trainer's log: the parameter count and the widths."""
+    return (f"HeuralNet: {parameter_count(module):,} parameters (robot features {module.robot_features}, "
+            f"hidden {module.hidden}, head {module.head})")
+
+
+def obs_to_tensors(obs: dict[str, np.ndarray]) -> dict[str, Tensor]:
+    """The observation as float32 tensors, with whatever leading batch dim the arrays have (e.g. gymnasium.vector's)."""
+    return {key: torch.as_tensor(np.asarray(value), dtype=torch.float32) for key, value in obs.items()}
