@@ -129,13 +129,17 @@ def write_parquet_atomically(frame: pd.DataFrame, path: Path) -> None:
     os.replace(tmp, path)
 
 
+def _timed(rows: pd.DataFrame) -> pd.DataFrame:
+    unrecorded = rows[~rows["recorded"]]
+    return unrecorded if len(unrecorded) else rows
+
+
 def cost_table(frame: pd.DataFrame) -> str:
     """Mean episode cost (x 10^3) per policy and test set, and milliseconds per task, as text.
 
     The time per task is over the episodes that were not recorded: writing MCAP is not the
-    policy's cost.
+    policy's cost (when a policy has only recorded episodes, those are timed).
     """
     table = frame.pivot_table(index="policy", columns="test_set", values="cost", aggfunc="mean", sort=False)
-    timed = frame[~frame["recorded"]] if (~frame["recorded"]).any() else frame
-    table["ms/task"] = 1e3 * timed.groupby("policy", sort=False)["s_per_task"].mean()
+    table["ms/task"] = [1e3 * _timed(frame[frame["policy"] == name])["s_per_task"].mean() for name in table.index]
     return table.to_string(float_format=lambda v: f"{v:.3f}" if v < 1 else f"{v:.2f}")
