@@ -9,7 +9,6 @@ fleet up to the N it was built for; the paper's own trick (absent robots present
 huge wait) goes through the same code with mask 1.
 """
 
-import numpy as np
 import torch
 from torch import Tensor, nn
 
@@ -89,8 +88,3 @@ def describe(module: HeuralNet) -> str:
     """One line for the trainer's log: the parameter count and the widths."""
     return (f"HeuralNet: {parameter_count(module):,} parameters (robot features {module.robot_features}, "
             f"hidden {module.hidden}, head {module.head})")
-
-
-def obs_to_tensors(obs: dict[str, np.ndarray]) -> dict[str, Tensor]:
-    """The observation as float32 tensors, with whatever leading batch dim the arrays have (e.g. gymnasium.vector's)."""
-    return {key: torch.as_tensor(np.asarray(value), dtype=torch.float32) for key, value in obs.items()}

@@ -12,7 +12,8 @@ import pytest
 import torch
 import yaml
 
-from heural.rl.network import HeuralNet, describe, obs_to_tensors, parameter_count
+from heural.rl.network import HeuralNet, describe, parameter_count
+from heural.rl.ppo import obs_to_tensor as obs_to_tensors
 from heural.sim.distances import DistanceTable
 from heural.sim.env import WarehouseEnv
 from heural.sim.layout import load_layout

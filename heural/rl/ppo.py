@@ -1,0 +1,419 @@
+"""Clipped PPO with GAE for any gymnasium vector env with a Discrete action space (SPEC section 6).
+
+It reads like CleanRL's ppo.py (https://github.com/vwxyzjn/cleanrl/blob/master/cleanrl/ppo.py)
+top to bottom: config, rollout storage, collection, GAE, the minibatch update, the training
+loop, checkpointing. The policy is any module with `forward(obs) -> (logits [B, A], value [B])`;
+one forward pass serves all sub-envs of a step at once.
+
+Autoreset. Gymnasium 1.x vector envs reset a sub-env on the step AFTER its episode ended
+(`AutoresetMode.NEXT_STEP`, the default, https://farama.org/Vector-Autoreset-Mode): the step
+that ends an episode returns its real last observation s_T with terminated or truncated set,
+and the next `step()` ignores that sub-env's action, resets it and returns the first
+observation of a new episode with reward 0 and both flags false. That step is no transition,
+so the rollout keeps it with `valid` False: it is left out of the batch and of the episode
+statistics, and since the step before it has `dones` 1, GAE does not reach across it either.
+Its one use is the observation it was taken in, s_T: a *truncated* episode (a time limit, not
+a terminal state) gets gamma * V(s_T) added to the reward of its last step, the usual
+bootstrap for time limits (as in Stable-Baselines3); a terminated one gets nothing.
+Other autoreset modes are refused.
+"""
+
+import copy
+import math
+from dataclasses import dataclass
+from typing import Any, Callable, NamedTuple
+
+import gymnasium as gym
+import numpy as np
+import torch
+from gymnasium.vector import AutoresetMode
+from torch import Tensor, nn
+from torch.distributions import Categorical
+
+from heural.rl.gae import compute_gae
+
+
+@dataclass
+class PPOConfig:
+    """PPO's hyperparameters; defaults are the paper's where it gives one (SPEC section 6), else CleanRL's."""
+
+    # Discount per step: the paper.
+    gamma: float = 0.99
+    # GAE lambda: the paper.
+    gae_lambda: float = 0.95
+    # Adam learning rate: the paper.
+    lr: float = 3e-4
+    # Entropy bonus coefficient: the paper.
+    ent_coef: float = 0.001
+    # Value loss coefficient: the paper.
+    vf_coef: float = 0.0002
+    # Samples per minibatch: the paper.
+    minibatch_size: int = 32
+    # Clip range of the probability ratio: SPEC (CleanRL's default, the PPO paper's 0.2).
+    clip_coef: float = 0.2
+    # Passes over each rollout: CleanRL default.
+    update_epochs: int = 4
+    # Sub-envs of the vector env: CleanRL default.
+    num_envs: int = 4
+    # Steps per sub-env per rollout: CleanRL default.
+    num_steps: int = 128
+    # Largest global gradient norm: CleanRL default.
+    max_grad_norm: float = 0.5
+    # Normalise advantages per minibatch: CleanRL default.
+    norm_adv: bool = True
+    # Decay lr linearly to 0 over the run's updates: off, the paper names a constant lr.
+    anneal_lr: bool = False
+    # Clip the value update around the rollout's values, as the policy's: CleanRL default.
+    clip_vloss: bool = True
+    # Stop an update's epochs once approx_kl exceeds this (None: never): CleanRL default.
+    target_kl: float | None = None
+    # Seed of action sampling, minibatch order and env resets: SPEC (the run's seed).
+    seed: int = 0
+
+
+def _map_obs(fn: Callable, *obs):
+    """fn applied to an observation tensor, or key by key to a dict of them."""
+    if isinstance(obs[0], dict):
+        return {key: fn(*(o[key] for o in obs)) for key in obs[0]}
+    return fn(*obs)
+
+
+def obs_to_tensor(obs) -> Tensor | dict[str, Tensor]:
+    """A vector env's batched observation (an array, or a dict of arrays) as tensors; floats as float32."""
+
+    def convert(x):
+        x = torch.as_tensor(np.asarray(x))
+        return x.float() if x.is_floating_point() else x
+
+    return _map_obs(convert, obs)
+
+
+class Rollout:
+    """One collection: [num_steps, num_envs] tensors, step t of sub-env e at [t, e].
+
+    `obs` (a tensor [T, E, ...] or a dict of them) is the observation the action was taken
+    in; `values` its value and `logprobs` the action's log-probability, both at collection
+    time; `dones[t]` marks an episode that ended with step t; `valid` is False on the
+    autoreset steps, which are no transitions (module docstring). `rewards` are the env's,
+    plus gamma * V(s_T) on the last step of a truncated episode. `last_value` and
+    `last_done` [E] are of the state the rollout stopped in, for GAE. Episodes finished
+    during the collection have their return and length in `episode_returns` /
+    `episode_lengths`.
+    """
+
+    def __init__(self, num_steps: int, num_envs: int, first_obs):
+        shape = (num_steps, num_envs)
+        self.obs = _map_obs(lambda x: torch.zeros(shape + x.shape[1:], dtype=x.dtype), first_obs)
+        self.actions = torch.zeros(shape, dtype=torch.long)
+        self.logprobs = torch.zeros(shape)
+        self.rewards = torch.zeros(shape)
+        self.dones = torch.zeros(shape, dtype=torch.bool)
+        self.values = torch.zeros(shape)
+        self.valid = torch.ones(shape, dtype=torch.bool)
+        self.last_value = torch.zeros(num_envs)
+        self.last_done = torch.zeros(num_envs, dtype=torch.bool)
+        self.episode_returns: list[float] = []
+        self.episode_lengths: list[int] = []
+
+
+class Batch(NamedTuple):
+    """The flattened valid samples of a rollout that an update trains on (`b_` arrays, one row each)."""
+
+    obs: Tensor | dict[str, Tensor]
+    actions: Tensor
+    logprobs: Tensor
+    values: Tensor
+    advantages: Tensor
+    returns: Tensor
+
+
+def explained_variance(values: Tensor, returns: Tensor) -> float:
+    """1 - Var(returns - values) / Var(returns): 1 for a perfect critic, 0 for a constant one (nan if Var is 0)."""
+    var_returns = returns.var()
+    return float("nan") if var_returns == 0 else float(1.0 - (returns - values).var() / var_returns)
+
+
+class PPOTrainer:
+    """Collects rollouts from `envs` with `policy` and trains it by clipped PPO.
+
+    `obs_to_tensor` turns the vector env's batched observation into the policy's input.
+    `total_updates` is the budget lr annealing spans; `train(total_steps)` sets it.
+    """
+
+    def __init__(
+        self,
+        policy: nn.Module,
+        envs: gym.vector.VectorEnv,
+        cfg: PPOConfig,
+        obs_to_tensor: Callable[[Any], Tensor | dict[str, Tensor]] = obs_to_tensor,
+        total_updates: int | None = None,
+    ):
+        if not isinstance(envs.single_action_space, gym.spaces.Discrete):
+            raise ValueError(f"PPOTrainer needs a Discrete action space, got {envs.single_action_space}")
+        if envs.num_envs != cfg.num_envs:
+            raise ValueError(f"the vector env has {envs.num_envs} sub-envs, cfg.num_envs is {cfg.num_envs}")
+        mode = envs.metadata.get("autoreset_mode", AutoresetMode.NEXT_STEP)
+        if mode != AutoresetMode.NEXT_STEP:
+            raise ValueError(f"PPOTrainer collects from NEXT_STEP autoreset vector envs, got {mode}")
+        self.policy, self.envs, self.cfg, self.obs_to_tensor = policy, envs, cfg, obs_to_tensor
+        # Adam's eps 1e-5 is CleanRL's (the PPO implementation-details study's) choice.
+        self.optimizer = torch.optim.Adam(policy.parameters(), lr=cfg.lr, eps=1e-5)
+        # The trainer's own randomness (actions, minibatch order), apart from torch's global RNG.
+        self.rng = torch.Generator().manual_seed(cfg.seed)
+        self.total_updates = total_updates
+        self.update_count = 0
+        self.global_step = 0
+        self._next_obs = None
+
+    @property
+    def batch_size(self) -> int:
+        """Env steps per rollout, autoreset steps included."""
+        return self.cfg.num_envs * self.cfg.num_steps
+
+    # ------------------------------------------------------------------------------------------
+    # Rollout
+    # ------------------------------------------------------------------------------------------
+
+    def _reset_envs(self) -> None:
+        """Fresh episodes in every sub-env, seeded by (seed, update count) so a resumed run is reproducible."""
+        seed = int(np.random.SeedSequence([self.cfg.seed, self.update_count]).generate_state(1)[0])
+        self._next_obs, _ = self.envs.reset(seed=seed)
+        num_envs = self.cfg.num_envs
+        # Sub-envs whose last step ended an episode: the next step() resets them (NEXT_STEP).
+        self._autoreset = np.zeros(num_envs, dtype=bool)
+        # Sub-envs whose last step truncated (not terminated) an episode: bootstrap from V(s_T).
+        self._truncated = np.zeros(num_envs, dtype=bool)
+        self._episode_return = np.zeros(num_envs)
+        self._episode_length = np.zeros(num_envs, dtype=np.int64)
+
+    def _bootstrap_truncated(self, rollout: Rollout, t: int, final_value: Tensor) -> None:
+        """Add gamma * V(s_T) to step t's reward in the sub-envs whose episode step t truncated."""
+        rollout.rewards[t] += self.cfg.gamma * final_value * torch.as_tensor(self._truncated)
+
+    @torch.no_grad()
+    def collect(self) -> Rollout:
+        """num_steps steps of every sub-env with actions sampled from the policy."""
+        cfg = self.cfg
+        if self._next_obs is None:
+            self._reset_envs()
+        rollout = None
+        for t in range(cfg.num_steps):
+            obs = self.obs_to_tensor(self._next_obs)
+            if rollout is None:
+                rollout = Rollout(cfg.num_steps, cfg.num_envs, obs)
+            logits, value = self.policy(obs)
+            dist = Categorical(logits=logits)
+            # Categorical.sample is this multinomial draw; here it takes the trainer's generator.
+            action = torch.multinomial(dist.probs, 1, generator=self.rng).squeeze(-1)
+            # The sub-envs in autoreset were handed s_T of their truncated episode: V(s_T) is `value`.
+            if t > 0:
+                self._bootstrap_truncated(rollout, t - 1, value)
+            valid = ~self._autoreset
+            _map_obs(lambda store, x: store[t].copy_(x), rollout.obs, obs)
+            rollout.actions[t] = action
+            rollout.logprobs[t] = dist.log_prob(action)
+            rollout.values[t] = value
+            rollout.valid[t] = torch.as_tensor(valid)
+
+            self._next_obs, reward, terminated, truncated, _ = self.envs.step(action.numpy())
+            done = np.logical_or(terminated, truncated)
+            rollout.rewards[t] = torch.as_tensor(reward, dtype=torch.float32)
+            rollout.dones[t] = torch.as_tensor(done)
+            self.global_step += cfg.num_envs
+
+            # Episode statistics, from the valid steps only.
+            self._episode_return[valid] += reward[valid]
+            self._episode_length[valid] += 1
+            for e in np.flatnonzero(done & valid):
+                rollout.episode_returns.append(float(self._episode_return[e]))
+                rollout.episode_lengths.append(int(self._episode_length[e]))
+                self._episode_return[e], self._episode_length[e] = 0.0, 0
+            self._autoreset = done
+            self._truncated = np.logical_and(truncated, np.logical_not(terminated))
+
+        _, last_value = self.policy(self.obs_to_tensor(self._next_obs))
+        self._bootstrap_truncated(rollout, cfg.num_steps - 1, last_value)
+        rollout.last_value = last_value
+        rollout.last_done = torch.as_tensor(self._autoreset)
+        return rollout
+
+    # ------------------------------------------------------------------------------------------
+    # GAE and the batch
+    # ------------------------------------------------------------------------------------------
+
+    def batch(self, rollout: Rollout) -> Batch:
+        """GAE over the rollout (heural.rl.gae), then its valid steps flattened: what an update trains on."""
+        advantages, returns = compute_gae(
+            rollout.rewards, rollout.values, rollout.dones, rollout.last_value, rollout.last_done,
+            self.cfg.gamma, self.cfg.gae_lambda,
+        )
+        valid = rollout.valid.reshape(-1)
+
+        def flat(x: Tensor) -> Tensor:
+            return x.reshape(-1, *x.shape[2:])[valid]
+
+        return Batch(
+            obs=_map_obs(flat, rollout.obs),
+            actions=flat(rollout.actions),
+            logprobs=flat(rollout.logprobs),
+            values=flat(rollout.values),
+            advantages=flat(advantages),
+            returns=flat(returns),
+        )
+
+    # ------------------------------------------------------------------------------------------
+    # Update
+    # ------------------------------------------------------------------------------------------
+
+    def learning_rate(self) -> float:
+        """The lr of the next update: cfg.lr, or with annealing cfg.lr * (1 - updates done / total_updates)."""
+        if not self.cfg.anneal_lr:
+            return self.cfg.lr
+        if self.total_updates is None:
+            raise ValueError("anneal_lr needs a budget: pass total_updates or call train(total_steps)")
+        return self.cfg.lr * max(0.0, 1.0 - self.update_count / self.total_updates)
+
+    def update(self, rollout: Rollout) -> dict[str, float]:
+        """update_epochs passes of clipped PPO over the rollout's valid steps in shuffled minibatches.
+
+        Returns the losses and diagnostics, averaged over the minibatches trained on:
+        policy_loss, value_loss, entropy, approx_kl, clipfrac, and explained_variance of the
+        rollout's values, with the lr used and the epochs run.
+        """
+        cfg = self.cfg
+        lr = self.learning_rate()
+        for group in self.optimizer.param_groups:
+            group["lr"] = lr
+        b = self.batch(rollout)
+        n_samples = len(b.actions)
+
+        sums = dict.fromkeys(("policy_loss", "value_loss", "entropy", "approx_kl", "clipfrac"), 0.0)
+        n_minibatches, epochs = 0, 0
+        for _ in range(cfg.update_epochs):
+            epochs += 1
+            b_order = torch.randperm(n_samples, generator=self.rng)
+            for start in range(0, n_samples, cfg.minibatch_size):
+                mb = b_order[start : start + cfg.minibatch_size]
+                logits, mb_newvalue = self.policy(_map_obs(lambda x: x[mb], b.obs))
+                dist = Categorical(logits=logits)
+                mb_logratio = dist.log_prob(b.actions[mb]) - b.logprobs[mb]
+                mb_ratio = mb_logratio.exp()
+                with torch.no_grad():
+                    # The k3 estimator of KL(old || new), http://joschu.net/blog/kl-approx.html
+                    approx_kl = ((mb_ratio - 1) - mb_logratio).mean()
+                    clipfrac = ((mb_ratio - 1.0).abs() > cfg.clip_coef).float().mean()
+
+                mb_advantages = b.advantages[mb]
+                if cfg.norm_adv and len(mb) > 1:
+                    mb_advantages = (mb_advantages - mb_advantages.mean()) / (mb_advantages.std() + 1e-8)
+
+                # Policy loss: the clipped surrogate, eq. 7 of https://arxiv.org/abs/1707.06347
+                pg_loss1 = -mb_advantages * mb_ratio
+                pg_loss2 = -mb_advantages * torch.clamp(mb_ratio, 1 - cfg.clip_coef, 1 + cfg.clip_coef)
+                pg_loss = torch.max(pg_loss1, pg_loss2).mean()
+
+                # Value loss, clipped around the rollout's values as CleanRL does
+                mb_returns, mb_values = b.returns[mb], b.values[mb]
+                v_loss_unclipped = (mb_newvalue - mb_returns) ** 2
+                if cfg.clip_vloss:
+                    v_clipped = mb_values + torch.clamp(mb_newvalue - mb_values, -cfg.clip_coef, cfg.clip_coef)
+                    v_loss = 0.5 * torch.max(v_loss_unclipped, (v_clipped - mb_returns) ** 2).mean()
+                else:
+                    v_loss = 0.5 * v_loss_unclipped.mean()
+
+                # Entropy bonus
+                entropy = dist.entropy().mean()
+
+                loss = pg_loss - cfg.ent_coef * entropy + cfg.vf_coef * v_loss
+                self.optimizer.zero_grad()
+                loss.backward()
+                nn.utils.clip_grad_norm_(self.policy.parameters(), cfg.max_grad_norm)
+                self.optimizer.step()
+
+                n_minibatches += 1
+                for key, value in zip(sums, (pg_loss, v_loss, entropy, approx_kl, clipfrac)):
+                    sums[key] += value.item()
+            if cfg.target_kl is not None and approx_kl > cfg.target_kl:
+                break
+
+        self.update_count += 1
+        stats = {key: total / max(n_minibatches, 1) for key, total in sums.items()}
+        stats["explained_variance"] = explained_variance(b.values, b.returns)
+        stats["lr"] = lr
+        stats["epochs"] = epochs
+        return stats
+
+    # ------------------------------------------------------------------------------------------
+    # Training loop
+    # ------------------------------------------------------------------------------------------
+
+    def train(self, total_steps: int, on_update: Callable[[dict], bool | None] | None = None) -> None:
+        """collect() and update() until total_steps env steps, counted from the run's start, are done.
+
+        A resumed trainer (load_state_dict) continues towards the same total. After every update
+        `on_update(stats)` gets update()'s figures plus update, global_step, and the returns and
+        lengths of the episodes finished in that rollout; if it returns True, training stops.
+        """
+        self.total_updates = math.ceil(total_steps / self.batch_size)
+        while self.update_count < self.total_updates:
+            rollout = self.collect()
+            stats = self.update(rollout)
+            stats.update(
+                update=self.update_count,
+                global_step=self.global_step,
+                episode_returns=rollout.episode_returns,
+                episode_lengths=rollout.episode_lengths,
+            )
+            if on_update is not None and on_update(stats):
+                break
+
+    # ------------------------------------------------------------------------------------------
+    # Checkpointing
+    # ------------------------------------------------------------------------------------------
+
+    def state_dict(self) -> dict:
+        """Everything a killed run needs to resume, loadable by torch.load(weights_only=True).
+
+        The policy, the optimizer, the counters, the trainer's generator and torch's and
+        numpy's global RNG states (the policy or the envs may draw from them). The envs'
+        episodes under way are not kept: a resumed trainer starts fresh ones. It is a copy,
+        which further training leaves as it is.
+        """
+        numpy_state = np.random.get_state(legacy=False)
+        state = {
+            "policy": self.policy.state_dict(),
+            "optimizer": self.optimizer.state_dict(),
+            "update_count": self.update_count,
+            "global_step": self.global_step,
+            "total_updates": self.total_updates,
+            "rng": self.rng.get_state(),
+            "torch_rng": torch.get_rng_state(),
+            "numpy_rng": {
+                "key": torch.from_numpy(numpy_state["state"]["key"].astype(np.int64)),
+                "pos": int(numpy_state["state"]["pos"]),
+                "has_gauss": int(numpy_state["has_gauss"]),
+                "gauss": float(numpy_state["gauss"]),
+            },
+        }
+        return copy.deepcopy(state)
+
+    def load_state_dict(self, state: dict) -> None:
+        """Restore state_dict()'s figures; the next collect() starts fresh episodes. `state` is not changed."""
+        self.policy.load_state_dict(state["policy"])
+        # Adam would go on updating the moment tensors of `state` in place.
+        self.optimizer.load_state_dict(copy.deepcopy(state["optimizer"]))
+        self.update_count = state["update_count"]
+        self.global_step = state["global_step"]
+        self.total_updates = state["total_updates"]
+        self.rng.set_state(state["rng"])
+        torch.set_rng_state(state["torch_rng"])
+        numpy_rng = state["numpy_rng"]
+        np.random.set_state(
+            {
+                "bit_generator": "MT19937",
+                "state": {"key": numpy_rng["key"].numpy().astype(np.uint32), "pos": numpy_rng["pos"]},
+                "has_gauss": numpy_rng["has_gauss"],
+                "gauss": numpy_rng["gauss"],
+            }
+        )
+        self._next_obs = None
