@@ -9,8 +9,10 @@ defaults:
   - layout: open64
   # Battery model; it applies when charging is true.
   - battery: default
-  # Task-selection policy: fifo | bruteforce | random | greedy_cost | bruteforce_aging.
+  # Task-selection policy: ppo | fifo | bruteforce | random | greedy_cost | bruteforce_aging.
   - policy: fifo
+  # PPO's hyperparameters and the training budget, used when the policy learns.
+  - trainer: ppo
   # Test sets, the baselines run beside the policy, and what is recorded.
   - eval: default
   - _self_
@@ -25,6 +27,8 @@ charging: true
 tasks: 505
 # Training seed (integer >= 0); test sets use their own fixed seeds (eval.test_seed).
 seed: 0
+# Continue a killed training run from its run directory's checkpoints/last.pt (bool).
+resume: false
 
 # Equation 1: r = -(TRTO + alpha * TTGT + beta * penalty). The paper gives no values; these are SPEC's.
 reward:

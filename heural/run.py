@@ -17,18 +17,25 @@ from heural.config import CONF_DIR, build, check_command_line, load_group, plain
 from heural.errors import ConfigError
 from heural.evaluate import cost_table, evaluate
 from heural.policies import make_policy
+from heural.rl import checkpoint
+from heural.rl.train import learned, make_net, train
 
 
 def run(cfg: DictConfig, out_dir: Path) -> pd.DataFrame:
-    """Evaluate the configured policy and the baselines on the fixed test sets; returns eval.parquet's rows."""
+    """Train the policy if it learns, then evaluate it and the baselines on the fixed test sets;
+    returns eval.parquet's rows."""
     setup = build(cfg)
     policy_cfg = plain(cfg.policy)
-    policy = make_policy(**policy_cfg)
-    policies = {policy.name: policy}
+    if policy_cfg["name"] == "ppo":
+        policies = trained_agent(cfg, setup, out_dir)
+        record = "ppo"
+    else:
+        policy = make_policy(**policy_cfg)
+        policies, record = {policy.name: policy}, policy.name
     for name in cfg.eval.baselines:
         if name not in policies:
             policies[name] = make_policy(**load_group("policy", name))
-    frame = evaluate(cfg, setup, policies, out_dir, record_policy=policy.name)
+    frame = evaluate(cfg, setup, policies, out_dir, record_policy=record)
     charging = "on" if setup.params.charging else "off"
     print(f"cost x 10^3, mean over {cfg.eval.lists} lists: {setup.layout.name}, {setup.fleet} robots, "
           f"LA {setup.params.la}, {setup.n_tasks} tasks, charging {charging}, trained on {cfg.dataset.name}")
@@ -37,6 +44,14 @@ def run(cfg: DictConfig, out_dir: Path) -> pd.DataFrame:
     if frame["recorded"].any():
         print(f"episodes: {Path(out_dir) / 'episodes'}")
     return frame
+
+
+def trained_agent(cfg: DictConfig, setup, out_dir: Path) -> dict:
+    """The agent, greedy and sampled: trained here, or loaded from policy.checkpoint."""
+    net = make_net(cfg)
+    path = cfg.policy.checkpoint or train(cfg, setup, out_dir)
+    checkpoint.load(Path(path), net)
+    return {"ppo": learned(net, cfg, setup, greedy=True), "ppo_sampled": learned(net, cfg, setup, greedy=False)}
 
 
 @hydra.main(version_base="1.3", config_path=str(CONF_DIR), config_name="config")

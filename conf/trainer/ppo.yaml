@@ -5,6 +5,8 @@
 episodes: 300
 # Validation-stream task lists the agent is scored on during training (integer >= 1): 5, as a test set has.
 validation_lists: 5
+# Episodes between two validations; the best validated checkpoint is the one evaluated (integer >= 1).
+validate_every: 10
 # Discount per decision: the paper's 0.99.
 gamma: 0.99
 # GAE lambda: the paper's 0.95.

@@ -78,6 +78,16 @@ def _map_obs(fn: Callable, *obs):
     return fn(*obs)
 
 
+def sub_env_info(infos: dict, e: int) -> dict:
+    """Sub-env e's entries of a vector env's info dict (gymnasium keeps a `_key` mask per key)."""
+    out = {}
+    for key, value in infos.items():
+        if key.startswith("_") or not infos.get(f"_{key}", np.ones(e + 1, bool))[e]:
+            continue
+        out[key] = sub_env_info(value, e) if isinstance(value, dict) else value[e].item()
+    return out
+
+
 def obs_to_tensor(obs) -> Tensor | dict[str, Tensor]:
     """A vector env's batched observation (an array, or a dict of arrays) as tensors; floats as float32."""
 
@@ -97,8 +107,8 @@ class Rollout:
     autoreset steps, which are no transitions (module docstring). `rewards` are the env's,
     plus gamma * V(s_T) on the last step of a truncated episode. `last_value` and
     `last_done` [E] are of the state the rollout stopped in, for GAE. Episodes finished
-    during the collection have their return and length in `episode_returns` /
-    `episode_lengths`.
+    during the collection have their return, length and last info in `episode_returns`,
+    `episode_lengths` and `episode_infos`.
     """
 
     def __init__(self, num_steps: int, num_envs: int, first_obs):
@@ -114,6 +124,7 @@ class Rollout:
         self.last_done = torch.zeros(num_envs, dtype=torch.bool)
         self.episode_returns: list[float] = []
         self.episode_lengths: list[int] = []
+        self.episode_infos: list[dict] = []
 
 
 class Batch(NamedTuple):
@@ -215,7 +226,7 @@ class PPOTrainer:
             rollout.values[t] = value
             rollout.valid[t] = torch.as_tensor(valid)
 
-            self._next_obs, reward, terminated, truncated, _ = self.envs.step(action.numpy())
+            self._next_obs, reward, terminated, truncated, infos = self.envs.step(action.numpy())
             done = np.logical_or(terminated, truncated)
             rollout.rewards[t] = torch.as_tensor(reward, dtype=torch.float32)
             rollout.dones[t] = torch.as_tensor(done)
@@ -227,6 +238,7 @@ class PPOTrainer:
             for e in np.flatnonzero(done & valid):
                 rollout.episode_returns.append(float(self._episode_return[e]))
                 rollout.episode_lengths.append(int(self._episode_length[e]))
+                rollout.episode_infos.append(sub_env_info(infos, e))
                 self._episode_return[e], self._episode_length[e] = 0.0, 0
             self._autoreset = done
             self._truncated = np.logical_and(truncated, np.logical_not(terminated))
@@ -363,6 +375,7 @@ class PPOTrainer:
                 global_step=self.global_step,
                 episode_returns=rollout.episode_returns,
                 episode_lengths=rollout.episode_lengths,
+                episode_infos=rollout.episode_infos,
             )
             if on_update is not None and on_update(stats):
                 break

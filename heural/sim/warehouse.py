@@ -24,6 +24,7 @@ from heural.sim.battery import SOC_EPS, Battery
 from heural.sim.dispatch import Dispatcher, Estimates
 from heural.sim.look_ahead import LookAhead
 from heural.sim.metrics import EpisodeMetrics
+from heural.sim.observation import observe
 from heural.sim.reward import RewardParams, StepCost, step_cost
 
 IDLE, TO_ORIGIN, TO_DEST, TO_DOCK, CHARGING, ASIDE = range(6)
@@ -85,6 +86,10 @@ class DecisionView:
         if self._estimates is None:
             self._estimates = self._wh.estimate(np.asarray(self.slots))
         return self._estimates
+
+    def observe(self, max_robots: int, time_scale: float, absent: str = "mask") -> dict:
+        """The agent's observation of this decision (heural.sim.observation.observe)."""
+        return observe(self._wh, max_robots, time_scale, absent)
 
     def step_costs(self, i: int, j: int) -> StepCost:
         """Equation 1's figures if slot i went to robot j now."""

@@ -1,0 +1,41 @@
+"""Checkpoints: written atomically, read with torch.load(weights_only=True), checked against the config."""
+
+import os
+from pathlib import Path
+
+import torch
+
+from heural.errors import ConfigError
+
+
+def save(path: Path, state: dict) -> None:
+    """Write `state` to a temporary file beside `path`, then rename it: never a half checkpoint."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.tmp")
+    torch.save(state, tmp)
+    os.replace(tmp, path)
+
+
+def load(path: Path, net: torch.nn.Module) -> dict:
+    """Read a checkpoint and load its policy weights into `net`.
+
+    A file that is not a checkpoint, or whose network does not fit the config (robot
+    features, widths), is a ConfigError with one line.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise ConfigError(f"checkpoint {path}: file not found")
+    try:
+        state = torch.load(path, weights_only=True, map_location="cpu")
+    except Exception as err:
+        raise ConfigError(f"checkpoint {path}: not a readable checkpoint ({type(err).__name__})") from None
+    if not isinstance(state, dict) or "policy" not in state:
+        raise ConfigError(f"checkpoint {path}: holds no policy weights")
+    expected = {k: tuple(v.shape) for k, v in net.state_dict().items()}
+    found = {k: tuple(v.shape) for k, v in state["policy"].items()}
+    if expected != found:
+        diff = sorted(set(expected.items()) ^ set(found.items()))[0][0]
+        raise ConfigError(f"checkpoint {path}: its network does not fit the config (first difference at {diff}: "
+                          f"config {expected.get(diff)}, checkpoint {found.get(diff)}); check charging and policy.hidden/head")
+    net.load_state_dict(state["policy"])
+    return state

@@ -1,0 +1,75 @@
+"""Training through `python -m heural.run policy=ppo`: train.csv, checkpoints, resume, bad checkpoints."""
+
+import csv
+import sys
+
+import pytest
+import torch
+
+from heural.rl import checkpoint
+from heural.rl.train import COLUMNS, make_net
+from heural.run import main, run
+
+TINY = ("policy=ppo", "tasks=30", "fleet=4", "trainer.episodes=4", "trainer.num_steps=16",
+        "trainer.num_envs=2", "trainer.validate_every=2", "trainer.validation_lists=1")
+
+
+def rows(path) -> list[dict]:
+    with path.open(newline="") as f:
+        return list(csv.DictReader(f))
+
+
+def test_training_writes_train_csv_checkpoints_and_evaluates_the_agent(compose_cfg, tmp_path):
+    cfg = compose_cfg(*TINY)
+    frame = run(cfg, tmp_path)
+    log = rows(tmp_path / "train.csv")
+    assert [int(r["episode"]) for r in log] == [1, 2, 3, 4]
+    assert list(log[0]) == COLUMNS
+    assert all(float(r["cost"]) * -1e3 == pytest.approx(float(r["return"])) for r in log)
+    assert [r["validation_cost"] != "" for r in log] == [False, True, False, True]
+    assert (tmp_path / "checkpoints" / "last.pt").is_file() and (tmp_path / "checkpoints" / "best.pt").is_file()
+    assert set(frame["policy"]) == {"ppo", "ppo_sampled"}
+    assert (frame["delivered"] == 30).all()
+    assert (tmp_path / "episodes" / "ppo_gauss_0.mcap").is_file()
+
+
+def test_checkpoint_round_trip(compose_cfg, tmp_path):
+    cfg = compose_cfg(*TINY)
+    run(cfg, tmp_path)
+    state = torch.load(tmp_path / "checkpoints" / "last.pt", weights_only=True)
+    net = make_net(cfg)
+    checkpoint.load(tmp_path / "checkpoints" / "last.pt", net)
+    for key, value in net.state_dict().items():
+        assert torch.equal(value, state["policy"][key])
+    assert state["episodes"] == 4
+
+
+def test_resume_continues_a_stopped_run(compose_cfg, tmp_path):
+    run(compose_cfg(*TINY), tmp_path)
+    first = rows(tmp_path / "train.csv")
+    # A killed run may have written rows past its last checkpoint: resume keeps the checkpoint's.
+    with (tmp_path / "train.csv").open("a", newline="") as f:
+        f.write("99,99" + "," * (len(COLUMNS) - 2) + "\n")
+    run(compose_cfg(*TINY, "trainer.episodes=6", "resume=true"), tmp_path)
+    log = rows(tmp_path / "train.csv")
+    assert [int(r["episode"]) for r in log] == [1, 2, 3, 4, 5, 6]
+    assert log[:4] == first
+    assert torch.load(tmp_path / "checkpoints" / "last.pt", weights_only=True)["episodes"] == 6
+
+
+@pytest.mark.parametrize("case", ["garbage", "other_network"])
+def test_a_bad_checkpoint_gives_one_line_and_exit_2(case, compose_cfg, tmp_path, monkeypatch, capsys):
+    path = tmp_path / "agent.pt"
+    if case == "garbage":
+        path.write_bytes(b"not a checkpoint")
+    else:
+        checkpoint.save(path, {"policy": make_net(compose_cfg("charging=false", "policy=ppo")).state_dict()})
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setattr(sys, "argv", ["heural.run", *TINY, f"policy.checkpoint={path}", "eval.lists=1",
+                                      "eval.baselines=[]", f"hydra.run.dir={tmp_path / 'run'}"])
+    with pytest.raises(SystemExit) as exit_:
+        main()
+    assert exit_.value.code == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and f"checkpoint {path}" in err[0]
+    assert not (tmp_path / "run" / "eval.parquet").exists()
