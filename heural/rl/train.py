@@ -96,8 +96,12 @@ class TrainLog:
 def train(cfg, setup: Setup, out_dir: Path) -> Path:
     """Train for `trainer.episodes` episodes (or resume); returns the best checkpoint's path."""
     out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
     tc = plain(cfg.trainer)
     ppo_cfg = PPOConfig(**{f.name: tc[f.name] for f in dataclasses.fields(PPOConfig)})
+    # The network is tiny: more threads cost more than they give, and runs side by side
+    # (a sweep on one machine) would fight over the cores.
+    torch.set_num_threads(1)
     torch.manual_seed(ppo_cfg.seed)
     net = make_net(cfg)
     print(describe(net))
