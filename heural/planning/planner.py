@@ -30,6 +30,7 @@ class Leg:
     t0: int
     cells: np.ndarray
     moves: int = field(init=False)
+    _cum_moves: np.ndarray | None = field(init=False, default=None, repr=False)
 
     def __post_init__(self):
         self.moves = int(np.count_nonzero(self.cells[1:] != self.cells[:-1]))
@@ -37,6 +38,12 @@ class Leg:
     @property
     def t_end(self) -> int:
         return self.t0 + len(self.cells) - 1
+
+    def moves_until(self, t: int) -> int:
+        """Moves made from t0 up to step t (clipped to the leg), for SOC along the way."""
+        if self._cum_moves is None:
+            self._cum_moves = np.concatenate([[0], np.cumsum(self.cells[1:] != self.cells[:-1])])
+        return int(self._cum_moves[min(max(t - self.t0, 0), len(self.cells) - 1)])
 
 
 @dataclass

@@ -53,12 +53,6 @@ class ReservationTable:
         self.hold_from[cell] = t
         self.hold_robot[cell] = robot
 
-    def release(self, robot: int, cell: int) -> None:
-        """Drop `robot`'s hold on `cell` (it is about to leave on a new plan)."""
-        if self.hold_robot[cell] == robot:
-            self.hold_from[cell] = NO_HOLD
-            self.hold_robot[cell] = -1
-
     def vertex_blocked(self, cell: int, t: int, robot: int) -> bool:
         """Whether another robot stands on `cell` at step `t` (by plan or by hold)."""
         return bool(_vertex_blocked(self.res, self.cells, _NONE_MOVABLE, ALWAYS, cell, t, robot))

@@ -517,9 +517,7 @@ class Warehouse:
         leg = self.legs[j]
         bat = self.params.battery
         if leg is not None and self.params.charging:
-            k = min(t - leg.t0, len(leg.cells) - 1)
-            moves = int(np.count_nonzero(leg.cells[1:k + 1] != leg.cells[:k]))
-            return bat.after_moves(self.soc[j], moves)
+            return bat.after_moves(self.soc[j], leg.moves_until(t))
         if self.state[j] == CHARGING and not self.waiting[j]:
             return min(bat.charge_to, self.soc[j] + (t - self.charge_start[j]) * bat.charge_per_step)
         return float(self.soc[j])
@@ -554,10 +552,9 @@ class Warehouse:
         for j in range(self.n):
             leg = self.legs[j]
             if leg is not None and leg.t0 < self.t:
-                k = min(self.t - leg.t0, len(leg.cells) - 1)
-                moves = int(np.count_nonzero(leg.cells[1:k + 1] != leg.cells[:k]))
+                moves = leg.moves_until(self.t)
                 self.metrics.moves += moves
-                self.metrics.wait_steps += k - moves
+                self.metrics.wait_steps += min(self.t - leg.t0, len(leg.cells) - 1) - moves
         self._emit_frames(self.t + 1)
         if self.recorder is not None:
             self.recorder.summary(self.t, self.metrics.summary())
