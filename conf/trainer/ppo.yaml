@@ -37,5 +37,8 @@ anneal_lr: false
 clip_vloss: true
 # Stop an update's epochs once approx_kl exceeds this (null: never): CleanRL's null.
 target_kl: null
+# Factor on the rewards the trainer learns from (> 0): 1.0, the paper's equation 1 as it is; the
+# episode's returns are in the thousands, so 0.01 puts values on the scale a value head fits easily.
+reward_scale: 1.0
 # Seed of action sampling, minibatch order and env resets: the run's seed.
 seed: ${seed}

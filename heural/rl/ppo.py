@@ -67,6 +67,8 @@ class PPOConfig:
     clip_vloss: bool = True
     # Stop an update's epochs once approx_kl exceeds this (None: never): CleanRL default.
     target_kl: float | None = None
+    # Rewards are multiplied by this before they are stored: 1.0, the paper's raw reward.
+    reward_scale: float = 1.0
     # Seed of action sampling, minibatch order and env resets: SPEC (the run's seed).
     seed: int = 0
 
@@ -228,7 +230,7 @@ class PPOTrainer:
 
             self._next_obs, reward, terminated, truncated, infos = self.envs.step(action.numpy())
             done = np.logical_or(terminated, truncated)
-            rollout.rewards[t] = torch.as_tensor(reward, dtype=torch.float32)
+            rollout.rewards[t] = cfg.reward_scale * torch.as_tensor(reward, dtype=torch.float32)
             rollout.dones[t] = torch.as_tensor(done)
             self.global_step += cfg.num_envs
 

@@ -168,6 +168,14 @@ def test_truncated_episodes_bootstrap_from_their_last_observation():
     assert torch.equal(rollout.rewards[rollout.valid[:, 0], 0], torch.ones(9))
 
 
+def test_reward_scale_multiplies_the_stored_rewards_only():
+    plain, scaled = count_trainer().collect(), count_trainer(reward_scale=0.5).collect()
+    # Env 0 only terminates: its stored rewards are the env's times the scale (env 1's
+    # truncated steps add gamma * V(s_T), which is on the scaled scale already).
+    assert torch.equal(scaled.rewards[:, 0], 0.5 * plain.rewards[:, 0]) and plain.rewards[:, 0].sum() > 0
+    assert scaled.episode_returns == plain.episode_returns
+
+
 def test_dict_observations():
     trainer = count_trainer(dict_obs=True)
     rollout = trainer.collect()
