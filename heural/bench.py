@@ -24,7 +24,7 @@ import numba
 import numpy as np
 from hydra import compose, initialize_config_dir
 
-from heural.config import CONF_DIR, build, load_group, seed_of_test_list
+from heural.config import CONF_DIR, build, load_group, list_seed
 from heural.evaluate import episode_header, run_episode
 from heural.policies import make_policy
 from heural.record import EpisodeWriter
@@ -68,7 +68,7 @@ def measure(row: Row, episodes: int) -> dict:
     setup = build(cfg)
     policy = make_policy(**load_group("policy", row.policy))
     lists = [generate(load_group("dataset", "gauss"), row.tasks, setup.layout, row.fleet, True,
-                      seed_of_test_list(cfg.eval.test_seed, "gauss", i)) for i in range(episodes + 1)]
+                      list_seed(cfg.eval.test_seed, "gauss", i)) for i in range(episodes + 1)]
     per_task, costs = [], []
     with tempfile.TemporaryDirectory() as tmp:
         for i, dataset in enumerate(lists):

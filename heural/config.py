@@ -27,8 +27,8 @@ from heural.sim.warehouse import SimParams
 
 CONF_DIR = Path(__file__).resolve().parent.parent / "conf"
 GROUPS = ("dataset", "layout", "battery", "policy", "eval", "trainer", "experiment")
-# Seed streams: training lists, validation lists and test lists never share a seed.
-TRAIN_STREAM, VALIDATION_STREAM = 1, 2
+# First entropy word of the validation lists' seeds; the test lists' is eval.test_seed (7357).
+VALIDATION_STREAM = 2
 
 
 @dataclass(frozen=True, eq=False)
@@ -225,6 +225,6 @@ def check_overrides(args: list[str]) -> None:
                 raise ConfigError(f"{key}={option!r} is unknown; allowed {', '.join(group_options(key))}")
 
 
-def seed_of_test_list(stream: int, dataset: str, i: int) -> tuple[int, int, int]:
-    """The seed of test list i drawn from `dataset`: fixed, and disjoint from training seeds."""
+def list_seed(stream: int, dataset: str, i: int) -> tuple[int, int, int]:
+    """The seed of list i of a fixed set (test: stream eval.test_seed; validation: VALIDATION_STREAM) drawn from `dataset`."""
     return (stream, zlib.crc32(dataset.encode()), i)

@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from heural.config import Setup, load_group, plain, seed_of_test_list
+from heural.config import Setup, load_group, plain, list_seed
 from heural.errors import ConfigError
 from heural.planning.validator import validate_episode
 from heural.policies import Policy
@@ -51,7 +51,7 @@ def eval_sets(cfg, setup: Setup) -> list[EvalSet]:
     for name, source in by_training[trained_on].items():
         dataset_cfg = load_group("dataset", source)
         lists = [generate(dataset_cfg, setup.n_tasks, setup.layout, setup.fleet, charging,
-                          seed_of_test_list(cfg.eval.test_seed, source, i)) for i in range(cfg.eval.lists)]
+                          list_seed(cfg.eval.test_seed, source, i)) for i in range(cfg.eval.lists)]
         sets.append(EvalSet(name, source, lists))
     return sets
 

@@ -18,7 +18,7 @@ import gymnasium as gym
 import numpy as np
 import torch
 
-from heural.config import VALIDATION_STREAM, Setup, plain, seed_of_test_list
+from heural.config import VALIDATION_STREAM, Setup, plain, list_seed
 from heural.evaluate import run_episode
 from heural.policies.learned import Learned
 from heural.rl import checkpoint
@@ -49,7 +49,7 @@ def validation_lists(cfg, setup: Setup) -> list:
     """The fixed validation task lists, drawn from the training distribution."""
     dataset = plain(cfg.dataset)
     return [generate(dataset, setup.n_tasks, setup.layout, setup.fleet, bool(cfg.charging),
-                     seed_of_test_list(VALIDATION_STREAM, dataset["name"], i))
+                     list_seed(VALIDATION_STREAM, dataset["name"], i))
             for i in range(cfg.trainer.validation_lists)]
 
 
