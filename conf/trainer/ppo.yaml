@@ -5,6 +5,9 @@
 episodes: 300
 # Validation-stream task lists the agent is scored on during training (integer >= 1): 5, as a test set has.
 validation_lists: 5
+# Reward learned from: paper (equation 1, charged when a task is chosen) or accrued_waiting
+# (LA waiting charged as it accrues; same episode return, heural/rl/shaping.py). Tables report equation 1.
+reward: paper
 # Episodes between two validations; the best validated checkpoint is the one evaluated (integer >= 1).
 validate_every: 10
 # Discount per decision: the paper's 0.99.

@@ -18,15 +18,19 @@ import gymnasium as gym
 import numpy as np
 import torch
 
-from heural.config import VALIDATION_STREAM, Setup, plain, list_seed
+from heural.config import VALIDATION_STREAM, Setup, list_seed, plain
+from heural.errors import ConfigError
 from heural.evaluate import run_episode
 from heural.policies.learned import Learned
 from heural.rl import checkpoint
 from heural.rl.network import HeuralNet, describe
 from heural.rl.ppo import PPOConfig, PPOTrainer
+from heural.rl.shaping import AccruedWaiting
 from heural.sim.datasets import generate
 from heural.sim.env import WarehouseEnv
 
+# The reward the agent learns from: equation 1 as the paper has it, or shaped (heural.rl.shaping).
+REWARDS = ("paper", "accrued_waiting")
 COLUMNS = ["episode", "update", "return", "cost", "trto", "ttgt", "penalty", "makespan", "policy_loss",
            "value_loss", "entropy", "approx_kl", "clipfrac", "explained_variance", "steps_per_s", "wall_s",
            "validation_cost"]
@@ -62,10 +66,13 @@ def _envs(cfg, setup: Setup, n: int) -> gym.vector.SyncVectorEnv:
     p = plain(cfg.policy)
     dataset = plain(cfg.dataset)
 
+    shaped = cfg.trainer.reward == "accrued_waiting"
+
     def make():
-        return WarehouseEnv(setup.layout, setup.distances, setup.params, setup.fleet, dataset, setup.n_tasks,
-                            max_robots=p["max_robots"] or setup.fleet, time_scale=p["time_scale"],
-                            absent=p["absent"])
+        env = WarehouseEnv(setup.layout, setup.distances, setup.params, setup.fleet, dataset, setup.n_tasks,
+                           max_robots=p["max_robots"] or setup.fleet, time_scale=p["time_scale"],
+                           absent=p["absent"])
+        return AccruedWaiting(env) if shaped else env
 
     return gym.vector.SyncVectorEnv([make for _ in range(n)])
 
@@ -98,6 +105,8 @@ def train(cfg, setup: Setup, out_dir: Path) -> Path:
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     tc = plain(cfg.trainer)
+    if tc["reward"] not in REWARDS:
+        raise ConfigError(f"trainer.reward={tc['reward']!r} is unknown; allowed {', '.join(REWARDS)}")
     ppo_cfg = PPOConfig(**{f.name: tc[f.name] for f in dataclasses.fields(PPOConfig)})
     # The network is tiny: more threads cost more than they give, and runs side by side
     # (a sweep on one machine) would fight over the cores.

@@ -246,7 +246,7 @@ def test_refuses_what_it_cannot_train():
 def test_the_trainer_config_group_has_ppoconfigs_keys_and_defaults(compose_cfg):
     trainer = dict(compose_cfg().trainer)
     assert trainer.pop("episodes") == 300 and trainer.pop("validation_lists") == 5
-    assert trainer.pop("validate_every") == 10
+    assert trainer.pop("validate_every") == 10 and trainer.pop("reward") == "paper"
     assert PPOConfig(**trainer) == PPOConfig()
     assert list(trainer) == [field.name for field in dataclasses.fields(PPOConfig)]
 
