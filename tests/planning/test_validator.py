@@ -174,14 +174,6 @@ def test_task_delivered_twice(recorded):
     assert f"task {ev['task']} delivered twice" in errors
 
 
-def test_task_picked_twice(recorded):
-    record, passable, n_tasks = recorded
-    edited = copy.deepcopy(record)
-    ev = first_event(edited, "picked")
-    edited.tasks.append(dict(ev))
-    assert f"task {ev['task']} picked twice" in validate_episode(edited, passable, n_tasks)
-
-
 def test_task_delivered_at_the_wrong_cell(recorded):
     record, passable, n_tasks = recorded
     edited = copy.deepcopy(record)
@@ -249,12 +241,13 @@ def test_gap_in_the_steps(recorded):
     assert "/robots steps are not 0, 1, 2, ... without gaps" in errors
 
 
-def test_task_assigned_twice(recorded):
+@pytest.mark.parametrize("event", ["picked", "assigned"])
+def test_task_event_twice(recorded, event):
     record, passable, n_tasks = recorded
     edited = copy.deepcopy(record)
-    ev = first_event(edited, "assigned")
+    ev = first_event(edited, event)
     edited.tasks.append(dict(ev))
-    assert f"task {ev['task']} assigned twice" in validate_episode(edited, passable, n_tasks)
+    assert f"task {ev['task']} {event} twice" in validate_episode(edited, passable, n_tasks)
 
 
 def test_no_summary(recorded):
