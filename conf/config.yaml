@@ -16,6 +16,8 @@ defaults:
   # Test sets, the baselines run beside the policy, and what is recorded.
   - eval: default
   - _self_
+  # A paper setup bundling the choices above (conf/experiment/, one file per table); null: none.
+  - experiment: null
 
 # Number of robots N (integer >= 1, at most the free non-dock cells).
 fleet: 10

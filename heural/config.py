@@ -26,7 +26,7 @@ from heural.sim.reward import RewardParams
 from heural.sim.warehouse import SimParams
 
 CONF_DIR = Path(__file__).resolve().parent.parent / "conf"
-GROUPS = ("dataset", "layout", "battery", "policy", "eval", "trainer")
+GROUPS = ("dataset", "layout", "battery", "policy", "eval", "trainer", "experiment")
 # First entropy word of the validation lists' seeds; the test lists' is eval.test_seed (7357).
 VALIDATION_STREAM = 2
 

@@ -104,10 +104,14 @@ def evaluate(cfg, setup: Setup, policies: dict[str, Policy], out_dir: Path, reco
                         check_recording(path, setup)
                 else:
                     summary = run_episode(setup, policy, dataset)
-                rows.append({"policy": name, "train_dataset": cfg.dataset.name, "test_set": test.name,
-                             "test_dataset": test.source, "list": i, "seed": int(cfg.seed),
+                # A loaded agent's rows name what it was trained on; a rule's, the run itself.
+                trained_on = policy.trained_on or {"fleet": setup.fleet, "tasks": setup.n_tasks,
+                                                   "dataset": cfg.dataset.name, "seed": int(cfg.seed)}
+                rows.append({"policy": name, "train_dataset": trained_on["dataset"], "test_set": test.name,
+                             "test_dataset": test.source, "list": i, "seed": trained_on["seed"],
                              "layout": setup.layout.name, "fleet": setup.fleet, "la": setup.params.la,
                              "charging": setup.params.charging, "tasks": setup.n_tasks,
+                             "train_fleet": trained_on["fleet"], "train_tasks": trained_on["tasks"],
                              "recorded": path is not None, **summary})
     frame = pd.DataFrame(rows)
     write_parquet_atomically(frame, out_dir / "eval.parquet")

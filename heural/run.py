@@ -49,9 +49,17 @@ def run(cfg: DictConfig, out_dir: Path) -> pd.DataFrame:
 def trained_agent(cfg: DictConfig, setup, out_dir: Path) -> dict:
     """The agent, greedy and sampled: trained here, or loaded from policy.checkpoint."""
     net = make_net(cfg)
+    episodes = cfg.trainer.episodes
+    if isinstance(episodes, bool) or not isinstance(episodes, int) or episodes < 0:
+        raise ConfigError(f"trainer.episodes={episodes!r}: allowed an integer >= 0")
+    if episodes == 0 and not cfg.policy.checkpoint:
+        raise ConfigError("trainer.episodes=0 evaluates a trained agent: set policy.checkpoint=PATH")
     path = cfg.policy.checkpoint or train(cfg, setup, out_dir)
-    checkpoint.load(Path(path), net)
-    return {"ppo": learned(net, cfg, setup, greedy=True), "ppo_sampled": learned(net, cfg, setup, greedy=False)}
+    trained_on = checkpoint.load(Path(path), net)["trained_on"]
+    agents = {"ppo": learned(net, cfg, setup, greedy=True), "ppo_sampled": learned(net, cfg, setup, greedy=False)}
+    for agent in agents.values():
+        agent.trained_on = trained_on
+    return agents
 
 
 @hydra.main(version_base="1.3", config_path=str(CONF_DIR), config_name="config")

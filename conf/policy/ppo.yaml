@@ -10,6 +10,9 @@ max_robots: null
 time_scale: 100.0
 # How rows beyond the fleet are shown: mask (left out of the robot sum) or wait (the paper's huge wait).
 absent: mask
+# Task rows of the observation: paper (its 6 features) or heuristic (also select_robot's start
+# wait, delivery time and TRTO for the task: an ablation, the paper's network pools robots first).
+task_features: paper
 # Width of the embeddings and attention layers: the paper's 16.
 hidden: 16
 # Width of the slot and value heads: the paper's 8.

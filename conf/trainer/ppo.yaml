@@ -1,7 +1,8 @@
 # Clipped PPO with GAE (heural/rl/ppo.py, SPEC section 6): the keys of PPOConfig, with its
 # defaults (the paper's values where it gives them, else CleanRL's), plus the training budget.
 
-# Training budget in episodes of the warehouse env, a fresh task list each (integer >= 1): the paper's 300.
+# Training budget in episodes of the warehouse env, a fresh task list each: the paper's 300
+# (integer >= 0; 0 evaluates the agent of policy.checkpoint without training, as Tables 4-6 do).
 episodes: 300
 # Validation-stream task lists the agent is scored on during training (integer >= 1): 5, as a test set has.
 validation_lists: 5

@@ -24,6 +24,9 @@ class Policy(abc.ABC):
     """Chooses an LA slot at each decision; `reset` is called once per episode with its seed."""
 
     name: str
+    # What a learned policy was trained on ({"fleet", "tasks", "dataset", "charging", "seed"});
+    # None for a rule, which is the same policy on any fleet and task count.
+    trained_on: dict | None = None
 
     def reset(self, seed: int | None) -> None:
         """Start an episode; a policy without randomness or memory has nothing to do."""

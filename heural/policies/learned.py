@@ -12,15 +12,15 @@ class Learned(Policy):
 
     `max_robots`, `time_scale` and `absent` shape the observation as in training, so an agent
     trained on N robots runs a smaller fleet with the rest masked (or, the paper's way,
-    present with a huge wait).
+    present with a huge wait); `heuristic` adds select_robot's estimates to the task rows.
     """
 
     def __init__(self, net: torch.nn.Module, name: str, *, greedy: bool, max_robots: int,
-                 time_scale: float, absent: str = "mask"):
+                 time_scale: float, absent: str = "mask", heuristic: bool = False):
         self.net = net.eval()
         self.name = name
         self.greedy = greedy
-        self.max_robots, self.time_scale, self.absent = max_robots, time_scale, absent
+        self.max_robots, self.time_scale, self.absent, self.heuristic = max_robots, time_scale, absent, heuristic
         self.rng = torch.Generator()
 
     def reset(self, seed: int | None) -> None:
@@ -28,7 +28,7 @@ class Learned(Policy):
 
     @torch.no_grad()
     def choose(self, view) -> Choice:
-        logits, _ = self.net(obs_to_tensor(view.observe(self.max_robots, self.time_scale, self.absent)))
+        logits, _ = self.net(obs_to_tensor(view.observe(self.max_robots, self.time_scale, self.absent, self.heuristic)))
         probs = torch.softmax(logits, dim=-1)
         if self.greedy:
             slot = int(torch.argmax(logits))

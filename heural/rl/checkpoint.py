@@ -31,6 +31,8 @@ def load(path: Path, net: torch.nn.Module) -> dict:
         raise ConfigError(f"checkpoint {path}: not a readable checkpoint ({type(err).__name__})") from None
     if not isinstance(state, dict) or "policy" not in state:
         raise ConfigError(f"checkpoint {path}: holds no policy weights")
+    if "trained_on" not in state:
+        raise ConfigError(f"checkpoint {path}: says nothing of the fleet and tasks it was trained on (an older format)")
     expected = {k: tuple(v.shape) for k, v in net.state_dict().items()}
     found = {k: tuple(v.shape) for k, v in state["policy"].items()}
     if expected != found:

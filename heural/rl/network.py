@@ -12,7 +12,7 @@ huge wait) goes through the same code with mask 1.
 import torch
 from torch import Tensor, nn
 
-from heural.sim.observation import TASK_FEATURES
+from heural.sim.observation import task_features
 
 
 def _encoder(features: int, hidden: int) -> nn.Sequential:
@@ -36,26 +36,27 @@ class HeuralNet(nn.Module):
     With E^R_j and E^P_i the robot and task embeddings and a_j, a_i their attention
     weights, slot i's logit is W2 ReLU(W1 (sum_j m_j a_j E^R_j, sum_i a_i E^P_i, E^P_i)),
     m_j the robot mask, and the value is the same kind of head on the two pooled vectors.
-    The paper's widths are hidden 16 and head 8; they are arguments for a width ablation.
+    The paper's widths are hidden 16 and head 8; they are arguments for a width ablation,
+    and `heuristic` widens the task rows by select_robot's estimates (an observation ablation).
     Biases are kept on every layer (the paper's equations leave them out, as is usual).
     """
 
-    def __init__(self, robot_features: int, hidden: int = 16, head: int = 8):
+    def __init__(self, robot_features: int, hidden: int = 16, head: int = 8, heuristic: bool = False):
         super().__init__()
         if robot_features not in (3, 4):
             raise ValueError(f"robot_features={robot_features}: 3 without charging, 4 with it")
-        self.robot_features, self.hidden, self.head = robot_features, hidden, head
+        self.robot_features, self.hidden, self.head, self.heuristic = robot_features, hidden, head, heuristic
         self.robot_encoder = _encoder(robot_features, hidden)
         self.robot_attention = _attention(hidden)
-        self.task_encoder = _encoder(TASK_FEATURES, hidden)
+        self.task_encoder = _encoder(task_features(heuristic), hidden)
         self.task_attention = _attention(hidden)
         self.slot_head = _head(3 * hidden, head)
         self.value_head = _head(2 * hidden, head)
 
     def forward(self, obs: dict[str, Tensor]) -> tuple[Tensor, Tensor]:
-        """(logits [B, K], value [B]) from tasks [B, K, 6], robots [B, N, F], robot_mask [B, N].
+        """(logits [B, K], value [B]) from tasks [B, K, T], robots [B, N, F], robot_mask [B, N].
 
-        An unbatched observation (tasks [K, 6], ...) gives logits [K] and a 0-d value.
+        T is 6, or 9 with `heuristic`. An unbatched observation (tasks [K, T], ...) gives logits [K] and a 0-d value.
         """
         tasks, robots, mask = obs["tasks"], obs["robots"], obs["robot_mask"]
         unbatched = tasks.dim() == 2
@@ -87,4 +88,4 @@ def parameter_count(module: nn.Module) -> int:
 def describe(module: HeuralNet) -> str:
     """One line for the trainer's log: the parameter count and the widths."""
     return (f"HeuralNet: {parameter_count(module):,} parameters (robot features {module.robot_features}, "
-            f"hidden {module.hidden}, head {module.head})")
+            f"hidden {module.hidden}, head {module.head}{', heuristic task features' if module.heuristic else ''})")

@@ -31,6 +31,8 @@ from heural.sim.env import WarehouseEnv
 
 # The reward the agent learns from: equation 1 as the paper has it, or shaped (heural.rl.shaping).
 REWARDS = ("paper", "accrued_waiting")
+# The task rows of the observation: the paper's 6 features, or those and select_robot's estimates.
+TASK_FEATURE_SETS = ("paper", "heuristic")
 COLUMNS = ["episode", "update", "return", "cost", "trto", "ttgt", "penalty", "makespan", "policy_loss",
            "value_loss", "entropy", "approx_kl", "clipfrac", "explained_variance", "steps_per_s", "wall_s",
            "validation_cost"]
@@ -39,14 +41,22 @@ COLUMNS = ["episode", "update", "return", "cost", "trto", "ttgt", "penalty", "ma
 def make_net(cfg) -> HeuralNet:
     """The network the config asks for: 4 robot features with charging, 3 without."""
     p = plain(cfg.policy)
-    return HeuralNet(4 if cfg.charging else 3, hidden=p["hidden"], head=p["head"])
+    return HeuralNet(4 if cfg.charging else 3, hidden=p["hidden"], head=p["head"], heuristic=_heuristic(p))
+
+
+def _heuristic(policy: dict) -> bool:
+    """Whether the task rows carry select_robot's estimates (policy.task_features)."""
+    if policy["task_features"] not in TASK_FEATURE_SETS:
+        raise ConfigError(f"policy.task_features={policy['task_features']!r} is unknown; "
+                          f"allowed {', '.join(TASK_FEATURE_SETS)}")
+    return policy["task_features"] == "heuristic"
 
 
 def learned(net, cfg, setup: Setup, greedy: bool) -> Learned:
     p = plain(cfg.policy)
     max_robots = p["max_robots"] or setup.fleet
     return Learned(net, "ppo" if greedy else "ppo_sampled", greedy=greedy, max_robots=max_robots,
-                   time_scale=p["time_scale"], absent=p["absent"])
+                   time_scale=p["time_scale"], absent=p["absent"], heuristic=_heuristic(p))
 
 
 def validation_lists(cfg, setup: Setup) -> list:
@@ -71,7 +81,7 @@ def _envs(cfg, setup: Setup, n: int) -> gym.vector.SyncVectorEnv:
     def make():
         env = WarehouseEnv(setup.layout, setup.distances, setup.params, setup.fleet, dataset, setup.n_tasks,
                            max_robots=p["max_robots"] or setup.fleet, time_scale=p["time_scale"],
-                           absent=p["absent"])
+                           absent=p["absent"], heuristic=_heuristic(p))
         return AccruedWaiting(env) if shaped else env
 
     return gym.vector.SyncVectorEnv([make for _ in range(n)])
@@ -116,6 +126,8 @@ def train(cfg, setup: Setup, out_dir: Path) -> Path:
     print(describe(net))
     trainer = PPOTrainer(net, _envs(cfg, setup, ppo_cfg.num_envs), ppo_cfg)
     last, best_path = out_dir / "checkpoints" / "last.pt", out_dir / "checkpoints" / "best.pt"
+    trained_on = {"fleet": setup.fleet, "tasks": setup.n_tasks, "dataset": cfg.dataset.name,
+                  "charging": bool(cfg.charging), "seed": int(cfg.seed)}
     episodes, best = 0, math.inf
     if cfg.resume and last.is_file():
         state = checkpoint.load(last, net)
@@ -130,7 +142,7 @@ def train(cfg, setup: Setup, out_dir: Path) -> Path:
 
     def save_state():
         checkpoint.save(last, {"policy": net.state_dict(), "trainer": trainer.state_dict(),
-                               "episodes": episodes, "best": best})
+                               "episodes": episodes, "best": best, "trained_on": trained_on})
 
     def on_update(stats: dict) -> bool:
         nonlocal episodes, best
@@ -147,7 +159,8 @@ def train(cfg, setup: Setup, out_dir: Path) -> Path:
                 row["validation_cost"] = cost = validate(greedy, setup, lists)
                 if cost < best:
                     best = cost
-                    checkpoint.save(best_path, {"policy": net.state_dict(), "episodes": episodes, "best": best})
+                    checkpoint.save(best_path, {"policy": net.state_dict(), "episodes": episodes, "best": best,
+                                                "trained_on": trained_on})
             log.write(row)
             print(f"\repisode {episodes}/{target}  cost {summary['cost']:.2f}  best validation {best:.2f}",
                   end="", flush=True)

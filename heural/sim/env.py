@@ -37,6 +37,9 @@ class WarehouseEnv(gym.Env):
     | `robots`     | (N, 4) or (N, 3) | x/W, y/H, max(free_at - now, 0)/time_scale, SOC/100 (charging only) |
     | `robot_mask` | (N,)             | 1 for a robot of the fleet, 0 for a padding row                     |
 
+    With `heuristic=True` `tasks` has 3 more columns, `select_robot`'s estimates for the
+    task (start wait, delivery time, TRTO; see `heural.sim.observation`).
+
     With `absent="wait"` padding rows are present robots (mask 1) at (0, 0) with SOC 1
     and a wait of `ABSENT_WAIT`, the paper's way to run a smaller fleet.
 
@@ -67,6 +70,7 @@ class WarehouseEnv(gym.Env):
       run any fleet up to it.
     * `time_scale`: seconds per unit of the time features.
     * `absent`: `"mask"` or `"wait"`, how rows beyond the fleet are shown.
+    * `heuristic`: add select_robot's estimates to the task features.
 
     `reset(options={"dataset": ds})` runs the given `Dataset` instead of drawing one.
     """
@@ -74,7 +78,8 @@ class WarehouseEnv(gym.Env):
     metadata = {"render_modes": []}
 
     def __init__(self, layout, distances, params: SimParams, fleet: int, dataset_cfg: dict, n_tasks: int, *,
-                 max_robots: int | None = None, time_scale: float = 100.0, absent: str = "mask"):
+                 max_robots: int | None = None, time_scale: float = 100.0, absent: str = "mask",
+                 heuristic: bool = False):
         max_robots = fleet if max_robots is None else max_robots
         if max_robots < fleet:
             raise ConfigError(f"env: max_robots={max_robots} is below fleet={fleet}; allowed max_robots >= fleet")
@@ -88,9 +93,11 @@ class WarehouseEnv(gym.Env):
         self.max_robots = max_robots
         self.time_scale = time_scale
         self.absent = absent
+        self.heuristic = heuristic
         self.action_space = spaces.Discrete(params.la)
-        self.observation_space = observation_space(params.la, max_robots, params.charging)
+        self.observation_space = observation_space(params.la, max_robots, params.charging, heuristic)
         self._last_obs = None
+        self._view = None
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)
@@ -110,7 +117,8 @@ class WarehouseEnv(gym.Env):
         if self._last_obs is None:
             raise RuntimeError("WarehouseEnv.step: call reset() first (and again after an episode ends)")
         wh = self.warehouse
-        decision = wh.decide(int(action))
+        # The decision's view: estimates the observation computed are not computed again.
+        decision = wh.decide(int(action), self._view)
         cost = decision.cost
         info = {"trto": cost.trto, "ttgt": cost.ttgt, "penalty": cost.penalty, "cost": decision.total,
                 "t": decision.t, "task": decision.task, "robot": decision.robot}
@@ -124,4 +132,5 @@ class WarehouseEnv(gym.Env):
         return obs, -decision.total, terminated, False, info
 
     def _observe(self):
-        return observe(self.warehouse, self.max_robots, self.time_scale, self.absent)
+        self._view = self.warehouse.view()
+        return self._view.observe(self.max_robots, self.time_scale, self.absent, self.heuristic)

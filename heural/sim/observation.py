@@ -9,6 +9,13 @@ max(free_at - now, 0)/time_scale, and SOC/100 when charging. The network is size
 (`absent="mask"`, robot_mask 0: left out of the robot sum) or, as the paper did, present
 robots that are never worth waiting for (`absent="wait"`: mask 1, position 0, SOC 1 and
 a wait of `ABSENT_WAIT`).
+
+With `heuristic=True` each task row also gets what `select_robot` estimates for it (an
+ablation beside the paper's observation, SPEC section 6): for the robot that would finish
+it earliest, the wait until it could start, (t_exec - now)/time_scale, until it would be
+delivered, (completion - now)/time_scale, and the empty run to its origin, TRTO/(W + H).
+The paper's network pools the robots into one vector before it meets a task, so it cannot
+pair a task with its nearest robot itself; these are the figures bruteforce decides on.
 """
 
 import numpy as np
@@ -19,16 +26,23 @@ from gymnasium import spaces
 ABSENT_WAIT = 1e4
 ABSENT_MODES = ("mask", "wait")
 TASK_FEATURES = 6
+# Task features added by `heuristic=True`: select_robot's start wait, delivery time and TRTO.
+HEURISTIC_FEATURES = 3
 
 
-def observation_space(k: int, max_robots: int, charging: bool) -> spaces.Dict:
+def task_features(heuristic: bool) -> int:
+    """Columns of `tasks`: the paper's 6, plus select_robot's 3 estimates with `heuristic`."""
+    return TASK_FEATURES + (HEURISTIC_FEATURES if heuristic else 0)
+
+
+def observation_space(k: int, max_robots: int, charging: bool, heuristic: bool = False) -> spaces.Dict:
     """The Dict space of `observe`: coordinates and SOC in [0, 1], times and d(o, d) in [0, inf).
 
     d(o, d)/(W + H) is at most 1 on an open floor but can exceed it around obstacles, so
     it is left unbounded above like the times.
     """
     inf = np.inf
-    task_high = np.array([1, 1, 1, 1, inf, inf], dtype=np.float32)
+    task_high = np.array([1, 1, 1, 1, inf, inf] + [inf] * (HEURISTIC_FEATURES if heuristic else 0), dtype=np.float32)
     robot_high = np.array([1, 1, inf, 1][:4 if charging else 3], dtype=np.float32)
     return spaces.Dict({
         "tasks": spaces.Box(0.0, np.tile(task_high, (k, 1)), dtype=np.float32),
@@ -37,9 +51,11 @@ def observation_space(k: int, max_robots: int, charging: bool) -> spaces.Dict:
     })
 
 
-def observe(wh, max_robots: int, time_scale: float, absent: str = "mask") -> dict[str, np.ndarray]:
+def observe(wh, max_robots: int, time_scale: float, absent: str = "mask", estimates=None) -> dict[str, np.ndarray]:
     """The observation of warehouse `wh` at its current decision (`wh.next_decision()` returned True).
 
+    `estimates` (the decision's `Estimates`, for the LA slots in order) adds the heuristic
+    task features.
     Arguments are trusted (`WarehouseEnv` checks them once): max_robots >= wh.n, absent in
     ABSENT_MODES. Fresh arrays on every call, so a caller may keep them.
     """
@@ -50,10 +66,15 @@ def observe(wh, max_robots: int, time_scale: float, absent: str = "mask") -> dic
     t_stamp = wh.la.t_stamp
     origin, dest = wh.task_origin[slots], wh.task_dest[slots]
     d = wh.distances.d
-    tasks = np.empty((len(slots), TASK_FEATURES), dtype=np.float32)
+    tasks = np.empty((len(slots), task_features(estimates is not None)), dtype=np.float32)
     tasks[:, 0:4] = (grid.xy[np.stack([origin, dest], axis=1)] * per_cell).reshape(-1, 4)
     tasks[:, 4] = [d(o, e) / (grid.width + grid.height) for o, e in zip(origin, dest)]
     tasks[:, 5] = [(t - t_stamp[i]) / time_scale for i in slots]
+    if estimates is not None:
+        best = np.argmin(estimates.completion, axis=1)[:, None]
+        tasks[:, 6] = (np.take_along_axis(estimates.t_exec, best, 1)[:, 0] - t) / time_scale
+        tasks[:, 7] = (np.take_along_axis(estimates.completion, best, 1)[:, 0] - t) / time_scale
+        tasks[:, 8] = np.take_along_axis(estimates.trto, best, 1)[:, 0] / (grid.width + grid.height)
 
     charging = wh.params.charging
     robots = np.zeros((max_robots, 4 if charging else 3), dtype=np.float32)

@@ -87,9 +87,9 @@ class DecisionView:
             self._estimates = self._wh.estimate(np.asarray(self.slots))
         return self._estimates
 
-    def observe(self, max_robots: int, time_scale: float, absent: str = "mask") -> dict:
+    def observe(self, max_robots: int, time_scale: float, absent: str = "mask", heuristic: bool = False) -> dict:
         """The agent's observation of this decision (heural.sim.observation.observe)."""
-        return observe(self._wh, max_robots, time_scale, absent)
+        return observe(self._wh, max_robots, time_scale, absent, self.estimates() if heuristic else None)
 
     def step_costs(self, i: int, j: int) -> StepCost:
         """Equation 1's figures if slot i went to robot j now."""

@@ -78,6 +78,8 @@ def test_parameter_count_is_the_papers_network():
     # hidden 32, head 4: 4*32+32 + 32*32+32 + 32*32+32 + 32+1 + 6*32+32 + 32*32+32 + 32*32+32 + 32+1
     #   + 96*4+4 + 4+1 + 64*4+4 + 4+1 = 160 + 1056 + 1056 + 33 + 224 + 1056 + 1056 + 33 + 388 + 5 + 260 + 5
     assert parameter_count(HeuralNet(4, hidden=32, head=4)) == 5332
+    # heuristic task features: 3 more inputs to the task encoder's first layer, 3 x 16 more weights.
+    assert parameter_count(HeuralNet(4, heuristic=True)) == 1988 + 48
 
 
 def test_robots_shuffled_change_nothing(net4):

@@ -6,8 +6,9 @@ import sys
 import pytest
 import torch
 
+from heural.config import build
 from heural.rl import checkpoint
-from heural.rl.train import COLUMNS, make_net
+from heural.rl.train import COLUMNS, learned, make_net, train, validate, validation_lists
 from heural.run import main, run
 
 TINY = ("policy=ppo", "tasks=30", "fleet=4", "trainer.episodes=4", "trainer.num_steps=16",
@@ -57,13 +58,32 @@ def test_resume_continues_a_stopped_run(compose_cfg, tmp_path):
     assert torch.load(tmp_path / "checkpoints" / "last.pt", weights_only=True)["episodes"] == 6
 
 
-@pytest.mark.parametrize("case", ["garbage", "other_network"])
+def test_a_checkpoint_runs_on_another_fleet_and_task_count_and_says_what_it_was_trained_on(compose_cfg, tmp_path):
+    run(compose_cfg(*TINY), tmp_path / "train")
+    best = tmp_path / "train" / "checkpoints" / "best.pt"
+    assert torch.load(best, weights_only=True)["trained_on"] == {
+        "fleet": 4, "tasks": 30, "dataset": "gauss", "charging": True, "seed": 0}
+    # The paper's way to run fewer robots: 4 observation rows, the absent one with a huge wait.
+    frame = run(compose_cfg(*TINY, "fleet=3", "tasks=45", f"policy.checkpoint={best}", "policy.max_robots=4",
+                            "policy.absent=wait", "eval.baselines=[fifo]"), tmp_path / "eval")
+    assert (frame["delivered"] == 45).all()
+    agent, fifo = frame[frame["policy"] == "ppo"].iloc[0], frame[frame["policy"] == "fifo"].iloc[0]
+    assert (agent["fleet"], agent["tasks"], agent["train_fleet"], agent["train_tasks"]) == (3, 45, 4, 30)
+    assert (fifo["train_fleet"], fifo["train_tasks"]) == (3, 45)
+    assert not (tmp_path / "eval" / "train.csv").exists()
+
+
+@pytest.mark.parametrize("case", ["garbage", "other_network", "no_trained_on"])
 def test_a_bad_checkpoint_gives_one_line_and_exit_2(case, compose_cfg, tmp_path, monkeypatch, capsys):
     path = tmp_path / "agent.pt"
+    fits = make_net(compose_cfg(*TINY)).state_dict()
     if case == "garbage":
         path.write_bytes(b"not a checkpoint")
+    elif case == "other_network":
+        checkpoint.save(path, {"policy": make_net(compose_cfg("charging=false", "policy=ppo")).state_dict(),
+                               "trained_on": {"fleet": 4, "tasks": 30}})
     else:
-        checkpoint.save(path, {"policy": make_net(compose_cfg("charging=false", "policy=ppo")).state_dict()})
+        checkpoint.save(path, {"policy": fits})
     monkeypatch.chdir(tmp_path)
     monkeypatch.setattr(sys, "argv", ["heural.run", *TINY, f"policy.checkpoint={path}", "eval.lists=1",
                                       "eval.baselines=[]", f"hydra.run.dir={tmp_path / 'run'}"])
@@ -73,3 +93,19 @@ def test_a_bad_checkpoint_gives_one_line_and_exit_2(case, compose_cfg, tmp_path,
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and f"checkpoint {path}" in err[0]
     assert not (tmp_path / "run" / "eval.parquet").exists()
+
+
+def test_a_short_seeded_training_lowers_the_validation_cost_below_the_untrained_agents(compose_cfg, tmp_path):
+    cfg = compose_cfg("policy=ppo", "tasks=60", "trainer.episodes=30", "trainer.num_steps=64", "trainer.num_envs=2",
+                      "trainer.validation_lists=2", "trainer.validate_every=5")
+    setup = build(cfg)
+    torch.manual_seed(cfg.trainer.seed)  # the initial weights train() starts from
+    lists = validation_lists(cfg, setup)
+    untrained = validate(learned(make_net(cfg), cfg, setup, greedy=True), setup, lists)
+    best = checkpoint.load(train(cfg, setup, tmp_path), make_net(cfg))["best"]
+    validations = [float(r["validation_cost"]) for r in rows(tmp_path / "train.csv") if r["validation_cost"]]
+    assert len(validations) == 6
+    # Seeded, so these are the same figures on every run (untrained 8.19, best 7.48 here);
+    # every validation after 5 episodes already beats the untrained agent.
+    assert max(validations) < untrained
+    assert best == min(validations) < 0.95 * untrained

@@ -103,6 +103,23 @@ def test_features_match_the_warehouse(world, gauss):
         np.testing.assert_allclose(row, expected, rtol=1e-6)
 
 
+def test_heuristic_features_are_select_robots_estimates_and_change_no_decision(world, gauss):
+    env, paper = make_env(world, gauss, time_scale=50.0, heuristic=True), make_env(world, gauss, time_scale=50.0)
+    obs, _ = env.reset(seed=2)
+    paper.reset(seed=2)
+    for _ in range(12):
+        obs, reward, *_ = env.step(1)
+        paper_obs, paper_reward, *_ = paper.step(1)
+    assert reward == paper_reward and env.observation_space.contains(obs)
+    np.testing.assert_array_equal(obs["tasks"][:, :6], paper_obs["tasks"])
+    wh = env.unwrapped.warehouse
+    est = wh.estimate(np.asarray(wh.la.slots()))
+    for i, row in enumerate(obs["tasks"]):
+        j = est.select_robot(i)
+        expected = [(est.t_exec[i, j] - wh.t) / 50, (est.completion[i, j] - wh.t) / 50, est.trto[i, j] / 128]
+        np.testing.assert_allclose(row[6:], expected, rtol=1e-6)
+
+
 def test_seeded_episodes_repeat(world, gauss):
     env = make_env(world, gauss)
     actions = [3, 0, 4, 1, 2]
