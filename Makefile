@@ -5,7 +5,10 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: help run test test-all bench clean
+.PHONY: help run test test-all bench tables clean
+
+# make tables reads every eval.parquet under this folder.
+RUNS ?= runs
 
 help: ## List the targets
 	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | awk -F':.*## ' '{printf "  make %-10s %s\n", $$1, $$2}'
@@ -28,6 +31,9 @@ test-all: $(STAMP) ## Install, then run every test, slow ones included
 
 bench: $(STAMP) ## Install, then time the simulator per task and print a Markdown table with the machine's details
 	$(PY) -m heural.bench
+
+tables: $(STAMP) ## Install, then build the paper's Tables 1-6, Figure 3 and REPORT.md from runs/ (or RUNS=DIR) into analysis/out/
+	$(PY) -m analysis.tables --runs $(RUNS)
 
 clean: ## Remove the virtual environment and caches (runs/ is kept)
 	rm -rf $(VENV) .pytest_cache

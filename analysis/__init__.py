@@ -1,0 +1,1 @@
+"""Reads runs/ and builds the paper's tables and figures; never imports heural.rl internals."""
