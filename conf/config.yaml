@@ -70,9 +70,17 @@ hydra:
     # One folder per run, named by its policy, dataset and layout.
     dir: runs/${now:%Y-%m-%d}/${now:%H-%M-%S}_${policy.name}_${dataset.name}_${layout.name}
   sweep:
-    # One folder per sweep, one subfolder per job named by its overrides.
+    # One folder per sweep, one subfolder per job: its number, then its overrides.
     dir: runs/multirun/${now:%Y-%m-%d}/${now:%H-%M-%S}
-    subdir: ${hydra.job.override_dirname}
+    subdir: ${hydra.job.num}_${hydra.job.override_dirname}
+  callbacks:
+    # After a sweep: one line per job, and exit 1 if any failed (heural/sweep.py).
+    sweep_report:
+      _target_: heural.sweep.SweepReport
   job:
+    config:
+      override_dirname:
+        # A checkpoint path would nest folders; the job number keeps such jobs apart.
+        exclude_keys: [policy.checkpoint]
     # Stay in the directory the run was started from; outputs go to the run directory.
     chdir: false

@@ -194,7 +194,7 @@ def check_command_line(args: list[str]) -> None:
     Hydra options (a launcher that is not installed, say).
     """
     check_overrides(args)
-    overrides = [a for a in args if not a.startswith("-")]
+    overrides = _overrides(args)
     parser = OverridesParser.create()
     parsed = []
     for arg in overrides:
@@ -211,6 +211,24 @@ def check_command_line(args: list[str]) -> None:
             compose("config", overrides=single, return_hydra_config=True)
     except (HydraException, OmegaConfBaseException) as err:
         raise ConfigError(" ".join(str(err).split("Set the environment")[0].split())) from None
+
+
+# Hydra's options that take a value (`--cfg job`, `-cn NAME`); `--info` may take a topic.
+_OPTIONS_WITH_VALUE = {"--cfg", "-c", "--package", "-p", "--config-path", "-cp", "--config-name", "-cn",
+                       "--config-dir", "-cd", "--experimental-rerun", "--info", "-i"}
+
+
+def _overrides(args: list[str]) -> list[str]:
+    """The overrides of a command line: the arguments that are neither options nor their values."""
+    out, skip = [], False
+    for arg in args:
+        if skip and "=" not in arg:
+            skip = False
+            continue
+        skip = arg in _OPTIONS_WITH_VALUE
+        if not arg.startswith("-"):
+            out.append(arg)
+    return out
 
 
 def check_overrides(args: list[str]) -> None:

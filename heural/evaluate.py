@@ -104,7 +104,8 @@ def evaluate(cfg, setup: Setup, policies: dict[str, Policy], out_dir: Path, reco
                         check_recording(path, setup)
                 else:
                     summary = run_episode(setup, policy, dataset)
-                # A loaded agent's rows name what it was trained on; a rule's, the run itself.
+                # A loaded agent's rows name what it was trained on and how (`agent`: "paper" or
+                # its ablation's settings); a rule's, the run itself, and `agent` is empty.
                 trained_on = policy.trained_on or {"fleet": setup.fleet, "tasks": setup.n_tasks,
                                                    "dataset": cfg.dataset.name, "seed": int(cfg.seed)}
                 rows.append({"policy": name, "train_dataset": trained_on["dataset"], "test_set": test.name,
@@ -112,6 +113,7 @@ def evaluate(cfg, setup: Setup, policies: dict[str, Policy], out_dir: Path, reco
                              "layout": setup.layout.name, "fleet": setup.fleet, "la": setup.params.la,
                              "charging": setup.params.charging, "tasks": setup.n_tasks,
                              "train_fleet": trained_on["fleet"], "train_tasks": trained_on["tasks"],
+                             "agent": trained_on.get("variant", ""),
                              "recorded": path is not None, **summary})
     frame = pd.DataFrame(rows)
     write_parquet_atomically(frame, out_dir / "eval.parquet")

@@ -2,15 +2,20 @@
 
 `run(cfg, out_dir)` is the plain function that does the work (tests call it through
 Hydra's compose API); `main` is the thin command-line wrapper that turns a bad input into
-one line on stderr and exit code 2 (SPEC section 8).
+one line on stderr and exit code 2 (SPEC section 8). In a sweep (`-m`) a job that fails
+records why in its job.json and the others go on; `heural.sweep.SweepReport` lists them
+at the end.
 """
 
 import sys
+import time
+import traceback
 from pathlib import Path
 
 import hydra
 import pandas as pd
 from hydra.core.hydra_config import HydraConfig
+from hydra.types import RunMode
 from omegaconf import DictConfig
 
 from heural.config import CONF_DIR, build, check_command_line, load_group, plain
@@ -19,6 +24,7 @@ from heural.evaluate import cost_table, evaluate
 from heural.policies import make_policy
 from heural.rl import checkpoint
 from heural.rl.train import learned, make_net, train
+from heural.sweep import write_status
 
 
 def run(cfg: DictConfig, out_dir: Path) -> pd.DataFrame:
@@ -64,11 +70,27 @@ def trained_agent(cfg: DictConfig, setup, out_dir: Path) -> dict:
 
 @hydra.main(version_base="1.3", config_path=str(CONF_DIR), config_name="config")
 def _hydra_main(cfg: DictConfig) -> None:
+    hydra_cfg = HydraConfig.get()
+    out_dir = Path(hydra_cfg.runtime.output_dir)
+    if hydra_cfg.mode != RunMode.MULTIRUN:
+        try:
+            run(cfg, out_dir)
+        except ConfigError as err:
+            print(f"error: {err}", file=sys.stderr)
+            raise SystemExit(2) from None
+        return
+    # A sweep's job: its error goes to job.json and the sweep goes on (heural.sweep).
+    started = time.perf_counter()
     try:
-        run(cfg, Path(HydraConfig.get().runtime.output_dir))
-    except ConfigError as err:
+        run(cfg, out_dir)
+    except Exception as err:  # noqa: BLE001 - any failure of one job is reported, not raised
+        kind = "bad input" if isinstance(err, ConfigError) else type(err).__name__
         print(f"error: {err}", file=sys.stderr)
-        raise SystemExit(2) from None
+        if not isinstance(err, ConfigError):
+            (out_dir / "error.txt").write_text(traceback.format_exc())
+        write_status(out_dir, "failed", time.perf_counter() - started, f"{kind}: {err}")
+    else:
+        write_status(out_dir, "ok", time.perf_counter() - started)
 
 
 def main() -> None:

@@ -17,8 +17,9 @@ from pathlib import Path
 import gymnasium as gym
 import numpy as np
 import torch
+from omegaconf import OmegaConf
 
-from heural.config import VALIDATION_STREAM, Setup, list_seed, plain
+from heural.config import CONF_DIR, VALIDATION_STREAM, Setup, list_seed, plain
 from heural.errors import ConfigError
 from heural.evaluate import run_episode
 from heural.policies.learned import Learned
@@ -57,6 +58,26 @@ def learned(net, cfg, setup: Setup, greedy: bool) -> Learned:
     max_robots = p["max_robots"] or setup.fleet
     return Learned(net, "ppo" if greedy else "ppo_sampled", greedy=greedy, max_robots=max_robots,
                    time_scale=p["time_scale"], absent=p["absent"], heuristic=_heuristic(p))
+
+
+# Settings that say how an agent is run, not how it was trained; left out of its variant.
+RUN_SETTINGS = {"name", "checkpoint", "max_robots", "absent", "seed"}
+
+
+def variant(cfg) -> str:
+    """"paper" for the paper's agent, else its training settings that differ from conf's defaults.
+
+    The tables keep the paper's agent apart from ablations (a wider net, a shaped reward, a
+    shorter budget): eval.parquet's `agent` column is this label.
+    """
+    changed = []
+    for group, option in (("policy", "ppo"), ("trainer", "ppo")):
+        # Unresolved: the defaults' own ${seed} has no run to resolve against, and is left out.
+        defaults = OmegaConf.to_container(OmegaConf.load(CONF_DIR / group / f"{option}.yaml"))
+        actual = plain(cfg[group])
+        changed += [f"{group}.{k}={actual[k]}" for k in sorted(actual)
+                    if k not in RUN_SETTINGS and actual[k] != defaults.get(k)]
+    return ",".join(changed) or "paper"
 
 
 def validation_lists(cfg, setup: Setup) -> list:
@@ -127,7 +148,7 @@ def train(cfg, setup: Setup, out_dir: Path) -> Path:
     trainer = PPOTrainer(net, _envs(cfg, setup, ppo_cfg.num_envs), ppo_cfg)
     last, best_path = out_dir / "checkpoints" / "last.pt", out_dir / "checkpoints" / "best.pt"
     trained_on = {"fleet": setup.fleet, "tasks": setup.n_tasks, "dataset": cfg.dataset.name,
-                  "charging": bool(cfg.charging), "seed": int(cfg.seed)}
+                  "charging": bool(cfg.charging), "seed": int(cfg.seed), "variant": variant(cfg)}
     episodes, best = 0, math.inf
     if cfg.resume and last.is_file():
         state = checkpoint.load(last, net)

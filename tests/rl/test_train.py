@@ -61,8 +61,9 @@ def test_resume_continues_a_stopped_run(compose_cfg, tmp_path):
 def test_a_checkpoint_runs_on_another_fleet_and_task_count_and_says_what_it_was_trained_on(compose_cfg, tmp_path):
     run(compose_cfg(*TINY), tmp_path / "train")
     best = tmp_path / "train" / "checkpoints" / "best.pt"
+    variant = "trainer.episodes=4,trainer.num_envs=2,trainer.num_steps=16,trainer.validate_every=2,trainer.validation_lists=1"
     assert torch.load(best, weights_only=True)["trained_on"] == {
-        "fleet": 4, "tasks": 30, "dataset": "gauss", "charging": True, "seed": 0}
+        "fleet": 4, "tasks": 30, "dataset": "gauss", "charging": True, "seed": 0, "variant": variant}
     # The paper's way to run fewer robots: 4 observation rows, the absent one with a huge wait.
     frame = run(compose_cfg(*TINY, "fleet=3", "tasks=45", f"policy.checkpoint={best}", "policy.max_robots=4",
                             "policy.absent=wait", "eval.baselines=[fifo]"), tmp_path / "eval")
@@ -70,6 +71,7 @@ def test_a_checkpoint_runs_on_another_fleet_and_task_count_and_says_what_it_was_
     agent, fifo = frame[frame["policy"] == "ppo"].iloc[0], frame[frame["policy"] == "fifo"].iloc[0]
     assert (agent["fleet"], agent["tasks"], agent["train_fleet"], agent["train_tasks"]) == (3, 45, 4, 30)
     assert (fifo["train_fleet"], fifo["train_tasks"]) == (3, 45)
+    assert (agent["agent"], fifo["agent"]) == (variant, "")
     assert not (tmp_path / "eval" / "train.csv").exists()
 
 
