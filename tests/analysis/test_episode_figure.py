@@ -1,0 +1,77 @@
+"""`python -m analysis.episode_figure`: a PNG of one step of a small recorded episode, and its bad inputs."""
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from matplotlib.image import imread
+
+from analysis.episode_figure import main
+from heural.record import EpisodeWriter
+from heural.run import run
+
+# analysis/ is not installed: `python -m analysis...` runs from the repository's root.
+ROOT = Path(__file__).parents[2]
+
+
+@pytest.fixture
+def mcap(compose_cfg, tmp_path):
+    """A small recorded episode on the sorting centre: obstacles, stations, docks, charging."""
+    run(compose_cfg("policy=greedy_cost", "layout=sorting64", "charging=true"), tmp_path / "run")
+    return tmp_path / "run" / "episodes" / "greedy_cost_gauss_0.mcap"
+
+
+@pytest.fixture
+def tiny_mcap(tmp_path):
+    """Steps 0..2 of one robot on a 4 x 3 floor, written by hand."""
+    path = tmp_path / "tiny.mcap"
+    with EpisodeWriter(path) as writer:
+        writer.episode(config={}, seed=0, policy="fifo", layout="tiny", width=4, height=3, obstacles=[[1, 1]],
+                       docks=[[0, 0]], stations=None)
+        for t in range(3):
+            writer.robots(t, [{"id": 0, "x": t, "y": 0, "soc": 90.0, "state": "idle", "task": None}])
+    return path
+
+
+@pytest.mark.parametrize("options", [[], ["--step", "0", "--trail", "0"]], ids=["middle", "first-step"])
+def test_figure_of_the_square_floor_is_a_900_by_800_png(mcap, tmp_path, capsys, options):
+    out = tmp_path / "figures" / "episode.png"
+    assert main([str(mcap), "--out", str(out), *options]) == 0
+    assert capsys.readouterr().out == f"figure: {out}\n"
+    assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert imread(out).shape == (800, 900, 4)
+
+
+def exit_code(argv: list[str]) -> int:
+    """main's exit code, also when argparse exits on a usage error."""
+    try:
+        return main(argv)
+    except SystemExit as exit:
+        return exit.code
+
+
+@pytest.mark.parametrize("options, message", [
+    (["--step", "3"], "--step 3: the recording holds steps 0..2"),
+    (["--trail", "-1"], "--trail -1: must be >= 0"),
+    (["--step", "x"], "argument --step: invalid int value: 'x' (see --help)"),
+], ids=["step-out-of-range", "negative-trail", "step-not-int"])
+def test_bad_options_are_one_line_and_exit_code_2(tiny_mcap, tmp_path, capsys, options, message):
+    out = tmp_path / "episode.png"
+    assert exit_code([str(tiny_mcap), "--out", str(out), *options]) == 2
+    assert capsys.readouterr().err == f"error: {message}\n"
+    assert not out.exists()
+
+
+@pytest.mark.parametrize("content", [None, b"not an mcap file"], ids=["missing", "not-mcap"])
+def test_bad_file_is_one_line_and_exit_code_2(tmp_path, content):
+    path = tmp_path / "episode.mcap"
+    if content is not None:
+        path.write_bytes(content)
+    out = tmp_path / "episode.png"
+    result = subprocess.run([sys.executable, "-m", "analysis.episode_figure", str(path), "--out", str(out)],
+                            capture_output=True, text=True, cwd=ROOT)
+    assert result.returncode == 2
+    (line,) = result.stderr.splitlines()
+    assert line.startswith(f"error: {path}")
+    assert not out.exists()
