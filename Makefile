@@ -20,8 +20,8 @@ $(STAMP): pyproject.toml
 	$(PY) -m pip install --quiet -e '.[test]'
 	touch $(STAMP)
 
-run: $(STAMP) ## Install, then run the default experiment (fifo and the baselines on the test sets, episodes recorded)
-	$(PY) -m heural.run
+run: $(STAMP) ## Install, then a few minutes' experiment: train the agent briefly, evaluate it beside the baselines, record, write episode.rrd
+	$(PY) -m heural.run experiment=quickstart
 
 test: $(STAMP) ## Install, then run the test suite (without the slow tests)
 	$(PY) -m pytest -q

@@ -2,16 +2,24 @@
 
 `python -m analysis.tables [--runs DIR] [--out DIR]` reads every `eval.parquet` under DIR (and
 the `train.csv` beside it) and writes, under --out, `tableN.md` / `tableN.csv`,
-`headline.md` / `headline.csv`, `figure3.png` and `REPORT.md`. Costs are x 10^3, as stored.
+`headline.md` / `headline.csv`, `ablations.md` / `ablations.csv`, `figure3.png`,
+`figure3_ablations.png` (when an ablation has training curves with charging) and `REPORT.md`.
+Costs are x 10^3, as stored.
+
+Which agent: eval.parquet's `agent` column is "paper" for the paper's agent and, for an ablation,
+the training settings it changes ("trainer.reward_scale=0.01,..."); files without the column
+hold the paper's agent. Tables 1-6, the headline and Figure 3 show the paper's agent only; the
+ablations table sets every variant beside it.
 
 How cells are aggregated: a cell is one (layout, LA, fleet, tasks, trained fleet and tasks,
-charging, training dataset, test set, list, policy). Baselines are deterministic on the fixed
+charging, training dataset, test set, list, policy, agent). Baselines are deterministic on the fixed
 test lists, so each run repeats them: the rows of a baseline cell are averaged into one value
 (they are equal; a warning counts the cells where runs disagree, e.g. runs of different code).
 The agent (`ppo`, `ppo_sampled`) differs by training seed: the rows of one seed are averaged
 the same way, then the cell is the mean over seeds +- their sample standard deviation (ddof 1),
 the mean alone for a single seed. Summary rows (run time per task, Table 2's means) are plain
-means of the cells above them.
+means of the cells above them. The ablations table takes, per seed, the mean over the lists
+first, then the mean +- std over seeds.
 """
 
 import argparse
@@ -28,6 +36,8 @@ from matplotlib.figure import Figure
 from analysis import paper
 
 AGENTS = ("ppo", "ppo_sampled")
+# The `agent` of the paper's agent; any other is an ablation.
+PAPER = "paper"
 # Table columns: the paper's agent and two baselines, then our two extra baselines.
 COLUMNS = ("ppo", "bruteforce", "fifo", "greedy_cost", "bruteforce_aging")
 LA = 5
@@ -43,15 +53,21 @@ COMPONENTS = {"trto": "TRTO", "ttgt": "TTGT", "penalty": "penalty", "cost": "tot
 RUN_TIME = "avg run time (s/task)"
 
 CELL = ["layout", "la", "fleet", "tasks", "train_fleet", "train_tasks", "charging",
-        "train_dataset", "test_set", "list", "policy"]
+        "train_dataset", "test_set", "list", "policy", "agent"]
 VALUES = ["cost", "trto", "ttgt", "penalty", "s_per_task"]
-REQUIRED = (set(CELL) - {"train_fleet", "train_tasks"}) | {"seed"} | set(VALUES)
+REQUIRED = (set(CELL) - {"train_fleet", "train_tasks", "agent"}) | {"seed"} | set(VALUES)
 # Within one table's selection a cell is fixed by these.
 KEY = ["layout", "charging", "train_dataset", "test_set", "list", "policy"]
 # Figure 3 draws one panel per trained agent setting.
 PANEL = ["layout", "train_dataset", "charging", "train_fleet", "train_tasks"]
 # Figure 3's summary in REPORT.md compares the first and last this many training episodes.
 EDGE_EPISODES = 30
+# The ablations table: one row per agent variant x SETTING x test set; its % columns compare the
+# greedy agent with these baselines.
+SETTING = ["layout", "charging", "fleet", "tasks", "train_fleet", "train_tasks", "train_dataset"]
+VERSUS = ("fifo", "bruteforce", "greedy_cost", "bruteforce_aging")
+# figure3_ablations.png smooths each variant's mean training cost over this many episodes.
+SMOOTH = 10
 
 
 class BadInput(Exception):
@@ -101,12 +117,14 @@ def load_evals(runs: Path) -> pd.DataFrame:
         for trained, evaluated in (("train_fleet", "fleet"), ("train_tasks", "tasks")):
             if trained not in d.columns:
                 d[trained] = d[evaluated]
+        if "agent" not in d.columns:
+            d["agent"] = d.policy.isin(AGENTS).map({True: PAPER, False: ""})
         frames.append(d[CELL + ["seed"] + VALUES].assign(run=str(path.parent)))
     return pd.concat(frames, ignore_index=True)
 
 
 def load_training(evals: pd.DataFrame) -> pd.DataFrame:
-    """Every train.csv beside an eval.parquet, labelled with its run's PANEL from the eval rows."""
+    """Every train.csv beside an eval.parquet, labelled with its run's PANEL and agent from the eval rows."""
     frames = []
     for run, rows in evals.groupby("run", sort=True):
         path = Path(run) / "train.csv"
@@ -123,8 +141,9 @@ def load_training(evals: pd.DataFrame) -> pd.DataFrame:
             t["validation_cost"] = math.nan
         agent = rows[rows.policy.isin(AGENTS)]
         label = (agent if len(agent) else rows).iloc[0]
-        frames.append(t[["episode", "cost", "validation_cost"]].assign(run=run, **{k: label[k] for k in PANEL}))
-    columns = ["episode", "cost", "validation_cost", "run", *PANEL]
+        frames.append(t[["episode", "cost", "validation_cost"]].assign(
+            run=run, **{k: label[k] for k in [*PANEL, "agent"]}))
+    columns = ["episode", "cost", "validation_cost", "run", *PANEL, "agent"]
     return pd.concat(frames, ignore_index=True) if frames else pd.DataFrame(columns=columns)
 
 
@@ -135,14 +154,17 @@ def _first_line(e: Exception) -> str:
 # Cells
 
 
-def cell_stats(evals: pd.DataFrame) -> tuple[pd.DataFrame, list[str]]:
-    """Per cell: `<value>_mean`, `<value>_std` and `seeds` (see the module docstring), and warnings."""
+def seed_samples(evals: pd.DataFrame) -> pd.DataFrame:
+    """Per cell and `sample` (the agent's training seed, -1 for a baseline): its rows' mean and cost spread."""
     sample = evals.seed.where(evals.policy.isin(AGENTS), -1)
     groups = evals.assign(sample=sample).groupby(CELL + ["sample"], sort=False)
-    samples = groups[VALUES].mean()
-    spread = (groups.cost.max() - groups.cost.min()).rename("spread").reset_index()
+    return groups[VALUES].mean().assign(spread=groups.cost.max() - groups.cost.min()).reset_index()
+
+
+def cell_stats(samples: pd.DataFrame) -> tuple[pd.DataFrame, list[str]]:
+    """Per cell: `<value>_mean`, `<value>_std` and `seeds` (see the module docstring), and warnings."""
     warnings = []
-    for kind, rows in (("baseline", spread[spread["sample"] < 0]), ("agent seed", spread[spread["sample"] >= 0])):
+    for kind, rows in (("baseline", samples[samples["sample"] < 0]), ("agent seed", samples[samples["sample"] >= 0])):
         bad = rows[rows.spread > 1e-9]
         if len(bad):
             e = bad.iloc[0]
@@ -150,17 +172,18 @@ def cell_stats(evals: pd.DataFrame) -> tuple[pd.DataFrame, list[str]]:
                 f"warning: {len(bad)} {kind} cells differ between runs, averaged (e.g. {e['policy']} "
                 f"{e['train_dataset']}/{e['test_set']} list {e['list']}, charging {e['charging']}, "
                 f"fleet {e['fleet']}: spread {e['spread']:.3f}); point --runs at one experiment")
-    stats = samples.groupby(CELL, sort=False).agg(["mean", "std"])
+    stats = samples.groupby(CELL, sort=False)[VALUES].agg(["mean", "std"])
     stats.columns = [f"{v}_{s}" for v, s in stats.columns]
     stats["seeds"] = samples.groupby(CELL, sort=False).size()
     return stats.reset_index(), warnings
 
 
 def select(stats: pd.DataFrame, setting: Setting, **equal) -> pd.DataFrame:
-    """The LA-5 cells of `setting` (the agent's trained fleet and tasks too), filtered by `equal`."""
+    """The LA-5 cells of `setting` (the paper's agent, of its trained fleet and tasks), filtered by `equal`."""
     agent = stats.policy.isin(AGENTS)
     keep = (stats.la == LA) & (stats.fleet == setting.fleet) & (stats.tasks == setting.tasks)
-    keep &= ~agent | ((stats.train_fleet == setting.train_fleet) & (stats.train_tasks == setting.train_tasks))
+    keep &= ~agent | ((stats.agent == PAPER) & (stats.train_fleet == setting.train_fleet)
+                      & (stats.train_tasks == setting.train_tasks))
     for column, value in equal.items():
         keep &= stats[column] == value
     return stats[keep]
@@ -304,6 +327,43 @@ def paper_improvement(baseline: str) -> float:
     return 100 * (b - a) / b
 
 
+def ablations(samples: pd.DataFrame, stats: pd.DataFrame) -> pd.DataFrame:
+    """Per agent variant x SETTING x test set at LA 5: the agent's cost and its % improvement on each baseline.
+
+    `ppo` / `ppo_sampled`: each seed's mean over the lists, then their mean and std over seeds.
+    `vs <baseline> %`: the headline's definition, (mean baseline - mean agent) / mean baseline x 100
+    over the lists both have, the greedy agent's list being its mean over seeds. Rows: the
+    paper's agent first, then the variants by name, each in Table 1's order of settings.
+    """
+    row = ["agent", *SETTING, "test_set"]
+    agent = samples[samples.policy.isin(AGENTS) & (samples.la == LA)]
+    columns = ["variant", *SETTING, "test_set", "seeds", *[f"{p}{s}" for p in AGENTS for s in ("", " std")],
+               "ppo_sampled seeds", *[f"vs {b} %" for b in VERSUS]]
+    if not len(agent):
+        return pd.DataFrame(columns=columns)
+    per_seed = agent.groupby([*row, "policy", "sample"]).cost.mean()
+    over = per_seed.groupby(level=[*row, "policy"]).agg(["mean", "std", "size"]).unstack("policy")
+    over = over.reindex(columns=pd.MultiIndex.from_product([["mean", "std", "size"], AGENTS]))
+    table = pd.DataFrame({"seeds": over["size", "ppo"], "ppo": over["mean", "ppo"], "ppo std": over["std", "ppo"],
+                          "ppo_sampled": over["mean", "ppo_sampled"], "ppo_sampled std": over["std", "ppo_sampled"],
+                          "ppo_sampled seeds": over["size", "ppo_sampled"]})
+    greedy = stats[(stats.policy == "ppo") & (stats.la == LA)][[*row, "list", "cost_mean"]]
+    where = ["layout", "charging", "fleet", "tasks", "train_dataset", "test_set", "list"]
+    for b in VERSUS:
+        base = stats[(stats.policy == b) & (stats.la == LA)].groupby(where).cost_mean.mean().rename("baseline")
+        both = greedy.join(base, on=where, how="inner").dropna(subset=["cost_mean", "baseline"])
+        means = both.groupby(row)[["cost_mean", "baseline"]].mean()
+        table[f"vs {b} %"] = 100 * (means.baseline - means.cost_mean) / means.baseline
+    records = table.reset_index().rename(columns={"agent": "variant"}).to_dict("records")
+
+    def order(r: dict) -> tuple:
+        return (_rank(r["layout"], ORDERS["layout"]), r["variant"] != PAPER, r["variant"],
+                _rank(r["train_dataset"], ORDERS["train_dataset"]), not r["charging"], r["fleet"], r["tasks"],
+                r["train_fleet"], r["train_tasks"], _rank(r["test_set"], ORDERS["test_set"]))
+
+    return pd.DataFrame(sorted(records, key=order), columns=columns)
+
+
 # Markdown
 
 
@@ -311,6 +371,10 @@ def _cost(mean: float, std: float = math.nan, seeds: float = math.nan) -> str:
     if pd.isna(mean):
         return ""
     return f"{mean:.2f} ± {std:.2f}" if seeds >= 2 and not pd.isna(std) else f"{mean:.2f}"
+
+
+def _pct(value: float) -> str:
+    return "" if pd.isna(value) else f"{value:.2f}"
 
 
 def _seconds(value: float) -> str:
@@ -349,14 +413,48 @@ def _markdown(title: str, notes: list[str], text: pd.DataFrame, labels: int) -> 
 
 
 def _headline_text(h: pd.DataFrame) -> pd.DataFrame:
-    def pct(v):
-        return "" if pd.isna(v) else f"{v:.2f}"
-
     return pd.DataFrame({
         "layout": h.layout, "policy": h.policy, "cells": h.cells,
         "agent cost": h["agent cost"].map(_cost), "policy cost": h["policy cost"].map(_cost),
-        "improvement %": h["improvement %"].map(pct), "paper %": h["paper %"].map(pct),
+        "improvement %": h["improvement %"].map(_pct), "paper %": h["paper %"].map(_pct),
         "s/task": h["s/task"].map(_seconds), "paper s/task": h["paper s/task"].map(_seconds)})
+
+
+# ablations.md's names of the SETTING columns and the test set.
+ABLATION_LABELS = {"charging": "charging", "fleet": "fleet", "tasks": "tasks", "train_fleet": "trained fleet",
+                   "train_tasks": "trained tasks", "train_dataset": "training", "test_set": "test set"}
+
+
+def _ablations_text(table: pd.DataFrame) -> tuple[pd.DataFrame, list[str]]:
+    """ablations.md's cells (only the setting columns that vary) and 'label value' for the ones that do not."""
+    shown = [c for c in ABLATION_LABELS if table[c].nunique() > 1]
+    same = [f"{ABLATION_LABELS[c]} {_setting(table[c].iloc[0])}" for c in ABLATION_LABELS
+            if c not in shown and len(table)]
+    records, previous = [], None
+    for r in table.to_dict("records"):
+        key = (r["layout"], r["variant"])
+        record = {"layout": r["layout"], "variant": "" if key == previous else r["variant"].replace(",", ", "),
+                  **{ABLATION_LABELS[c]: _setting(r[c]) for c in shown},
+                  "seeds": "" if pd.isna(r["seeds"]) else int(r["seeds"]),
+                  "ppo": _cost(r["ppo"], r["ppo std"], r["seeds"]),
+                  "ppo_sampled": _cost(r["ppo_sampled"], r["ppo_sampled std"], r["ppo_sampled seeds"]),
+                  **{f"vs {b} %": _pct(r[f"vs {b} %"]) for b in VERSUS}}
+        records.append(record)
+        previous = key
+    columns = ["layout", "variant", *[ABLATION_LABELS[c] for c in shown], "seeds", *AGENTS,
+               *[f"vs {b} %" for b in VERSUS]]
+    return pd.DataFrame(records, columns=columns), same
+
+
+def _setting(value) -> str:
+    return ("on" if value else "off") if pd.api.types.is_bool(value) else str(value)
+
+
+ABLATION_NOTE = ("Cost x 10^3, lower is better, LA 5, every test set. One row per agent variant (paper: the paper's "
+                 "agent; else the training settings it changes) x setting x test set. ppo (greedy) and "
+                 "ppo_sampled: each seed's mean over the lists, then mean ± std (ddof 1) over seeds. vs <baseline> "
+                 "%: (mean baseline cost - mean ppo cost) / mean baseline cost x 100 over the lists both have "
+                 "(ppo's list: its mean over seeds), positive when the agent is cheaper, as in the headline.")
 
 
 AGENT_NOTE = ("Cost x 10^3, lower is better. ppo: the agent (greedy action), mean ± sample std "
@@ -412,6 +510,34 @@ def figure3(train: pd.DataFrame) -> bytes:
     return buffer.getvalue()
 
 
+def figure3_ablations(train: pd.DataFrame) -> bytes:
+    """Training cost per episode with charging, one line per agent variant (mean over seeds, a SMOOTH-episode
+    rolling mean), one panel per trained setting that has an ablation."""
+    key = ["layout", "train_dataset", "train_fleet", "train_tasks"]
+    on = train[train.charging.astype(bool)]
+    panels = sorted(((k, rows) for k, rows in on.groupby(key) if (rows.agent != PAPER).any()),
+                    key=lambda panel: _panel_order((panel[0][0], panel[0][1], True, *panel[0][2:])))
+    ncols = min(2, len(panels))
+    nrows = math.ceil(len(panels) / ncols)
+    fig = Figure(figsize=(6.5 * ncols, 4.5 * nrows), layout="constrained")
+    axes = list(fig.subplots(nrows, ncols, squeeze=False).flat)
+    for ax in axes[len(panels):]:
+        ax.set_visible(False)
+    for ax, ((layout, dataset, fleet, tasks), rows) in zip(axes, panels):
+        for variant, runs in sorted(rows.groupby("agent"), key=lambda v: (v[0] != PAPER, v[0])):
+            mean = runs.pivot_table(index="episode", columns="run", values="cost").mean(axis=1)
+            ax.plot(mean.index, mean.rolling(SMOOTH, min_periods=1).mean(), lw=1.5 if variant == PAPER else 1,
+                    color="black" if variant == PAPER else None,
+                    label=f"{variant.replace(',', ', ')} ({runs.run.nunique()} seeds)")
+        ax.set_title(f"{dataset}, charging on: {layout}, {fleet} robots, {tasks} tasks", fontsize=9)
+        ax.set_xlabel("episode")
+        ax.set_ylabel(f"cost (×10³), mean over seeds, {SMOOTH}-episode rolling mean", fontsize=8)
+        ax.legend(fontsize=7)
+    buffer = io.BytesIO()
+    fig.savefig(buffer, format="png", dpi=120)
+    return buffer.getvalue()
+
+
 def curve_summary(train: pd.DataFrame) -> pd.DataFrame:
     """Per panel: seeds, episodes, mean cost of the first and last EDGE_EPISODES, last validation."""
     records = []
@@ -433,14 +559,17 @@ def _md(frame: pd.DataFrame) -> list[str]:
 
 
 def report(runs: Path, evals: pd.DataFrame, t1: pd.DataFrame, t2: pd.DataFrame, scaling: list[pd.DataFrame],
-           head: pd.DataFrame, curves: pd.DataFrame, warnings: list[str]) -> str:
-    """REPORT.md: each of our tables and Figure 3 summarised next to the paper's numbers."""
-    agent_seeds = sorted(set(evals[evals.policy.isin(AGENTS)].seed))
+           head: pd.DataFrame, curves: pd.DataFrame, abl: pd.DataFrame, abl_figure: bool,
+           warnings: list[str]) -> str:
+    """REPORT.md: each of our tables and Figure 3 summarised next to the paper's numbers, then the ablations."""
+    agents = evals[evals.policy.isin(AGENTS)]
+    agent_seeds = sorted(set(agents[agents.agent == PAPER].seed))
     out = ["# Results next to the paper", "",
            f"Built by `python -m analysis.tables` from {evals.run.nunique()} eval.parquet files under "
-           f"`{runs}` (agent seeds: {', '.join(map(str, agent_seeds)) or 'none'}). {AGENT_NOTE} "
-           f"LA {LA}. Tables: [1](table1.md), [2](table2.md), [3](table3.md), [4](table4.md), "
-           f"[5](table5.md), [6](table6.md), [headline](headline.md).", ""]
+           f"`{runs}` (the paper's agent's seeds: {', '.join(map(str, agent_seeds)) or 'none'}; "
+           f"{agents[agents.agent != PAPER].agent.nunique()} ablation variants, in the ablations table only). "
+           f"{AGENT_NOTE} LA {LA}. Tables: [1](table1.md), [2](table2.md), [3](table3.md), [4](table4.md), "
+           f"[5](table5.md), [6](table6.md), [headline](headline.md), [ablations](ablations.md).", ""]
     if warnings:
         out += ["Warnings:", "", *[f"- {w.removeprefix('warning: ')}" for w in warnings], ""]
 
@@ -491,7 +620,29 @@ def report(runs: Path, evals: pd.DataFrame, t1: pd.DataFrame, t2: pd.DataFrame, 
         out += _md(text) + [""]
     else:
         out += ["No train.csv beside any eval.parquet: no training curves.", ""]
+
+    out += ["## Ablations", "", *_ablation_summary(abl)]
+    if abl_figure:
+        out += ["![Training cost per episode with charging, one line per agent variant](figure3_ablations.png)", ""]
     return "\n".join(out)
+
+
+def _ablation_summary(abl: pd.DataFrame) -> list[str]:
+    """The best ablation (highest mean % vs bruteforce over its rows) beside the paper's agent on the same rows."""
+    ranked = abl[abl.variant != PAPER].groupby("variant")["vs bruteforce %"].mean().dropna()
+    if not len(ranked):
+        return ["No ablation with bruteforce cells to compare; every variant is in [ablations.md](ablations.md).", ""]
+    best = ranked.idxmax()
+    rows = abl[abl.variant == best]
+    same = abl[abl.variant == PAPER].merge(rows[[*SETTING, "test_set"]], on=[*SETTING, "test_set"])
+    text, constant = _ablations_text(pd.concat([same, rows], ignore_index=True))
+    paper_pct = same["vs bruteforce %"].mean()
+    paper_text = f"{paper_pct:.2f} %" if not pd.isna(paper_pct) else "no such rows"
+    return [f"Every agent variant x setting x test set is in [ablations.md](ablations.md), whose notes define its "
+            f"columns. Of {len(ranked)} ablation variants, the best by its mean % vs bruteforce over its rows is "
+            f"`{best}` ({ranked[best]:.2f} %; the paper's agent on the same rows: {paper_text}). "
+            f"Its rows, after the paper's agent's on the same settings ({', '.join(constant) or 'as shown'}):",
+            "", *_md(text), ""]
 
 
 def _table1_vs_paper(t1: pd.DataFrame) -> pd.DataFrame:
@@ -550,7 +701,8 @@ def build(runs: Path, out: Path) -> tuple[pd.DataFrame, list[str]]:
     """Read `runs`, write every output under `out`; returns the headline and the warnings."""
     evals = load_evals(runs)
     train = load_training(evals)
-    stats, warnings = cell_stats(evals)
+    samples = seed_samples(evals)
+    stats, warnings = cell_stats(samples)
     out.mkdir(parents=True, exist_ok=True)
 
     t1 = table1(stats)
@@ -586,12 +738,26 @@ def build(runs: Path, out: Path) -> tuple[pd.DataFrame, list[str]]:
          "cells. Paper: Section 5.4 and Table 1's last row."],
         _headline_text(head), 1))
 
-    curves = curve_summary(train)
-    if len(train):
-        _write(out / "figure3.png", figure3(train))
+    abl = ablations(samples, stats)
+    _write(out / "ablations.csv", _csv(abl))
+    text, constant = _ablations_text(abl)
+    _write(out / "ablations.md", _markdown(
+        "Ablations: each agent variant beside the paper's agent and the baselines",
+        [ABLATION_NOTE, f"Every row: {', '.join(constant) or 'settings as shown'}."], text,
+        text.columns.get_loc("seeds") - 1))
+
+    paper_train = train[train.agent == PAPER]
+    curves = curve_summary(paper_train)
+    if len(paper_train):
+        _write(out / "figure3.png", figure3(paper_train))
     else:
         (out / "figure3.png").unlink(missing_ok=True)
-    _write(out / "REPORT.md", report(runs, evals, t1, t2, scaling, head, curves, warnings))
+    abl_figure = bool(len(train)) and ((train.agent != PAPER) & train.charging.astype(bool)).any()
+    if abl_figure:
+        _write(out / "figure3_ablations.png", figure3_ablations(train))
+    else:
+        (out / "figure3_ablations.png").unlink(missing_ok=True)
+    _write(out / "REPORT.md", report(runs, evals, t1, t2, scaling, head, curves, abl, abl_figure, warnings))
     return head, warnings
 
 
@@ -613,7 +779,7 @@ def main(argv: list[str] | None = None) -> int:
     for r in head[head.policy.isin(("bruteforce", "fifo"))].to_dict("records"):
         print(f"{r['layout']}: agent vs {r['policy']}: {r['improvement %']:.2f} % (paper {r['paper %']:.2f} %) "
               f"over {r['cells']} cells" if r["cells"] else f"{r['layout']}: agent vs {r['policy']}: no common cells")
-    print(f"tables, figure3.png and REPORT.md in {args.out}")
+    print(f"tables, figures and REPORT.md in {args.out}")
     return 0
 
 

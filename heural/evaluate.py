@@ -96,7 +96,7 @@ def evaluate(cfg, setup: Setup, policies: dict[str, Policy], out_dir: Path, reco
                 policy.reset(int(cfg.seed))
                 path = None
                 if name == record_policy and i < cfg.eval.record:
-                    path = out_dir / "episodes" / f"{name}_{test.source}_{i}.mcap"
+                    path = episode_path(out_dir, name, test.source, i)
                     with EpisodeWriter(path) as rec:
                         rec.episode(**episode_header(cfg, setup, name))
                         summary = run_episode(setup, policy, dataset, recorder=rec)
@@ -118,6 +118,11 @@ def evaluate(cfg, setup: Setup, policies: dict[str, Policy], out_dir: Path, reco
     frame = pd.DataFrame(rows)
     write_parquet_atomically(frame, out_dir / "eval.parquet")
     return frame
+
+
+def episode_path(out_dir: Path, policy: str, test_dataset: str, i: int) -> Path:
+    """Where list i of a test set drawn from `test_dataset` is recorded for `policy`."""
+    return Path(out_dir) / "episodes" / f"{policy}_{test_dataset}_{i}.mcap"
 
 
 def check_recording(path: Path, setup: Setup) -> None:

@@ -28,6 +28,7 @@ functions that `analysis.episode_figure` draws from too, so the picture and the 
 """
 
 import argparse
+import os
 import subprocess
 import sys
 from collections.abc import Iterable, Iterator
@@ -295,13 +296,14 @@ def _blueprint(episode: dict) -> rrb.Blueprint:
 
 
 def replay(path: Path, out: Path) -> None:
-    """Write the episode recorded at `path` as the Rerun recording `out`."""
+    """Write the episode recorded at `path` as the Rerun recording `out`, atomically (a temporary file, renamed)."""
     record = load_episode(path)
     # An unwritable `out` fails here as an OSError, not later inside Rerun's file sink.
     out.parent.mkdir(parents=True, exist_ok=True)
-    out.touch()
+    tmp = out.with_name(f".{out.name}.tmp")
+    tmp.touch()
     rec = rr.RecordingStream("heural")
-    rec.save(out, default_blueprint=_blueprint(record.episode))
+    rec.save(tmp, default_blueprint=_blueprint(record.episode))
     rec.send_recording_name(path.stem)
     rec.log("episode", rr.TextDocument(_describe(record.episode, record.summary, record.complete),
                                        media_type="text/markdown"), static=True)
@@ -313,6 +315,7 @@ def replay(path: Path, out: Path) -> None:
     _log_series(rec, track, record.decisions)
     rec.flush()
     rec.disconnect()
+    os.replace(tmp, out)
 
 
 def main(argv: list[str] | None = None) -> int:

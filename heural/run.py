@@ -20,10 +20,11 @@ from omegaconf import DictConfig
 
 from heural.config import CONF_DIR, build, check_command_line, load_group, plain
 from heural.errors import ConfigError
-from heural.evaluate import cost_table, evaluate
+from heural.evaluate import cost_table, episode_path, evaluate
 from heural.policies import make_policy
 from heural.rl import checkpoint
 from heural.rl.train import learned, make_net, train
+from heural.replay import replay
 from heural.sweep import write_status
 
 
@@ -42,13 +43,21 @@ def run(cfg: DictConfig, out_dir: Path) -> pd.DataFrame:
         if name not in policies:
             policies[name] = make_policy(**load_group("policy", name))
     frame = evaluate(cfg, setup, policies, out_dir, record_policy=record)
+    recorded = [episode_path(out_dir, r.policy, r.test_dataset, r.list) for r in frame[frame["recorded"]].itertuples()]
     charging = "on" if setup.params.charging else "off"
     print(f"cost x 10^3, mean over {cfg.eval.lists} lists: {setup.layout.name}, {setup.fleet} robots, "
           f"LA {setup.params.la}, {setup.n_tasks} tasks, charging {charging}, trained on {cfg.dataset.name}")
     print(cost_table(frame))
-    print(f"results: {Path(out_dir) / 'eval.parquet'}")
-    if frame["recorded"].any():
-        print(f"episodes: {Path(out_dir) / 'episodes'}")
+    out_dir = Path(out_dir)
+    if (out_dir / "train.csv").is_file():
+        print(f"training: {out_dir / 'train.csv'}, checkpoints in {out_dir / 'checkpoints'}")
+    print(f"results: {out_dir / 'eval.parquet'}")
+    if recorded:
+        print(f"episodes: {out_dir / 'episodes'}")
+        if cfg.eval.rrd:
+            # The first recorded episode (the first test set's first list), ready for `rerun FILE`.
+            replay(recorded[0], out_dir / "episode.rrd")
+            print(f"replay: rerun {out_dir / 'episode.rrd'}  (episode {recorded[0].name})")
     return frame
 
 

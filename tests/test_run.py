@@ -14,6 +14,7 @@ import sys
 import pandas as pd
 import pyarrow.parquet as pq
 import pytest
+import rerun.chunk
 import yaml
 
 from heural.config import CONF_DIR
@@ -112,6 +113,15 @@ def test_run_records_the_first_list_of_each_test_set_to_mcap(compose_cfg, tmp_pa
         assert {key: episode.summary[key] for key in ("cost", "trto", "ttgt", "penalty", "makespan", "moves")} == {
             "cost": row.cost, "trto": row.trto, "ttgt": row.ttgt, "penalty": row.penalty,
             "makespan": row.makespan, "moves": row.moves}
+    # The first test set's first recording is also written for Rerun, and nothing is left half-written.
+    chunks = list(rerun.chunk.RrdReader(tmp_path / "episode.rrd").stream())
+    assert {"/robots", "/tasks", "/plans"} <= {str(c.entity_path) for c in chunks}
+    assert not list(tmp_path.glob(".*.tmp"))
+
+
+def test_eval_rrd_false_writes_no_replay(compose_cfg, tmp_path):
+    run(compose_cfg("eval.rrd=false"), tmp_path)
+    assert (tmp_path / "episodes" / "fifo_gauss_0.mcap").is_file() and not (tmp_path / "episode.rrd").exists()
 
 
 def test_the_same_config_gives_the_same_numbers_bit_for_bit(compose_cfg, tmp_path):

@@ -21,5 +21,7 @@ test_seed: 7357
 baselines: [fifo, bruteforce, greedy_cost, bruteforce_aging]
 # Episodes recorded to MCAP per test set, for the run's own policy: the first `record` lists (integer >= 0).
 record: 1
+# Write the first recorded episode as episode.rrd in the run directory, for `rerun FILE` (bool).
+rrd: true
 # Check every recorded episode with the independent validator (bool).
 validate: true

@@ -1,10 +1,16 @@
 """`python -m analysis.tables` on a small runs folder with known numbers.
 
-Runs `a` and `b` are two agent seeds (old files, without train_fleet / train_tasks) that repeat
-the same deterministic baselines; run `c` holds the scaling experiments. Table 1's two charging
-cells: list 0 agent 30 and 32 (31.00 ± 1.41), bruteforce 33, fifo 34; list 1 agent 28 and 28,
-bruteforce 30, fifo 31. Without charging only bruteforce has a cell (25), so the headline
-compares two cells: over bruteforce (31.5 - 29.5) / 31.5 = 6.35 %, over fifo 3 / 32.5 = 9.23 %.
+Runs `a` and `b` are two seeds of the paper's agent (old files, without train_fleet / train_tasks
+or agent) that repeat the same deterministic baselines; run `c` holds the scaling experiments
+(its agent marked "paper"). Table 1's two charging cells: list 0 agent 30 and 32 (31.00 ± 1.41),
+bruteforce 33, fifo 34; list 1 agent 28 and 28, bruteforce 30, fifo 31. Without charging only
+bruteforce has a cell (25), so the headline compares two cells: over bruteforce
+(31.5 - 29.5) / 31.5 = 6.35 %, over fifo 3 / 32.5 = 9.23 %.
+
+Run `d` is an ablation (ABLATION) with run a's seed 0 on Table 1's setting: greedy 26 and 24
+(25.00; over bruteforce (31.5 - 25) / 31.5 = 20.63 %, over fifo 7.5 / 32.5 = 23.08 %), sampled
+27 and 25 (26.00). The tables ignore its agent; its baselines also hold greedy_cost, 30 on both
+lists, which the ablation beats by 5 / 30 = 16.67 % and the paper's agent by 0.5 / 30 = 1.67 %.
 """
 
 import pandas as pd
@@ -12,16 +18,20 @@ import pytest
 
 from analysis.tables import main
 
+ABLATION = "trainer.reward_scale=0.01,trainer.vf_coef=0.5"
 BASE = {"train_dataset": "gauss", "test_set": "similar", "test_dataset": "gauss", "layout": "open64",
         "fleet": 10, "la": 5, "charging": True, "tasks": 505, "trto": 10.0, "ttgt": 20.0, "penalty": 0.5,
         "s_per_task": 0.001}
 
 
-def rows(*cells: dict, seed: int, trained: bool = False) -> pd.DataFrame:
-    """eval.parquet rows: BASE overridden by each cell; `trained` adds train_fleet / train_tasks."""
+def rows(*cells: dict, seed: int, trained: bool = False, agent: str | None = None) -> pd.DataFrame:
+    """eval.parquet rows: BASE overridden by each cell; `trained` adds train_fleet / train_tasks,
+    `agent` the agent column (`agent` on the agent's rows, empty on the baselines')."""
     frame = pd.DataFrame([{**BASE, "seed": seed, **cell} for cell in cells])
     if not trained:
         frame = frame.drop(columns=[c for c in ("train_fleet", "train_tasks") if c in frame])
+    if agent is not None:
+        frame["agent"] = frame.policy.map(lambda p: agent if p.startswith("ppo") else "")
     return frame
 
 
@@ -32,7 +42,7 @@ def baselines() -> list[dict]:
 
 
 def make_runs(root):
-    """Write runs a, b and c (see the module docstring) under `root`."""
+    """Write runs a, b, c and d (see the module docstring) under `root`."""
     for name, seed, first in (("a", 0, 30.0), ("b", 1, 32.0)):
         (root / name).mkdir(parents=True)
         agent = [{"policy": "ppo", "list": 0, "cost": first, "s_per_task": 0.002},
@@ -45,7 +55,13 @@ def make_runs(root):
          {"policy": "ppo", "list": 0, "fleet": 15, "train_fleet": 10, "train_tasks": 505, "cost": 99.0},
          {"policy": "ppo", "list": 0, "fleet": 20, "train_fleet": 20, "train_tasks": 505, "cost": 77.0},
          {"policy": "bruteforce", "list": 0, "fleet": 15, "train_fleet": 15, "train_tasks": 505, "cost": 41.0},
-         seed=0, trained=True).to_parquet(root / "c" / "eval.parquet")
+         seed=0, trained=True, agent="paper").to_parquet(root / "c" / "eval.parquet")
+    (root / "d").mkdir()
+    ablation = [{"policy": "ppo", "list": 0, "cost": 26.0}, {"policy": "ppo", "list": 1, "cost": 24.0},
+                {"policy": "ppo_sampled", "list": 0, "cost": 27.0}, {"policy": "ppo_sampled", "list": 1, "cost": 25.0},
+                {"policy": "greedy_cost", "list": 0, "cost": 30.0}, {"policy": "greedy_cost", "list": 1, "cost": 30.0}]
+    rows(*ablation, *baselines(), seed=0, agent=ABLATION).to_parquet(root / "d" / "eval.parquet")
+    pd.DataFrame({"episode": [1, 2, 3], "cost": [38.0, 30.0, 25.0]}).to_csv(root / "d" / "train.csv", index=False)
     return root
 
 
@@ -77,7 +93,7 @@ def test_table1_cells_show_agent_mean_and_std_and_baselines_once(out):
     header = lines[0]
     first, second = lines[1], lines[2]
     assert header[:4] == ["training", "test set", "list", "ppo (charging)"]
-    assert first[:7] == ["gauss", "similar", "0", "31.00 ± 1.41", "33.00", "34.00", ""]
+    assert first[:8] == ["gauss", "similar", "0", "31.00 ± 1.41", "33.00", "34.00", "30.00", ""]
     assert second[:6] == ["", "", "1", "28.00 ± 0.00", "30.00", "31.00"]
     no_charging = header.index("bruteforce (no charging)")
     assert first[no_charging] == "25.00" and first[header.index("ppo (no charging)")] == ""
@@ -112,9 +128,42 @@ def test_table4_takes_the_20_robot_agent_on_15_robots_only(out):
     assert pd.read_csv(out / "table3.csv").set_index("list").loc[0, "ppo"] == 77.0
 
 
-def test_figure3_report_and_no_temporary_files(out):
-    assert (out / "figure3.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
-    assert "![Figure 3" in (out / "REPORT.md").read_text()
+def test_ablations_table_sets_the_ablation_beside_the_paper_agent(out):
+    lines = markdown_rows(out / "ablations.md")
+    header = lines[0]
+    assert header == ["variant", "fleet", "trained fleet", "seeds", "ppo", "ppo_sampled",
+                      "vs fifo %", "vs bruteforce %", "vs greedy_cost %", "vs bruteforce_aging %"]
+    # The paper's agent first (Table 1's setting, then run c's), then the ablation with its one seed.
+    assert lines[1] == ["paper", "10", "10", "2", "29.50 ± 0.71", "", "9.23", "6.35", "1.67", ""]
+    assert [row[1:3] for row in lines[2:5]] == [["15", "10"], ["15", "20"], ["20", "20"]]
+    assert lines[2][7] == "-141.46" and lines[3][7] == "2.44"
+    assert lines[5] == [ABLATION.replace(",", ", "), "10", "10", "1", "25.00", "26.00",
+                        "23.08", "20.63", "16.67", ""]
+    assert len(lines) == 6
+    assert "Every row: charging on, tasks 505, trained tasks 505, training gauss, test set similar." in (
+        out / "ablations.md").read_text()
+
+    csv = pd.read_csv(out / "ablations.csv").set_index("variant")
+    assert csv.loc[ABLATION, "seeds"] == 1 and csv.loc[ABLATION, "ppo"] == 25.0
+    assert csv.loc[ABLATION, "vs bruteforce %"] == pytest.approx(100 * 6.5 / 31.5, abs=1e-4)
+    report = (out / "REPORT.md").read_text()
+    assert f"rows is `{ABLATION}` (20.63 %; the paper's agent on the same rows: 6.35 %)" in report
+
+
+def test_the_ablation_with_a_paper_seed_stays_out_of_the_tables(out):
+    assert markdown_rows(out / "table1.md")[1][3] == "31.00 ± 1.41"
+    head = pd.read_csv(out / "headline.csv").set_index("policy")
+    assert head.loc["greedy_cost", "improvement %"] == pytest.approx(100 * (30 - 29.5) / 30, abs=1e-4)
+    # Run d's seed 0 is not averaged with run a's: no agent cell differs between runs.
+    assert "Warnings:" not in (out / "REPORT.md").read_text()
+
+
+def test_figures_report_and_no_temporary_files(out):
+    for figure in ("figure3.png", "figure3_ablations.png"):
+        assert (out / figure).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    report = (out / "REPORT.md").read_text()
+    assert "![Figure 3" in report and "(figure3_ablations.png)" in report
+    assert "| gauss | True | 10 | 505 | 2 | 3 |" in report
     assert not list(out.glob(".*"))
 
 

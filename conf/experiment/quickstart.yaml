@@ -1,0 +1,16 @@
+# @package _global_
+# make run's short default experiment, a few minutes on a laptop:
+#   python -m heural.run experiment=quickstart
+# The agent trains briefly on the default setup (gauss, open64, 10 robots, LA 5, 505 tasks,
+# charging), then it and the baselines run on the test sets and its first episodes are recorded.
+
+# The groups this setup picks; the rest are config.yaml's.
+defaults:
+  - override /policy: ppo
+
+# A small budget: enough to see training move, far from the paper's 300 episodes.
+trainer:
+  # Training episodes.
+  episodes: 40
+  # Validation lists the best checkpoint is picked on.
+  validation_lists: 2
