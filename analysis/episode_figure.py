@@ -9,6 +9,7 @@ matches the Rerun replay. The PNG is 900 pixels wide and as high as the floor's 
 needs, 800 for a square floor.
 """
 
+import os
 import sys
 from pathlib import Path
 
@@ -20,11 +21,11 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import FancyArrowPatch
 
-from heural.errors import ConfigError
+from heural.errors import ConfigError, OneLineParser, exit_code
 from heural.record import EpisodeRecord, load_episode
 from heural.replay import (
     DESTINATION_COLOR, DOCK_COLOR, LEG_COLORS, OBSTACLE_COLOR, ORIGIN_COLOR, SOC_CMAP, TASK_COLORS, TRAIL_COLOR,
-    TRAIL_STEPS, OneLineParser, plan_snapshots, robot_track, tasks_at, trail,
+    TRAIL_STEPS, plan_snapshots, robot_track, tasks_at, trail,
 )
 
 # Figure width and greatest height in inches at DPI: 900 x 800 pixels for a square floor.
@@ -131,6 +132,14 @@ def _title(record: EpisodeRecord, t: int, last: int, open_tasks: dict) -> str:
             f"{delivered} of {config.get('tasks')} tasks delivered, {in_la} in LA, cumulative cost {cost:.1f}")
 
 
+def save(fig: Figure, out: Path) -> None:
+    """Write `fig` as the PNG `out`: to a temporary file beside it, then renamed."""
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = out.with_name(f".{out.name}.tmp")
+    fig.savefig(tmp, dpi=DPI, format="png")
+    os.replace(tmp, out)
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = OneLineParser(prog="python -m analysis.episode_figure", description=__doc__.splitlines()[0])
     parser.add_argument("mcap", type=Path, help="an episode's MCAP file, e.g. runs/.../episodes/ppo_gauss_0.mcap")
@@ -138,16 +147,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--step", type=int, help="the step drawn (default: the middle recorded step)")
     parser.add_argument("--trail", type=int, default=TRAIL_STEPS, help="steps of past positions per robot")
     args = parser.parse_args(argv)
-    try:
-        fig = draw(args.mcap, args.step, args.trail)
-        args.out.parent.mkdir(parents=True, exist_ok=True)
-        fig.savefig(args.out, dpi=DPI, format="png")
-    except ConfigError as err:
-        print(f"error: {err}", file=sys.stderr)
-        return 2
-    except OSError as err:
-        print(f"error: {err.filename}: {err.strerror}", file=sys.stderr)
-        return 2
+    if code := exit_code(lambda: save(draw(args.mcap, args.step, args.trail), args.out)):
+        return code
     print(f"figure: {args.out}")
     return 0
 

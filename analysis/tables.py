@@ -22,7 +22,6 @@ means of the cells above them. The ablations table takes, per seed, the mean ove
 first, then the mean +- std over seeds.
 """
 
-import argparse
 import io
 import math
 import os
@@ -34,6 +33,7 @@ import pandas as pd
 from matplotlib.figure import Figure
 
 from analysis import paper
+from heural.errors import OneLineParser
 
 AGENTS = ("ppo", "ppo_sampled")
 # The `agent` of the paper's agent; any other is an ablation.
@@ -762,7 +762,7 @@ def build(runs: Path, out: Path) -> tuple[pd.DataFrame, list[str]]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m analysis.tables", description=__doc__.splitlines()[0])
+    parser = OneLineParser(prog="python -m analysis.tables", description=__doc__.splitlines()[0])
     parser.add_argument("--runs", type=Path, default=Path("runs"), help="folder searched for eval.parquet")
     parser.add_argument("--out", type=Path, default=Path("analysis/out"), help="folder the outputs go to")
     args = parser.parse_args(argv)

@@ -27,7 +27,6 @@ The episode state at a step (trails, remaining plans, open tasks) is rebuilt her
 functions that `analysis.episode_figure` draws from too, so the picture and the viewer agree.
 """
 
-import argparse
 import os
 import subprocess
 import sys
@@ -41,7 +40,7 @@ import rerun.blueprint as rrb
 from matplotlib import colormaps
 from matplotlib.colors import to_rgba
 
-from heural.errors import ConfigError
+from heural.errors import ConfigError, OneLineParser, exit_code
 from heural.record import load_episode
 
 # Robots are coloured by SOC on this matplotlib colormap, 0 % red to 100 % green.
@@ -62,14 +61,6 @@ DESTINATION_COLOR = "#e377c2"
 TRAIL_COLOR = "#5a6b7d90"
 # Rows per chunk of a temporal entity (see _send).
 CHUNK_ROWS = 64
-
-
-class OneLineParser(argparse.ArgumentParser):
-    """An ArgumentParser whose usage errors are one `error: ` line and exit code 2 (SPEC section 8)."""
-
-    def error(self, message: str):
-        print(f"error: {message} (see --help)", file=sys.stderr)
-        raise SystemExit(2)
 
 
 # Episode state, rebuilt from the record
@@ -325,14 +316,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--spawn", action="store_true", help="also open the recording in a Rerun viewer")
     args = parser.parse_args(argv)
     out = args.out or args.mcap.with_suffix(".rrd")
-    try:
-        replay(args.mcap, out)
-    except ConfigError as err:
-        print(f"error: {err}", file=sys.stderr)
-        return 2
-    except OSError as err:
-        print(f"error: {err.filename}: {err.strerror}", file=sys.stderr)
-        return 2
+    if code := exit_code(lambda: replay(args.mcap, out)):
+        return code
     print(f"rerun recording: {out}")
     if args.spawn:
         subprocess.Popen([sys.executable, "-m", "rerun_cli", str(out)], start_new_session=True)
