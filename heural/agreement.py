@@ -1,0 +1,73 @@
+"""`python -m heural.agreement CHECKPOINT [override ...]`: which rule a trained agent has learned.
+
+At every decision of the greedy agent on the first test set's lists, each rule is asked what
+it would take in the same state; the share of decisions where it names the agent's task
+(not slot: padded slots repeat a task) says which rule the agent acts like, and the mean
+entropy of its action distribution how sure it is. The overrides are those of the run that
+trained the checkpoint (`charging=false`, `policy.task_features=heuristic`, ...).
+"""
+
+import sys
+
+import numpy as np
+from hydra import compose, initialize_config_dir
+
+from heural.config import CONF_DIR, Setup, build, check_command_line, load_group
+from heural.errors import exit_code
+from heural.evaluate import eval_sets
+from heural.policies import Policy, make_policy
+from heural.rl import checkpoint
+from heural.rl.train import learned, make_net
+from heural.sim.warehouse import Warehouse
+
+RULES = ("fifo", "bruteforce", "greedy_cost", "bruteforce_aging")
+
+
+def agreement(setup: Setup, agent: Policy, rules: dict[str, Policy], lists: list) -> tuple[dict[str, float], float]:
+    """(share of the agent's decisions each rule would have taken too, mean entropy of its choices)."""
+    same = {name: 0 for name in rules}
+    decisions, entropy = 0, 0.0
+    for dataset in lists:
+        wh = Warehouse(setup.layout, setup.distances, setup.params, setup.fleet)
+        wh.reset(dataset)
+        while wh.next_decision():
+            view = wh.view()
+            choice = agent.choose(view)
+            task = view.slots[choice.slot]
+            for name, rule in rules.items():
+                same[name] += view.slots[rule.choose(view).slot] == task
+            if choice.probs is not None:
+                p = choice.probs[choice.probs > 0]
+                entropy += float(-(p * np.log(p)).sum())
+            decisions += 1
+            wh.decide(choice.slot, view)
+    return {name: n / decisions for name, n in same.items()}, entropy / decisions
+
+
+def main(argv: list[str]) -> int:
+    if not argv or argv[0].startswith("-"):
+        print("error: usage: python -m heural.agreement CHECKPOINT [override ...]", file=sys.stderr)
+        return 2
+    path, overrides = argv[0], ["policy=ppo", *argv[1:]]
+
+    def report():
+        check_command_line(overrides)
+        with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
+            cfg = compose("config", overrides=overrides)
+        setup = build(cfg)
+        net = make_net(cfg)
+        checkpoint.load(path, net)
+        rules = {name: make_policy(**load_group("policy", name)) for name in RULES}
+        test = eval_sets(cfg, setup)[0]
+        shares, entropy = agreement(setup, learned(net, cfg, setup, greedy=True), rules, test.lists)
+        print(f"{path}, test set {test.name} ({len(test.lists)} lists): the agent's task is the one of")
+        for name, share in shares.items():
+            print(f"  {name:<18} {100 * share:5.1f} % of its decisions")
+        print(f"  mean entropy of its choices: {entropy:.3f} (uniform over {setup.params.la} slots: "
+              f"{np.log(setup.params.la):.3f})")
+
+    return exit_code(report)
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))
