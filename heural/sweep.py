@@ -10,6 +10,7 @@ any failed or left no status (killed, or timed out on a cluster).
 """
 
 import json
+import math
 import os
 import sys
 from pathlib import Path
@@ -31,12 +32,18 @@ def write_status(out_dir: Path, status: str, seconds: float, error: str | None =
 def read_statuses(sweep_dir: Path) -> list[tuple[str, dict | None]]:
     """(job folder name, its job.json or None) for every job folder of a sweep, in job order."""
     jobs = [d for d in Path(sweep_dir).iterdir() if d.is_dir() and (d / ".hydra").is_dir()]
-    jobs.sort(key=lambda d: (int(d.name.split("_", 1)[0]) if d.name.split("_", 1)[0].isdigit() else 1 << 30, d.name))
+    jobs.sort(key=lambda d: (_job_number(d.name), d.name))
     out = []
     for job in jobs:
         path = job / JOB_FILE
         out.append((job.name, json.loads(path.read_text()) if path.is_file() else None))
     return out
+
+
+def _job_number(name: str) -> float:
+    """The job number a folder's name starts with (hydra.sweep.subdir), or inf when it has none."""
+    head = name.split("_", 1)[0]
+    return int(head) if head.isdigit() else math.inf
 
 
 class SweepReport(Callback):

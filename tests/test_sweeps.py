@@ -11,6 +11,9 @@ import sys
 
 import pandas as pd
 import pytest
+from omegaconf import OmegaConf
+
+from heural.sweep import SweepReport, write_status
 
 TINY = ["tasks=20", "eval.lists=1", "eval.baselines=[]", "eval.record=0"]
 GOOD = "0_eval.baselines=[],eval.lists=1,eval.record=0,fleet=4,tasks=20"
@@ -58,3 +61,17 @@ def test_the_slurm_launcher_composes_with_the_projects_resources(tmp_path):
     launcher = done.stdout.split("\n  launcher:\n", 1)[1].split("\n  sweeper:", 1)[0]
     assert "_target_: hydra_plugins.hydra_submitit_launcher.submitit_launcher.SlurmLauncher" in launcher
     assert "cpus_per_task: 2" in launcher and "timeout_min: 60" in launcher
+
+
+def test_a_job_killed_before_it_wrote_its_status_is_reported_as_unfinished(tmp_path, capsys):
+    for name in ("0_seed=0", "1_seed=1", "10_seed=10"):
+        (tmp_path / name / ".hydra").mkdir(parents=True)
+    write_status(tmp_path / "0_seed=0", "ok", 12.34)
+    write_status(tmp_path / "10_seed=10", "ok", 1.0)
+    with pytest.raises(SystemExit) as exit_:
+        SweepReport().on_multirun_end(OmegaConf.create({"hydra": {"sweep": {"dir": str(tmp_path)}}}))
+    assert exit_.value.code == 1
+    out, err = capsys.readouterr()
+    assert out.splitlines() == [f"sweep {tmp_path}: 2 of 3 jobs finished", "  0_seed=0: ok in 12.3 s",
+                                "  1_seed=1: no status (killed before it ended?)", "  10_seed=10: ok in 1.0 s"]
+    assert err == "error: 1 of 3 jobs failed: 1_seed=1\n"
