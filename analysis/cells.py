@@ -1,0 +1,179 @@
+"""The evaluations under runs/ as cells: loading eval.parquet and train.csv, and averaging their rows.
+
+Every output (tables.py, figures.py, report.py) reads the cells this module makes, so the names
+they share live here too: which policies are the agent, which settings the paper's tables
+evaluate, and the order of their rows.
+
+Which agent: eval.parquet's `agent` column is "paper" for the paper's agent and, for an ablation,
+the training settings it changes ("trainer.reward_scale=0.01,..."); files without the column
+hold the paper's agent. Tables 1-6, the headline and Figure 3 show the paper's agent only; the
+ablations table sets every variant beside it.
+
+How cells are aggregated: a cell is one (layout, LA, fleet, tasks, trained fleet and tasks,
+charging, training dataset, test set, list, policy, agent). Baselines are deterministic on the fixed
+test lists, so each run repeats them: the rows of a baseline cell are averaged into one value
+(they are equal; a warning counts the cells where runs disagree, e.g. runs of different code).
+The agent (`ppo`, `ppo_sampled`) differs by training seed: the rows of one seed are averaged
+the same way, then the cell is the mean over seeds +- their sample standard deviation (ddof 1),
+the mean alone for a single seed. Summary rows (run time per task, Table 2's means) are plain
+means of the cells above them. The ablations table takes, per seed, the mean over the lists
+first, then the mean +- std over seeds.
+"""
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import pandas as pd
+
+AGENTS = ("ppo", "ppo_sampled")
+# The `agent` of the paper's agent; any other is an ablation.
+PAPER = "paper"
+# Table columns: the paper's agent and two baselines, then our two extra baselines.
+COLUMNS = ("ppo", "bruteforce", "fifo", "greedy_cost", "bruteforce_aging")
+LA = 5
+DEFAULT_LAYOUT = "open64"
+# Table 1's rows in the paper's order: training dataset -> its test sets, lists 0-4.
+TEST_SETS = {
+    "gauss": ("similar", "moderately_different", "totally_different"),
+    "uniform": ("similar", "different"),
+}
+TEST_SET_ORDER = ("similar", "moderately_different", "totally_different", "different")
+# The order of rows: the paper's first, then the others by name; lists by number.
+ORDERS = {"layout": (DEFAULT_LAYOUT,), "train_dataset": tuple(TEST_SETS), "test_set": TEST_SET_ORDER}
+
+CELL = ["layout", "la", "fleet", "tasks", "train_fleet", "train_tasks", "charging",
+        "train_dataset", "test_set", "list", "policy", "agent"]
+VALUES = ["cost", "trto", "ttgt", "penalty", "s_per_task"]
+REQUIRED = (set(CELL) - {"train_fleet", "train_tasks", "agent"}) | {"seed"} | set(VALUES)
+# Figure 3 draws one panel per trained agent setting.
+PANEL = ["layout", "train_dataset", "charging", "train_fleet", "train_tasks"]
+# The ablations table: one row per agent variant x SETTING x test set; its % columns compare the
+# greedy agent with these baselines.
+SETTING = ["layout", "charging", "fleet", "tasks", "train_fleet", "train_tasks", "train_dataset"]
+VERSUS = ("fifo", "bruteforce", "greedy_cost", "bruteforce_aging")
+
+
+class BadInput(Exception):
+    """A missing or unreadable input; its message is the one line the user sees (exit 2)."""
+
+
+@dataclass(frozen=True)
+class Setting:
+    """The fleet and task count evaluated on, and the ones the agent was trained for."""
+
+    fleet: int
+    tasks: int
+    train_fleet: int
+    train_tasks: int
+
+
+TABLE1 = Setting(10, 505, 10, 505)
+# Tables 3-6: gauss, charging, the similar test lists; the table's number, what it varies, setting.
+SCALING = (
+    (3, "20 robots, 505 tasks (agent trained with 20 robots)", Setting(20, 505, 20, 505)),
+    (4, "15 robots, 505 tasks (the 20-robot agent, not retrained)", Setting(15, 505, 20, 505)),
+    (5, "10 robots, 255 tasks (the 505-task agent, not retrained)", Setting(10, 255, 10, 505)),
+    (6, "10 robots, 1005 tasks (the 505-task agent, not retrained)", Setting(10, 1005, 10, 505)),
+)
+
+
+# Loading
+
+
+def load_evals(runs: Path) -> pd.DataFrame:
+    """Every eval.parquet under `runs`, one frame with a `run` column (the run's folder)."""
+    if not runs.is_dir():
+        raise BadInput(f"runs directory {runs} does not exist")
+    files = sorted(runs.rglob("eval.parquet"))
+    if not files:
+        raise BadInput(f"no eval.parquet under {runs}")
+    frames = []
+    for path in files:
+        try:
+            d = pd.read_parquet(path)
+        except (OSError, ValueError) as e:
+            raise BadInput(f"cannot read {path}: {_first_line(e)}") from None
+        missing = REQUIRED - set(d.columns)
+        if missing:
+            raise BadInput(f"{path} lacks columns {', '.join(sorted(missing))}")
+        # Files written before train_fleet / train_tasks existed were trained as evaluated.
+        for trained, evaluated in (("train_fleet", "fleet"), ("train_tasks", "tasks")):
+            if trained not in d.columns:
+                d[trained] = d[evaluated]
+        if "agent" not in d.columns:
+            d["agent"] = d.policy.isin(AGENTS).map({True: PAPER, False: ""})
+        frames.append(d[CELL + ["seed"] + VALUES].assign(run=str(path.parent)))
+    return pd.concat(frames, ignore_index=True)
+
+
+def load_training(evals: pd.DataFrame) -> pd.DataFrame:
+    """Every train.csv beside an eval.parquet, labelled with its run's PANEL and agent from the eval rows."""
+    frames = []
+    for run, rows in evals.groupby("run", sort=True):
+        path = Path(run) / "train.csv"
+        if not path.is_file():
+            continue
+        try:
+            t = pd.read_csv(path)
+        except (OSError, ValueError) as e:
+            raise BadInput(f"cannot read {path}: {_first_line(e)}") from None
+        missing = {"episode", "cost"} - set(t.columns)
+        if missing:
+            raise BadInput(f"{path} lacks columns {', '.join(sorted(missing))}")
+        if "validation_cost" not in t.columns:
+            t["validation_cost"] = math.nan
+        agent = rows[rows.policy.isin(AGENTS)]
+        label = (agent if len(agent) else rows).iloc[0]
+        frames.append(t[["episode", "cost", "validation_cost"]].assign(
+            run=run, **{k: label[k] for k in [*PANEL, "agent"]}))
+    columns = ["episode", "cost", "validation_cost", "run", *PANEL, "agent"]
+    return pd.concat(frames, ignore_index=True) if frames else pd.DataFrame(columns=columns)
+
+
+def _first_line(e: Exception) -> str:
+    return (str(e).strip().splitlines() or [type(e).__name__])[0]
+
+
+# Cells
+
+
+def seed_samples(evals: pd.DataFrame) -> pd.DataFrame:
+    """Per cell and `sample` (the agent's training seed, -1 for a baseline): its rows' mean and cost spread."""
+    sample = evals.seed.where(evals.policy.isin(AGENTS), -1)
+    groups = evals.assign(sample=sample).groupby(CELL + ["sample"], sort=False)
+    return groups[VALUES].mean().assign(spread=groups.cost.max() - groups.cost.min()).reset_index()
+
+
+def cell_stats(samples: pd.DataFrame) -> tuple[pd.DataFrame, list[str]]:
+    """Per cell: `<value>_mean`, `<value>_std` and `seeds` (see the module docstring), and warnings."""
+    warnings = []
+    for kind, rows in (("baseline", samples[samples["sample"] < 0]), ("agent seed", samples[samples["sample"] >= 0])):
+        bad = rows[rows.spread > 1e-9]
+        if len(bad):
+            e = bad.iloc[0]
+            warnings.append(
+                f"warning: {len(bad)} {kind} cells differ between runs, averaged (e.g. {e['policy']} "
+                f"{e['train_dataset']}/{e['test_set']} list {e['list']}, charging {e['charging']}, "
+                f"fleet {e['fleet']}: spread {e['spread']:.3f}); point --runs at one experiment")
+    stats = samples.groupby(CELL, sort=False)[VALUES].agg(["mean", "std"])
+    stats.columns = [f"{v}_{s}" for v, s in stats.columns]
+    stats["seeds"] = samples.groupby(CELL, sort=False).size()
+    return stats.reset_index(), warnings
+
+
+def select(stats: pd.DataFrame, setting: Setting, **equal) -> pd.DataFrame:
+    """The LA-5 cells of `setting` (the paper's agent, of its trained fleet and tasks), filtered by `equal`."""
+    agent = stats.policy.isin(AGENTS)
+    keep = (stats.la == LA) & (stats.fleet == setting.fleet) & (stats.tasks == setting.tasks)
+    keep &= ~agent | ((stats.agent == PAPER) & (stats.train_fleet == setting.train_fleet)
+                      & (stats.train_tasks == setting.train_tasks))
+    for column, value in equal.items():
+        keep &= stats[column] == value
+    return stats[keep]
+
+
+def rank(value, order: tuple) -> tuple:
+    """A sort key: `value`'s place in `order`, or after all of `order` by name."""
+    return (order.index(value), "") if value in order else (len(order), str(value))
+
