@@ -160,7 +160,8 @@ def test_the_command_line_on_small_defaults_prints_the_cost_table(tmp_path):
     assert [line.split()[0] for line in lines[3:5]] == ["bruteforce", "fifo"]
     # The run directory is Hydra's, under runs/ of the working directory, named policy_dataset_layout.
     (out,) = (tmp_path / "runs").glob("*/*_bruteforce_gauss_open64")
-    assert lines[5:] == [f"results: {out / 'eval.parquet'}", f"episodes: {out / 'episodes'}"]
+    assert lines[5:] == [f"results: {out / 'eval.parquet'}", f"episodes: {out / 'episodes'}",
+                         f"replay: rerun {out / 'episode.rrd'}  (episode bruteforce_gauss_0.mcap)"]
     assert (out / ".hydra" / "config.yaml").is_file()
     frame = pd.read_parquet(out / "eval.parquet")
     assert len(frame) == 6
