@@ -22,15 +22,16 @@ from heural.config import CONF_DIR, build, check_command_line, load_group, plain
 from heural.errors import ConfigError
 from heural.evaluate import cost_table, episode_path, evaluate
 from heural.policies import make_policy
+from heural.replay import replay
 from heural.rl import checkpoint
 from heural.rl.train import learned, make_net, train
-from heural.replay import replay
 from heural.sweep import write_status
 
 
 def run(cfg: DictConfig, out_dir: Path) -> pd.DataFrame:
     """Train the policy if it learns, then evaluate it and the baselines on the fixed test sets;
     returns eval.parquet's rows."""
+    out_dir = Path(out_dir)
     setup = build(cfg)
     policy_cfg = plain(cfg.policy)
     if policy_cfg["name"] == "ppo":
@@ -48,7 +49,6 @@ def run(cfg: DictConfig, out_dir: Path) -> pd.DataFrame:
     print(f"cost x 10^3, mean over {cfg.eval.lists} lists: {setup.layout.name}, {setup.fleet} robots, "
           f"LA {setup.params.la}, {setup.n_tasks} tasks, charging {charging}, trained on {cfg.dataset.name}")
     print(cost_table(frame))
-    out_dir = Path(out_dir)
     if (out_dir / "train.csv").is_file():
         print(f"training: {out_dir / 'train.csv'}, checkpoints in {out_dir / 'checkpoints'}")
     print(f"results: {out_dir / 'eval.parquet'}")
