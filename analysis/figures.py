@@ -24,15 +24,28 @@ def _panel_order(key: tuple) -> tuple:
     return rank(layout, ORDERS["layout"]), rank(dataset, ORDERS["train_dataset"]), not charging, fleet, tasks
 
 
+def _grid(n: int, panel_height: float) -> tuple[Figure, list]:
+    """A figure of n panels, two a row; the axes of the panels, the unused ones hidden."""
+    ncols = min(2, n)
+    nrows = math.ceil(n / ncols)
+    fig = Figure(figsize=(6.5 * ncols, panel_height * nrows), layout="constrained")
+    axes = list(fig.subplots(nrows, ncols, squeeze=False).flat)
+    for ax in axes[n:]:
+        ax.set_visible(False)
+    return fig, axes[:n]
+
+
+def _png(fig: Figure) -> bytes:
+    """The figure as PNG bytes, for the atomic write in tables.build."""
+    buffer = io.BytesIO()
+    fig.savefig(buffer, format="png", dpi=120)
+    return buffer.getvalue()
+
+
 def figure3(train: pd.DataFrame) -> bytes:
     """Training cost per episode, mean ± std over seeds, and validation cost, one panel per PANEL."""
     panels = sorted(train.groupby(PANEL), key=lambda panel: _panel_order(panel[0]))
-    ncols = min(2, len(panels))
-    nrows = math.ceil(len(panels) / ncols)
-    fig = Figure(figsize=(6.5 * ncols, 4 * nrows), layout="constrained")
-    axes = list(fig.subplots(nrows, ncols, squeeze=False).flat)
-    for ax in axes[len(panels):]:
-        ax.set_visible(False)
+    fig, axes = _grid(len(panels), panel_height=4)
     for ax, (key, rows) in zip(axes, panels):
         layout, dataset, charging, fleet, tasks = key
         cost = rows.pivot_table(index="episode", columns="run", values="cost")
@@ -49,9 +62,7 @@ def figure3(train: pd.DataFrame) -> bytes:
         ax.set_xlabel("episode")
         ax.set_ylabel("cost (×10³)")
         ax.legend(fontsize=8)
-    buffer = io.BytesIO()
-    fig.savefig(buffer, format="png", dpi=120)
-    return buffer.getvalue()
+    return _png(fig)
 
 
 def figure3_ablations(train: pd.DataFrame) -> bytes:
@@ -61,12 +72,7 @@ def figure3_ablations(train: pd.DataFrame) -> bytes:
     on = train[train.charging.astype(bool)]
     panels = sorted(((k, rows) for k, rows in on.groupby(key) if (rows.agent != PAPER).any()),
                     key=lambda panel: _panel_order((panel[0][0], panel[0][1], True, *panel[0][2:])))
-    ncols = min(2, len(panels))
-    nrows = math.ceil(len(panels) / ncols)
-    fig = Figure(figsize=(6.5 * ncols, 4.5 * nrows), layout="constrained")
-    axes = list(fig.subplots(nrows, ncols, squeeze=False).flat)
-    for ax in axes[len(panels):]:
-        ax.set_visible(False)
+    fig, axes = _grid(len(panels), panel_height=4.5)
     for ax, ((layout, dataset, fleet, tasks), rows) in zip(axes, panels):
         for variant, runs in sorted(rows.groupby("agent"), key=lambda v: (v[0] != PAPER, v[0])):
             mean = runs.pivot_table(index="episode", columns="run", values="cost").mean(axis=1)
@@ -77,9 +83,7 @@ def figure3_ablations(train: pd.DataFrame) -> bytes:
         ax.set_xlabel("episode")
         ax.set_ylabel(f"cost (×10³), mean over seeds, {SMOOTH}-episode rolling mean", fontsize=8)
         ax.legend(fontsize=7)
-    buffer = io.BytesIO()
-    fig.savefig(buffer, format="png", dpi=120)
-    return buffer.getvalue()
+    return _png(fig)
 
 
 def curve_summary(train: pd.DataFrame) -> pd.DataFrame:
