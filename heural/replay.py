@@ -40,7 +40,7 @@ import rerun.blueprint as rrb
 from matplotlib import colormaps
 from matplotlib.colors import to_rgba
 
-from heural.errors import ConfigError, OneLineParser, exit_code
+from heural.errors import OneLineParser, exit_code
 from heural.record import load_episode
 
 # Robots are coloured by SOC on this matplotlib colormap, 0 % red to 100 % green.

@@ -5,7 +5,6 @@ robots over time; every failed case must leave the reservation table exactly as 
 """
 
 import numpy as np
-import pytest
 
 from heural.planning.planner import Leg, Planner
 from heural.planning.validator import validate_trace
