@@ -5,7 +5,7 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: help run test test-all bench scale tables clean
+.PHONY: help run test test-all bench scale tables lock clean
 
 # make tables reads every eval.parquet under this folder.
 RUNS ?= runs
@@ -15,12 +15,22 @@ BASE ?=
 help: ## List the targets
 	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | awk -F':.*## ' '{printf "  make %-10s %s\n", $$1, $$2}'
 
-# The CPU build of torch goes in first, pinned: any other version or range fetches a CUDA build of several GB.
-$(STAMP): pyproject.toml
+# Every package at the exact version and hash of requirements.lock, torch's CPU build (2.13.0+cpu) among them, and
+# nothing resolved on the day: a changed lock rebuilds the venv from scratch, so no package outlives its pin.
+# heural itself goes in editable, built with the lock's setuptools rather than whatever the registry serves.
+LOCK := requirements.lock
+$(STAMP): $(LOCK) pyproject.toml
+	rm -rf $(VENV)
 	$(PYTHON) -m venv $(VENV)
-	$(PY) -m pip install --quiet torch==2.13.0
-	$(PY) -m pip install --quiet -e '.[test]'
+	$(PY) -m pip install --quiet --require-hashes --no-deps -r $(LOCK)
+	$(PY) -m pip install --quiet --no-deps --no-build-isolation -e .
 	touch $(STAMP)
+
+# make lock refreshes requirements.lock from pyproject.toml with pip-tools, in a venv of its own: pins that still
+# satisfy pyproject.toml stay; UPGRADE=1 takes the newest versions that do. docs/install.md says why pip-tools.
+LOCK_VENV := .venv-lock
+PIP_TOOLS := pip-tools==7.7.0
+UPGRADE ?=
 
 run: $(STAMP) ## Install, then a few minutes' experiment: train the agent briefly, evaluate it beside the baselines, record, write episode.rrd
 	$(PY) -m heural.run experiment=quickstart
@@ -40,6 +50,11 @@ scale: $(STAMP) ## Install, then each planner for 100 to 1,600 robots on the war
 tables: $(STAMP) ## Install, then build the paper's Tables 1-6, Figure 3 and REPORT.md from runs/ (or RUNS=DIR) into analysis/out/
 	$(PY) -m analysis.tables --runs $(RUNS)
 
+lock: ## Refresh requirements.lock from pyproject.toml (UPGRADE=1: newest allowed versions); the next target reinstalls
+	test -x $(LOCK_VENV)/bin/pip-compile || ($(PYTHON) -m venv $(LOCK_VENV) && $(LOCK_VENV)/bin/pip install --quiet $(PIP_TOOLS))
+	$(LOCK_VENV)/bin/pip-compile --quiet --generate-hashes --allow-unsafe --extra test --all-build-deps --strip-extras \
+	    --no-emit-index-url --no-emit-find-links $(if $(UPGRADE),--upgrade) --output-file $(LOCK) pyproject.toml
+
 clean: ## Remove the virtual environment and caches (runs/ is kept)
-	rm -rf $(VENV) .pytest_cache
+	rm -rf $(VENV) $(LOCK_VENV) .pytest_cache
 	find . -name __pycache__ -type d -prune -exec rm -rf {} +
