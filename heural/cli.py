@@ -1,7 +1,7 @@
-"""The command line of `python -m heural.run`, checked before Hydra runs it (SPEC section 8).
+"""The command line of `python -m heural.run`, checked before Hydra runs it (docs/model.md, Bad input and reproducibility).
 
 Hydra reports a bad command line in several lines with exit code 1, and an output folder it
-cannot write with a traceback; SPEC section 8 asks for one line and exit code 2. So
+cannot write with a traceback; bad input must be one line and exit code 2. So
 `check_command_line` reads the command line with Hydra's own pieces, as `@hydra.main` in
 heural/run.py will: its argument parser, its config search path (the packaged configs,
 `--config-dir`, `--config-path`, `--config-name`), its override parser, and the basic

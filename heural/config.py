@@ -4,7 +4,7 @@ Every value a user can set is checked here: its key and type by the schema (heur
 as the config is composed, its range by the schema's dataclasses (`checked`), what depends
 on the floor (the fleet, the battery's reach) by `build`, and layouts and datasets by their
 own loaders, which `build` calls. A bad value stops the run with one line naming the key
-and the allowed range (SPEC section 8) before anything is computed.
+and the allowed range (docs/model.md, Bad input and reproducibility) before anything is computed.
 """
 
 import dataclasses

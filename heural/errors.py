@@ -1,4 +1,4 @@
-"""The one exception type for bad input (SPEC section 8).
+"""The one exception type for bad input (docs/model.md, Bad input and reproducibility).
 
 Anything a user can get wrong (a config value, a map, a dataset file, a checkpoint) raises
 `ConfigError` with a one-line message that says what is wrong, where, and what is allowed.
@@ -16,7 +16,7 @@ class ConfigError(ValueError):
 
 
 class OneLineParser(argparse.ArgumentParser):
-    """An ArgumentParser whose usage errors are one `error: ` line and exit code 2 (SPEC section 8)."""
+    """An ArgumentParser whose usage errors are one `error: ` line and exit code 2."""
 
     def error(self, message: str):
         print(f"error: {message} (see --help)", file=sys.stderr)

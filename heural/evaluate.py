@@ -1,4 +1,4 @@
-"""The evaluation protocol: every policy on the fixed test sets, into eval.parquet (SPEC sections 2, 7).
+"""The evaluation protocol: every policy on the fixed test sets, into eval.parquet (docs/model.md, The evaluation protocol).
 
 A test set is `eval.lists` task lists drawn from one dataset config with seeds that no
 training or validation list uses, so every run, of any policy, sees the same lists. Each

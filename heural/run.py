@@ -1,7 +1,7 @@
 """The Hydra entry point: `python -m heural.run [group=option ...] [key=value ...]`.
 
 `run(cfg, out_dir)` is the plain function that does the work (tests call it through
-Hydra's compose API); `main` is the thin command-line wrapper (SPEC section 8). Its exit codes:
+Hydra's compose API); `main` is the thin command-line wrapper (docs/model.md, Bad input and reproducibility). Its exit codes:
 
 - 0: done;
 - 1: a sweep with a failed job (`heural.sweep.SweepReport` lists them), or a bug (a traceback);

@@ -59,7 +59,7 @@ class Rules:
 
 @dataclass
 class EvalConfig:
-    """The evaluation protocol (SPEC section 2): fixed test sets, every baseline beside the run's policy."""
+    """The evaluation protocol (docs/model.md, The evaluation protocol): fixed test sets, every baseline beside the run's policy."""
 
     # Task lists per test set; the paper uses 5.
     lists: int = 5

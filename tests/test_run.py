@@ -1,4 +1,4 @@
-"""The entry point (SPEC sections 7-8): what `run(cfg, out_dir)` writes, and what the command line says to bad input.
+"""The entry point (docs/model.md, The evaluation protocol): what `run(cfg, out_dir)` writes, and what the command line says to bad input.
 
 `run` is called directly on configs built with Hydra's compose API. The command line is
 `python -m heural.run`: a few cases run it as a real subprocess; the full list of bad inputs
@@ -23,7 +23,7 @@ from heural.sim.datasets import Dataset, generate, save_parquet
 from heural.sim.layout import load_layout
 from tests.commandline import assert_one_line, main_in_process, subprocess_env, write_map
 
-# The figures of eval.parquet a table needs (SPEC section 7), beyond the run's own keys.
+# The figures of eval.parquet a table needs (docs/model.md, The evaluation protocol), beyond the run's own keys.
 COLUMNS = ["policy", "train_dataset", "test_set", "test_dataset", "list", "seed", "layout", "fleet", "la", "charging",
            "tasks", "recorded", "cost", "trto", "ttgt", "penalty", "decisions", "delivered", "makespan", "latency_mean",
            "latency_p95", "moves", "wait_steps", "charging_visits", "utilization", "s_per_task"]
@@ -179,7 +179,7 @@ def test_the_command_line_on_small_defaults_prints_the_cost_table(tmp_path):
         f"bruteforce_{source}_0.mcap" for source in TEST_SETS.values())
 
 
-# Every bad input of SPEC section 8 that the run can meet so far: (id, overrides, a piece of the one line).
+# Every bad input (docs/model.md, Bad input and reproducibility) that the run can meet so far: (id, overrides, a piece of the one line).
 # {d} is the folder of the `files` fixture.
 BAD_INPUTS = [
     ("la_0", ["la=0"], "la=0: allowed an integer >= 1"),

@@ -1,4 +1,4 @@
-# Space-time A* per leg against a reservation table (SPEC section 5): the paper's set-ups, the default.
+# Space-time A* per leg against a reservation table (docs/model.md, The planners): the paper's set-ups, the default.
 
 # The planner (astar | pibt); it names the motion part that moves the robots (heural.sim.setup.MOTIONS).
 name: astar

@@ -1,4 +1,4 @@
-"""The HeuRAL-MATE actor-critic network (paper section 5.2, Figure 2; SPEC section 6).
+"""The HeuRAL-MATE actor-critic network (paper section 5.2, Figure 2; docs/model.md, The agent).
 
 Robots and LA tasks are encoded row by row by small shared MLPs and pooled by learned
 attention weights, so the network is a function of the *sets* of robots and tasks: its
@@ -112,7 +112,7 @@ NUMPY_OPS = Ops(lambda x, wt, b: x @ wt + b, lambda x: np.maximum(x, 0), np.tanh
 
 
 def heural_forward(ops: Ops, layers: dict, tasks, robots, mask, value: bool):
-    """The network of SPEC section 6 (HeuralNet's docstring), written once for torch and numpy:
+    """The network of HeuralNet's docstring, written once for torch and numpy:
     (logits [B, K], value [B] or None)."""
     def mlp(x, name, last=None):
         x = ops.linear(x, *layers[f"{name}.0"])

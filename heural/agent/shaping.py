@@ -1,11 +1,11 @@
 """Reward shaping for training: the waiting in the look-ahead charged as it accrues.
 
 Equation 1 charges a task's wait (TTGT = t_exec - t_stamp) only when the task is chosen,
-often hundreds of decisions after the wait began, further than gamma 0.99 sees (SPEC
-section 4). `AccruedWaiting` charges, at every decision, alpha x the waiting that every
-task in the LA has accrued since the previous decision, and for the chosen task the rest
-of its TTGT (its robot's queue, t_exec - now). TRTO and the penalty stay where equation 1
-puts them. Over an episode every task is charged exactly t_exec - t_stamp, so the shaped
+often hundreds of decisions after the wait began, further than gamma 0.99 sees
+(docs/model.md, Equation 1). `AccruedWaiting` charges, at every decision, alpha x the
+waiting that every task in the LA has accrued since the previous decision, and for the
+chosen task the rest of its TTGT (its robot's queue, t_exec - now). TRTO and the penalty
+stay where equation 1 puts them. Over an episode every task is charged exactly t_exec - t_stamp, so the shaped
 return equals the paper's return; only the timing of the charge changes. The tables always
 report equation 1's cost.
 """

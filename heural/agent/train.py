@@ -76,7 +76,7 @@ class Budget:
 
 @dataclass
 class Trainer(PPOConfig, Budget):
-    """The `trainer` config group's option `ppo`: clipped PPO with GAE (heural/rl/ppo.py, SPEC section 6),
+    """The `trainer` config group's option `ppo`: clipped PPO with GAE (heural/rl/ppo.py, docs/model.md, The agent),
     PPOConfig's keys and defaults (the paper's values where it gives them, else CleanRL's), and the budget."""
 
     def __post_init__(self):

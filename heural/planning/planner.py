@@ -1,4 +1,4 @@
-"""Plans one leg at a time against everything already planned (SPEC section 5).
+"""Plans one leg at a time against everything already planned (docs/model.md, The planners).
 
 `Planner.plan` is the only way a robot gets a path: space-time A* against the reservation
 table. If parked robots stand in the way (idle robots, and robots waiting after a failed

@@ -1,7 +1,7 @@
 """An independent check of a recorded episode: it trusts nothing but the trace.
 
 `validate_trace` looks only at where every robot stands at every step, and
-`validate_episode` at what an MCAP recording says happened (SPEC section 7). Neither
+`validate_episode` at what an MCAP recording says happened (docs/model.md, The MCAP record schema). Neither
 shares code with the planner or the simulator, so a bug there cannot hide itself here.
 """
 

@@ -1,4 +1,4 @@
-"""The one policy interface (SPEC section 6): given a decision's view, choose an LA slot.
+"""The one policy interface (docs/model.md, The policies): given a decision's view, choose an LA slot.
 
 Every allocator, the rule-based baselines and the learned PPO agent alike, implements
 `Policy`: `choose` gets the `DecisionView` of a due decision and returns the LA slot to

@@ -1,4 +1,4 @@
-"""The rule-based allocators the agent is measured against (SPEC section 6 "Baselines").
+"""The rule-based allocators the agent is measured against (docs/model.md, The policies).
 
 `fifo` and `bruteforce` are the paper's two baselines; `random` is the floor and `lifo` (the
 newest task) fifo's mirror, so that an agent that learned a constant rule shows at once;
@@ -85,7 +85,7 @@ class BruteforceAging(Policy):
 
     A task whose LA age `t - t_stamp` lies in `[t_threshold - lead, t_threshold]` would soon
     cost the penalty but does not yet; the oldest such task is taken (ties to the lower
-    slot), else bruteforce's choice. This is SPEC section 6's rule-based version of the
+    slot), else bruteforce's choice. This is a rule-based version of the
     paper's own explanation of why its agent beats bruteforce: it keeps tasks from
     staying in the LA past the threshold. Tasks already past it are left to bruteforce.
     """

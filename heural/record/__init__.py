@@ -1,4 +1,4 @@
-"""The MCAP record of an episode (SPEC section 7): the one writer, with a size guard, and a
+"""The MCAP record of an episode (docs/model.md, The MCAP record schema): the one writer, with a size guard, and a
 reader of every schema version that also reads files a killed run left without their footer,
 and refuses any other file with one ConfigError."""
 

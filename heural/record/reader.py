@@ -1,7 +1,7 @@
 """Read an episode's MCAP file of any schema version, also one that a killed run left torn.
 
 mcap's `make_reader` needs the footer, so this streams the records from the start instead
-(SPEC section 7). A file is one of:
+(docs/model.md, The MCAP record schema). A file is one of:
 
 - whole: it ends with the MCAP magic. Every record must then parse, every CRC hold (each
   chunk's, the data section's, written from schema version 2 on, and the summary's), and

@@ -1,4 +1,4 @@
-"""`Recorder`: the observer that writes an episode to MCAP as it unfolds (SPEC section 7)."""
+"""`Recorder`: the observer that writes an episode to MCAP as it unfolds (docs/model.md, The MCAP record schema)."""
 
 import numpy as np
 

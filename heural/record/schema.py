@@ -1,4 +1,4 @@
-"""The topics of an episode's MCAP file and their JSON schemas (SPEC section 7).
+"""The topics of an episode's MCAP file and their JSON schemas (docs/model.md, The MCAP record schema).
 
 The schemas travel inside every file (schema encoding `jsonschema`), so a recording explains
 itself to any MCAP tool, and the reader holds every message to the schema of its file's

@@ -1,4 +1,4 @@
-"""`EpisodeWriter`: the one writer of an episode's MCAP file (SPEC section 7)."""
+"""`EpisodeWriter`: the one writer of an episode's MCAP file (docs/model.md, The MCAP record schema)."""
 
 import json
 import sys

@@ -7,7 +7,7 @@ from heural.checks import boolean, integer, number
 
 @dataclass
 class PPOConfig:
-    """PPO's hyperparameters; defaults are the paper's where it gives one (SPEC section 6), else CleanRL's."""
+    """PPO's hyperparameters; defaults are the paper's where it gives one (docs/model.md, The agent), else CleanRL's."""
 
     # Discount per step: the paper.
     gamma: float = 0.99
@@ -21,7 +21,7 @@ class PPOConfig:
     vf_coef: float = 0.0002
     # Samples per minibatch: the paper.
     minibatch_size: int = 32
-    # Clip range of the probability ratio: SPEC (CleanRL's default, the PPO paper's 0.2).
+    # Clip range of the probability ratio: CleanRL's default, the PPO paper's 0.2.
     clip_coef: float = 0.2
     # Passes over each rollout: CleanRL default.
     update_epochs: int = 4
@@ -41,7 +41,7 @@ class PPOConfig:
     target_kl: float | None = None
     # Rewards are multiplied by this before they are stored: 1.0, the paper's raw reward.
     reward_scale: float = 1.0
-    # Seed of action sampling, minibatch order and env resets: SPEC (the run's seed).
+    # Seed of action sampling, minibatch order and env resets: the run's seed.
     seed: int = 0
 
     def __post_init__(self):

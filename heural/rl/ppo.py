@@ -1,4 +1,4 @@
-"""Clipped PPO with GAE for any gymnasium vector env with a Discrete action space (SPEC section 6).
+"""Clipped PPO with GAE for any gymnasium vector env with a Discrete action space (docs/model.md, The agent).
 
 It reads like CleanRL's ppo.py (https://github.com/vwxyzjn/cleanrl/blob/master/cleanrl/ppo.py)
 top to bottom: config, rollout storage, collection, GAE, the minibatch update, the training

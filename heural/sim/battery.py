@@ -1,4 +1,4 @@
-"""Battery parameters and the arithmetic of discharging and charging (SPEC section 3).
+"""Battery parameters and the arithmetic of discharging and charging (docs/model.md, The battery and the docks).
 
 The arithmetic is written once, as plain functions of numbers (`after_moves`, `after_charging`,
 `charge_steps`, `needs_charge`, `moves_left`) that numba compiles as they are: the simulator
@@ -49,7 +49,7 @@ def moves_left(soc: float, rate: float) -> int:
 class Battery:
     """SOC in percent. A move costs `discharge_per_move`; a step on a dock adds `charge_factor` times that.
 
-    The paper's battery (SPEC section 3), the `battery` config group's option `default`; it
+    The paper's battery (docs/model.md, The battery and the docks), the `battery` config group's option `default`; it
     applies when the run's `charging` is true. Whether the threshold reaches a dock and a full
     charge covers a task depends on the layout: heural.config checks those.
     """

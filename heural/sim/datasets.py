@@ -1,4 +1,4 @@
-"""Task lists and initial robot states: generated from (config, seed), or read from Parquet (SPEC section 2).
+"""Task lists and initial robot states: generated from (config, seed), or read from Parquet (docs/model.md, The world).
 
 A dataset is what one episode consumes: the tasks (`task_id, t_gen, ox, oy, dx, dy`) and the
 robots' initial cells and SOC. Generation draws everything from one

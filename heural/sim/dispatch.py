@@ -1,4 +1,4 @@
-"""Completion estimates and `select_robot` (the paper's robot-selection heuristic, SPEC section 4).
+"""Completion estimates and `select_robot` (the paper's robot-selection heuristic, docs/model.md, select_robot).
 
 Every robot j is summarised by where and when it will be free after everything it was
 already given (`free_at`, `end_cell`, `end_soc`). A task (o, d) given to j starts at

@@ -1,4 +1,4 @@
-"""Static shortest-path distances d(a, b) between free cells, looked up in O(1) (SPEC section 2).
+"""Static shortest-path distances d(a, b) between free cells, looked up in O(1) (docs/model.md, The world).
 
 d is the paper's "A* distance": the allocator's completion estimates, the charging check and
 space-time A*'s heuristic all read it, so it is computed once per layout. While the all-pairs

@@ -17,7 +17,7 @@ class WarehouseEnv(gym.Env):
     """
     ## Description
 
-    The task allocation of HeuRAL-MATE (SPEC sections 4 and 6). Tasks arrive in a warehouse
+    The task allocation of HeuRAL-MATE (docs/model.md, The episode loop). Tasks arrive in a warehouse
     and wait in a look-ahead queue (LA) of K slots; each time a decision is due (a robot
     finished a task, or tasks arrived while robots are idle) the agent picks one LA slot,
     and `select_robot` gives that task to the robot that would finish it earliest. The

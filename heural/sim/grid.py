@@ -1,4 +1,4 @@
-"""The warehouse floor as arrays, and the Moving AI `.map` reader (SPEC section 2).
+"""The warehouse floor as arrays, and the Moving AI `.map` reader (docs/model.md, The world).
 
 Everything downstream (distances, planning, the env) works on free-cell indices, so the grid
 numbers its free cells once, row-major (y, then x), and keeps the 4-neighbour table as an

@@ -1,4 +1,4 @@
-"""A layout: a Moving AI map plus the charging docks and task stations on it (SPEC section 2).
+"""A layout: a Moving AI map plus the charging docks and task stations on it (docs/model.md, The world).
 
 The `layout` config group (conf/layout/*.yaml) names the map, the docks (a list of [x, y] or
 `auto`) and the stations (`origins`, `destinations`: lists of [x, y], or null for any free

@@ -1,4 +1,4 @@
-"""The look-ahead (LA) queue of SPEC section 4.
+"""The look-ahead (LA) queue (docs/model.md, The look-ahead).
 
 Arrived tasks wait in a FIFO buffer; the LA holds up to K of them in order of entry, each
 with its `t_stamp` (the step it entered). The policy always sees K slots: when the LA holds

@@ -1,4 +1,4 @@
-"""The realized figures of an episode that the paper does not report (SPEC section 4)."""
+"""The realized figures of an episode that the paper does not report (docs/model.md, The episode loop)."""
 
 import dataclasses
 from dataclasses import dataclass, field

@@ -22,7 +22,7 @@ from typing import Protocol
 
 
 class Stuck(RuntimeError):
-    """A robot could not get on towards its goal for longer than the configured bound (SPEC section 5)."""
+    """A robot could not get on towards its goal for longer than the configured bound (docs/model.md, The planners)."""
 
 
 class Motion(Protocol):

@@ -1,4 +1,4 @@
-"""The agent's observation of a decision (SPEC section 6), as arrays for the network.
+"""The agent's observation of a decision (docs/model.md, The agent), as arrays for the network.
 
 `tasks` [K, 6] has one row per LA slot in the order the policy chooses from, copies
 included, so row i is what action i picks: ox/W, oy/H, dx/W, dy/H, d(o, d)/(W + H) and the
@@ -11,7 +11,7 @@ robots that are never worth waiting for (`absent="wait"`: mask 1, position 0, SO
 a wait of `ABSENT_WAIT`).
 
 With `heuristic=True` each task row also gets what `select_robot` estimates for it (an
-ablation beside the paper's observation, SPEC section 6): for the robot that would finish
+ablation beside the paper's observation): for the robot that would finish
 it earliest, the wait until it could start, (t_exec - now)/time_scale, until it would be
 delivered, (completion - now)/time_scale, and the empty run to its origin, TRTO/(W + H).
 The paper's network pools the robots into one vector before it meets a task, so it cannot

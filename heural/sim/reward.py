@@ -18,7 +18,7 @@ from heural.checks import integer, number
 
 @dataclass
 class RewardParams:
-    """Equation 1's constants (the `reward` config node). The paper gives none; these are SPEC section 4's."""
+    """Equation 1's constants (the `reward` config node). The paper gives none; these are the project's (docs/model.md, Equation 1)."""
 
     # Weight of TTGT, the wait from entering the LA to the start of execution.
     alpha: float = 0.75

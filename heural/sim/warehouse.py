@@ -11,7 +11,7 @@ It jumps from event to event (a task arrival, the end of a leg or a charge, a re
 of stepping every second: with A* nothing changes between events but positions along planned
 paths; a step-wise planner has it step while robots are under way (Motion.next_step). Each
 step t is handled in a fixed order: robots' events (in order of time, then robot id), then
-arrivals into the buffer and the LA, then decisions while one is due (SPEC section 4):
+arrivals into the buffer and the LA, then decisions while one is due (docs/model.md, The episode loop):
 
     while wh.next_decision():
         view = wh.view()

@@ -1,4 +1,4 @@
-"""Space-time A* alone and against the reservation table (SPEC section 5).
+"""Space-time A* alone and against the reservation table (docs/model.md, The planners).
 
 Maps are drawn by hand ('#' a wall, '.' free, x the column, y the row). Optimal lengths are
 checked against hand counts and against breadth-first searches written here, which share

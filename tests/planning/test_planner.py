@@ -1,4 +1,4 @@
-"""`Planner.plan` through parked robots: they are sent aside, or nothing changes (SPEC section 5).
+"""`Planner.plan` through parked robots: they are sent aside, or nothing changes (docs/model.md, The planners).
 
 Every successful case is checked with the independent validator on the positions of all
 robots over time; every failed case must leave the reservation table exactly as it was.

@@ -171,7 +171,7 @@ def test_robots_are_the_json_text_json_writes(tmp_path):
 
 def test_the_simulators_state_codes_are_the_records():
     # The simulator passes its state codes as they are; the writer names them by ROBOT_STATES,
-    # which must stay SPEC section 7's names whatever the enum is called in the code.
+    # which must stay the names of docs/model.md, The MCAP record schema, whatever the enum is called in the code.
     assert ROBOT_STATES == ("idle", "to_origin", "to_dest", "to_dock", "charging", "aside")
     assert [ROBOT_STATES[s] for s in RobotState] == [s.name.lower() for s in RobotState]
 

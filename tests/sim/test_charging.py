@@ -1,4 +1,4 @@
-"""When a robot goes to charge (SPEC section 3, docs/choices.md "Battery calibration"), with exact
+"""When a robot goes to charge (docs/model.md, The battery and the docks; docs/choices.md, "Battery calibration"), with exact
 figures on the open 8 x 5 floor of `tiny_warehouse`: d is the Manhattan distance, one dock at (0,4).
 
 Battery 0.2 % per move (3.2 % per step on the dock), threshold 30 %, charge to 100 %, unless a

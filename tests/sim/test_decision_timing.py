@@ -1,4 +1,4 @@
-"""When decisions are due (SPEC section 4, the paper's Algorithm 1), on the open 8 x 5 floor."""
+"""When decisions are due (docs/model.md, The episode loop; the paper's Algorithm 1), on the open 8 x 5 floor."""
 
 import numpy as np
 import pytest

@@ -1,4 +1,4 @@
-"""The same seed gives the same episode, bit for bit (SPEC section 8), on both shipped layouts."""
+"""The same seed gives the same episode, bit for bit (docs/model.md, Bad input and reproducibility), on both shipped layouts."""
 
 from pathlib import Path
 

@@ -1,4 +1,4 @@
-"""Completion estimates and select_robot (SPEC sections 3-4), with exact figures on an open 8 x 5 floor.
+"""Completion estimates and select_robot (docs/model.md, select_robot), with exact figures on an open 8 x 5 floor.
 
 On the open floor d is the Manhattan distance. Battery: 0.2 % per move (round figures by
 hand; the default is 0.15), charging 16 x 0.2 = 3.2 % per step, threshold 30 %, charge to 100 %.
@@ -107,7 +107,7 @@ def test_a_detoured_near_robot_loses_to_a_far_full_one():
 
 
 def test_exact_threshold_survives_floating_point():
-    # 32.8 % with 14 moves ends at exactly 30.0 %, which SPEC section 3 allows ("at or above").
+    # 32.8 % with 14 moves ends at exactly 30.0 %, which the charging rule allows ("at or above": docs/model.md, The battery and the docks).
     assert not BATTERY.needs_charge(32.8, 14)
     est = estimate(((7, 0), (0, 0)), [((0, 0), 0, 32.8)])
     assert est.dock[0, 0] == -1

@@ -1,4 +1,4 @@
-"""Whole episodes, checked by the independent validator (SPEC sections 5 and 7).
+"""Whole episodes, checked by the independent validator (docs/model.md, The planners).
 
 Every recorded episode, with either planner, must pass `validate_episode`: no vertex or edge
 collision, every task picked and delivered exactly once where and by whom it should be, SOC in

@@ -1,4 +1,4 @@
-"""The look-ahead queue (SPEC section 4): fill order, t_stamp at entry, the paper's duplication rule."""
+"""The look-ahead queue (docs/model.md, The look-ahead): fill order, t_stamp at entry, the paper's duplication rule."""
 
 import numpy as np
 import pandas as pd

@@ -1,4 +1,4 @@
-"""Equation 1's figures (SPEC section 4): TRTO, TTGT, the penalty, and the episode cost they sum to."""
+"""Equation 1's figures (docs/model.md, Equation 1): TRTO, TTGT, the penalty, and the episode cost they sum to."""
 
 import pytest
 
