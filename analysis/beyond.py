@@ -1,6 +1,6 @@
 """beyond.md: how far below the best rule each policy gets on Table 1's setting, the room the paper leaves.
 
-Issue 9's question is whether a policy that sees what the agent sees can beat
+The question is whether a policy that sees what the agent sees can beat
 `bruteforce_aging`, the strongest rule. This table answers it for the paper's agent (`ppo`),
 PairNet (`pairnet`, the shipped settings, agent label "default"), and the rollout planner
 with what the agent sees (`rollout_la_only`) and with the arrived tasks (`rollout`), all on
@@ -27,7 +27,7 @@ from analysis.stats import fields
 # The policies compared with the reference, and the agent label each is taken with ("" for a rule).
 POLICIES = {"ppo": PAPER, "pairnet": "default", "rollout_la_only": "", "rollout": ""}
 # A row's keys; "all" in test_set for the row over every test set.
-# Issue 9's second yardstick: the learned agent against the planner that sees what it sees.
+# The second yardstick: the learned agent against the planner that sees what it sees.
 AGAINST_PLANNER = ("pairnet", "rollout_la_only")
 ROW = ["layout", "fleet", "tasks", "charging", "train_dataset", "test_set"]
 SETTING = ROW[:4]

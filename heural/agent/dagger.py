@@ -1,4 +1,4 @@
-"""Training PairNet by DAgger, with the rollout planner as the teacher (issue 9, item 3).
+"""Training PairNet by DAgger, with the rollout planner as the teacher.
 
 - **Iteration 0:** the teacher plays `teacher_episodes` fresh training lists and labels every
   decision with its scores (heural.agent.imitation.label_episode).

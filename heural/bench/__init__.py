@@ -2,7 +2,7 @@
 
 `python -m heural.bench` prints the per-task table (`heural.bench.table`); `--base REV` times
 this tree and git revision REV side by side on the same machine and prints the ratios
-(`heural.bench.compare`); `python -m heural.bench scale` runs issue 12's table of each planner
+(`heural.bench.compare`); `python -m heural.bench scale` measures each planner
 for fleets of 100 to 1,600 robots and plots it (`heural.bench.scale`, with PIBT alone from
 `heural.bench.solver`).
 """

@@ -3,8 +3,8 @@
 Each row runs in a fresh process (so its peak memory is its own): one warm-up episode,
 then `--episodes` timed episodes on fixed test lists, recording off unless the row says
 so. Reported: the median milliseconds per task, the mean episode cost (x 10^3), the peak
-resident memory, and the paper's per-task time as a ratio. Targets are the simulator
-issue's; they are printed beside the figures, never asserted, since timings are noisy.
+resident memory, and the paper's per-task time as a ratio. Targets are the project's goals
+for the simulator's speed; they are printed beside the figures, never asserted, since timings are noisy.
 """
 
 import json

@@ -1,4 +1,4 @@
-"""`rollout`: a look-ahead planner that tries every LA task in a fork of the episode (issue 9).
+"""`rollout`: a look-ahead planner that tries every LA task in a fork of the episode.
 
 At each decision, for each distinct task in the LA (slots padded with copies of slot 0 are
 that task, tried once), the episode is forked (`DecisionView.fork`), the task is taken, and
