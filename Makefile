@@ -44,7 +44,7 @@ test-all: $(STAMP) ## Install, then run every test, slow ones included
 bench: $(STAMP) ## Install, then time the simulator per task (a Markdown table); BASE=REV: ratios against git revision REV, side by side
 	$(PY) -m heural.bench $(if $(BASE),--base $(BASE))
 
-scale: $(STAMP) ## Install, then each planner for 100 to 1,600 robots on the warehouse map: a Markdown table and scale.png
+scale: $(STAMP) ## Install, then each planner for 100 to 1,600 robots on the warehouse map, measured: a Markdown table, scale.json (the figures) and scale.png
 	$(PY) -m heural.bench scale
 
 tables: $(STAMP) ## Install, then build the paper's Tables 1-6, Figure 3 and REPORT.md from runs/ (or RUNS=DIR) into analysis/out/

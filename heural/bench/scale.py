@@ -1,36 +1,40 @@
-"""Issue 12's scale table: each planner on the Moving AI warehouse map, 100 to 1,600 robots.
+"""Each planner on the Moving AI warehouse map, 100 to 1,600 robots: throughput, time and memory, measured.
 
     python -m heural.bench scale [--fleet N ...] [--planner astar pibt solver] [--limit SECONDS]
-                                 [--plot PATH] [--tasks-per-robot 20] [KEY=VALUE ...]
+                                 [--plot PATH] [--data PATH] [--note TEXT] [--tasks-per-robot 20] [KEY=VALUE ...]
+    python -m heural.bench scale --from DATA.json [--plot PATH]
 
-Every run is issue 12's: fifo on `layout=movingai layout.map=warehouse-10-20-10-2-1.map`
-(161 x 63, 5,699 free cells, 8 docks), charging at 0.1 % a move, 20 tasks per robot from the
-first "similar" test list (gauss), recording off; `KEY=VALUE` overrides go to every run (for
-instance `charging=false`: the planners without the docks). Each (planner, fleet) runs in a
-fresh process, so that its peak memory is its own, after a warm-up episode of a few tasks
-that loads the compiled kernels. A run still going after `--limit` seconds is stopped and
-shown as over the limit; one that raises Stuck, as stuck. Planner `solver` is PIBT alone on a
+Every run is fifo on `layout=movingai layout.map=warehouse-10-20-10-2-1.map` (161 x 63, 5,699
+free cells, 8 docks), charging at 0.1 % a move, 20 tasks per robot from the first "similar"
+test list (gauss), recording off; `KEY=VALUE` overrides go to every run (for instance
+`charging=false`: the planners without the docks). Each (planner, fleet) runs in a fresh
+process, so that its peak memory is its own, after a warm-up episode of a few tasks that
+loads the compiled kernels. A run still going after `--limit` seconds is stopped and shown
+as over the limit; one that raises Stuck, as stuck. Planner `solver` is PIBT alone on a
 stream of random goals (heural.bench.solver), the ceiling before any warehouse rule.
 
 Per run: tasks per step (tasks over the makespan), wait steps per move, utilization, how the
 docks are used (the robots waiting for one, on average over the episode, and the share of the
 docks' steps spent charging: with charging, 8 docks bound the throughput of a large fleet),
 moves made at 0 % SOC, ms per task (the run's CPU time over its tasks, so that other jobs on a
-shared machine do not count; its wall time beside it), peak resident memory. Then issue 12's
-targets for PIBT, met or missed, and a PNG of tasks per step against the fleet. Nothing is
-asserted: timings are noisy.
+shared machine do not count; its wall time beside it), peak resident memory. The figures go
+to `--data` as JSON with the command, the commit and the machine, and the Markdown table and
+the PNG are rendered from them (heural.bench.scale_report); `--from` renders a data file
+written before, without measuring. Nothing is asserted: timings are noisy.
 The processes import only what their run needs (the solver alone leaves out the configs, the
 agent and torch), so that each peak is the run's own.
 """
 
 import json
 import resource
+import shlex
 import subprocess
 import sys
 import time
 
 import numpy as np
 
+from heural.bench import scale_report
 from heural.errors import ConfigError, OneLineParser
 from heural.sim.fleet import CHARGING, TO_DOCK
 from heural.sim.observer import Observer
@@ -41,10 +45,6 @@ MAP = "warehouse-10-20-10-2-1.map"
 BASE = ["policy=fifo", "layout=movingai", f"layout.map={MAP}", "charging=true", "battery.discharge_per_move=0.1"]
 WARM_UP_TASKS = 20
 SOLVER_STEPS = 3000
-# Issue 12: today's space-time A* at 800 robots, and the targets for the new planner.
-TODAY_TASKS_PER_STEP_800 = 0.368
-TARGET_MS_PER_TASK_800 = 1.0
-TARGET_PEAK_MIB = 2048
 
 
 class DockUse(Observer):
@@ -114,100 +114,28 @@ def measure(planner: str, fleet: int, tasks_per_robot: int, overrides: list[str]
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
-def tasks_per_step(r: dict) -> float | None:
-    return r["tasks"] / r["makespan"] if "tasks" in r else None
+def commit() -> str:
+    """The git commit the measuring tree is at, `-dirty` if it has changes; "unknown" outside a git checkout."""
+    try:
+        out = subprocess.run(["git", "describe", "--always", "--dirty"], capture_output=True, text=True, check=True)
+    except (OSError, subprocess.CalledProcessError):
+        return "unknown"
+    return out.stdout.strip()
 
 
-def ms_per_task(r: dict) -> float:
-    return 1e3 * r["cpu_seconds"] / max(r["tasks"], 1)
-
-
-def table(results: dict, overrides: list[str], tasks_per_robot: int, limit: float) -> str:
-    """The Markdown table of `results` {(planner, fleet): figures}, and issue 12's targets."""
+def measure_all(args, argv: list[str]) -> dict:
+    """Every (planner, fleet) of `args`, one fresh process each, as a data file's contents (scale_report)."""
     from heural.bench.table import machine
 
-    setting = " ".join(overrides) if overrides else "as issue 12"
-    lines = [f"Machine: {machine()}", "",
-             f"fifo on {MAP}, charging at 0.1 % a move, {tasks_per_robot} tasks per robot (gauss), recording off; "
-             f"overrides: {setting}; each run in a fresh process, at most {limit:g} s; ms per task is CPU time "
-             f"(wall time in brackets). `solver`: PIBT alone, {SOLVER_STEPS:,} steps of random goals.", "",
-             "| planner | robots | tasks | makespan | tasks / step | wait steps / move | utilization "
-             "| waiting for a dock | docks charging | moves at 0 % | ms / task | peak MiB |",
-             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
-    for (planner, fleet), r in results.items():
-        if "over" in r:
-            cells = ["", "", f"over the limit ({r['over']:g} s)", *[""] * 7]
-        elif "stuck" in r:
-            cells = ["", "", f"stuck: {r['stuck']}", *[""] * 6, f"{r['peak_mib']:.0f}"]
-        else:
-            sim = "utilization" in r
-            cells = [f"{r['tasks']:,}", f"{r['makespan']:,}", f"{tasks_per_step(r):.3f}",
-                     f"{r['wait_steps'] / max(r['moves'], 1):.2f}",
-                     *((f"{r['utilization']:.2f}", f"{r['dock_queue']:.1f}", f"{r['docks_charging']:.2f}",
-                        f"{r['empty_moves']:,}") if sim else [""] * 4),
-                     f"{ms_per_task(r):.2f} ({1e3 * r['seconds'] / max(r['tasks'], 1):.2f})", f"{r['peak_mib']:.0f}"]
-        lines.append("| " + " | ".join([planner, f"{fleet:,}", *cells]) + " |")
-    return "\n".join(lines + ["", *targets({f: r for (p, f), r in results.items() if p == "pibt"})])
-
-
-def targets(pibt: dict) -> list[str]:
-    """Issue 12's targets for the PIBT runs `pibt` {fleet: figures}, each met or MISSED."""
-    if not pibt:
-        return []
-
-    def verdict(ok: bool) -> str:
-        return "met" if ok else "MISSED"
-
-    lines = ["Issue 12's targets, PIBT:"]
-    rising = [f for f in sorted(pibt) if f <= 800]
-    if len(rising) > 1:
-        tps = [tasks_per_step(pibt[f]) for f in rising]
-        ok = None not in tps and all(b > a for a, b in zip(tps, tps[1:]))
-        shown = ", ".join("-" if v is None else f"{v:.3f}" for v in tps)
-        lines.append(f"- throughput rises with every doubling, {rising[0]} to {rising[-1]} robots ({shown}): {verdict(ok)}")
-    if 800 in pibt:
-        r = pibt[800]
-        tps = tasks_per_step(r)
-        lines.append(f"- 800 robots, >= 2 x {TODAY_TASKS_PER_STEP_800} tasks / step: "
-                     f"{'-' if tps is None else f'{tps:.3f}'}, {verdict(tps is not None and tps >= 2 * TODAY_TASKS_PER_STEP_800)}")
-        ms = ms_per_task(r) if tps is not None else None
-        lines.append(f"- 800 robots, <= {TARGET_MS_PER_TASK_800:g} ms / task: {'-' if ms is None else f'{ms:.2f}'}, "
-                     f"{verdict(ms is not None and ms <= TARGET_MS_PER_TASK_800)}")
-    if 1600 in pibt:
-        r = pibt[1600]
-        why = "finished" if "tasks" in r else ("over the limit" if "over" in r else "stuck")
-        lines.append(f"- 1,600 robots finish without Stuck: {why}, {verdict('tasks' in r)}")
-    peaks = [r["peak_mib"] for r in pibt.values() if "peak_mib" in r]
-    if peaks:
-        lines.append(f"- peak memory <= {TARGET_PEAK_MIB} MiB: {max(peaks):.0f}, {verdict(max(peaks) <= TARGET_PEAK_MIB)}")
-    return lines
-
-
-def plot(results: dict, path: str, overrides: list[str]) -> None:
-    """Tasks per step against the fleet, one line per planner, as a PNG at `path`."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(figsize=(6.4, 4.2))
-    for planner in dict.fromkeys(p for p, _ in results):
-        points = [(f, tasks_per_step(r)) for (p, f), r in results.items() if p == planner and "tasks" in r]
-        if points:
-            ax.plot(*zip(*points), marker="o", label="PIBT alone (no warehouse rules)" if planner == "solver" else planner,
-                    linestyle="--" if planner == "solver" else "-")
-    ax.axhline(2 * TODAY_TASKS_PER_STEP_800, color="grey", linewidth=0.8, linestyle=":", label="issue 12's target at 800")
-    ax.set_xscale("log", base=2)
-    fleets = sorted({f for _, f in results})
-    ax.set_xticks(fleets, [f"{f:,}" for f in fleets])
-    ax.set_xlabel("robots")
-    ax.set_ylabel("tasks per step")
-    ax.set_title(f"{MAP}, fifo" + (f", {' '.join(overrides)}" if overrides else ", charging at 0.1 % a move"), fontsize=9)
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    runs = []
+    for planner in args.planner:
+        for fleet in args.fleet:
+            print(f"scale: {planner}, {fleet} robots", file=sys.stderr, flush=True)
+            raw = measure(planner, fleet, args.tasks_per_robot, args.overrides, args.limit)
+            runs.append({"planner": planner, "fleet": fleet, **scale_report.figures(raw)})
+    return {"command": " ".join(["python -m heural.bench scale", *map(shlex.quote, argv)]), "commit": commit(),
+            "note": args.note, "machine": machine(), "map": MAP, "tasks_per_robot": args.tasks_per_robot,
+            "limit": args.limit, "overrides": args.overrides, "solver_steps": SOLVER_STEPS, "runs": runs}
 
 
 def main(argv: list[str]) -> None:
@@ -216,6 +144,9 @@ def main(argv: list[str]) -> None:
     parser.add_argument("--planner", nargs="+", choices=PLANNERS, default=list(PLANNERS), help="planners to run")
     parser.add_argument("--limit", type=float, default=1800.0, help="seconds a run may take before it is stopped")
     parser.add_argument("--plot", default="scale.png", help="where to write the PNG of tasks per step")
+    parser.add_argument("--data", default="scale.json", help="where to write the measurements as JSON")
+    parser.add_argument("--note", default="", help="a word on how the machine was shared, kept with the data")
+    parser.add_argument("--from", dest="source", metavar="DATA", help="render this data file instead of measuring")
     parser.add_argument("--tasks-per-robot", type=int, default=20, help="tasks per episode, per robot")
     parser.add_argument("--one", metavar="PLANNER", help="(internal) one run in this process, as JSON")
     parser.add_argument("overrides", nargs="*", metavar="KEY=VALUE", help="config overrides for every run")
@@ -225,11 +156,10 @@ def main(argv: list[str]) -> None:
     if args.one:
         print(json.dumps(run_one(args.one, args.fleet[0], args.tasks_per_robot, args.overrides)))
         return
-    results = {}
-    for planner in args.planner:
-        for fleet in args.fleet:
-            print(f"scale: {planner}, {fleet} robots", file=sys.stderr, flush=True)
-            results[planner, fleet] = measure(planner, fleet, args.tasks_per_robot, args.overrides, args.limit)
-    print(table(results, args.overrides, args.tasks_per_robot, args.limit))
-    plot(results, args.plot, args.overrides)
-    print(f"\nplot: {args.plot}")
+    if args.source:
+        data, path = scale_report.load(args.source), args.source
+    else:
+        data, path = measure_all(args, argv), args.data
+        scale_report.save(data, path)
+    scale_report.plot(data, args.plot)
+    print(scale_report.markdown(data, path, args.plot))
