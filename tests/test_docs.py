@@ -42,7 +42,7 @@ def tracked_text_files() -> dict[str, str]:
 
 
 def headings(model: str) -> list[str]:
-    """The section names of docs/model.md, its Markdown headings."""
+    """The section names of the model: its Markdown headings."""
     return [m.group(1).strip() for m in re.finditer(r"^#+ (.+)$", model, re.MULTILINE)]
 
 
@@ -70,7 +70,7 @@ def stray_names(text: str, sections: list[str]) -> list[str]:
 
 
 def broken_pointers(text: str, sections: list[str]) -> list[str]:
-    """The pointers 'docs/model.md, X' in `text` whose X starts with none of `sections`."""
+    """The pointers into the model in `text` (MODEL, a comma, X) whose X starts with none of `sections`."""
     text = joined(text)
     broken = []
     for m in POINTER.finditer(text):
