@@ -84,7 +84,7 @@ def test_the_scanners_find_what_they_look_for():
     sections = ["The look-ahead", "Equation 1"]
     assert stray_names("a\nas " + "S" + "PEC section 4 says\nb", sections) == ["line 2: as " + "S" + "PEC section 4 says"]
     assert stray_names("the " + "iss" + "ue 12 goal; " + "Iss" + "ues #9", sections) != []
-    assert stray_names("spec.py, AgentSpec, an issue of its own, t" + "issue 3", sections) == []
+    assert stray_names("spec.py, AgentSpec, an issue of its own, tiss" + "ue 3", sections) == []
     ok = "see (docs/model.md, The look-ahead) and docs/model.md,\n# Equation 1."
     assert broken_pointers(ok, sections) == []
     assert broken_pointers(MODEL + ", The lookahead", sections) == [MODEL + ", The lookahead"]
