@@ -23,6 +23,8 @@ from heural.errors import ConfigError
 # A run's figures in the data file; the solver's rows (PIBT alone) have no utilization or docks.
 FIGURES = ("tasks", "makespan", "wait_steps_per_move", "utilization", "dock_queue", "docks_charging",
            "empty_moves", "ms_per_task", "ms_per_task_wall", "peak_mib")
+# The figures the solver's rows (PIBT alone, no warehouse) leave null.
+OPTIONAL = ("utilization", "dock_queue", "docks_charging", "empty_moves")
 # What the data file says about how it was measured.
 HEADER = ("command", "commit", "note", "machine", "map", "tasks_per_robot", "limit", "overrides", "solver_steps")
 
@@ -36,7 +38,7 @@ def figures(raw: dict) -> dict:
     tasks = raw["tasks"]
     return {"tasks": tasks, "makespan": raw["makespan"],
             "wait_steps_per_move": raw["wait_steps"] / max(raw["moves"], 1),
-            **{k: raw.get(k) for k in ("utilization", "dock_queue", "docks_charging", "empty_moves")},
+            **{k: raw.get(k) for k in OPTIONAL},
             "ms_per_task": 1e3 * raw["cpu_seconds"] / max(tasks, 1),
             "ms_per_task_wall": 1e3 * raw["seconds"] / max(tasks, 1), "peak_mib": raw["peak_mib"]}
 
@@ -64,13 +66,22 @@ def load(path) -> dict:
     missing = [k for k in (*HEADER, "runs") if not isinstance(data, dict) or k not in data]
     if missing:
         raise ConfigError(f"{path}: not a scale data file: no {', '.join(missing)}")
+    if not isinstance(data["runs"], list):
+        raise ConfigError(f"{path}: runs must be a list")
     for i, run in enumerate(data["runs"]):
         keys = set(run) - {"planner", "fleet"} if isinstance(run, dict) else set()
         if not (isinstance(run, dict) and {"planner", "fleet"} <= set(run)
                 and (keys == set(FIGURES) or keys == {"over"} or keys == {"stuck", "peak_mib"})):
             raise ConfigError(f"{path}: runs[{i}] must hold planner, fleet and either {', '.join(FIGURES)}, "
                               f"or over, or stuck and peak_mib")
+        bad = [k for k in keys - {"stuck"} if not _number(run[k], optional=k in OPTIONAL)]
+        if bad or not _number(run["fleet"]) or not isinstance(run["planner"], str):
+            raise ConfigError(f"{path}: runs[{i}]: {', '.join(sorted(bad)) or 'planner or fleet'} must be a number")
     return data
+
+
+def _number(value, optional: bool = False) -> bool:
+    return (value is None and optional) or (isinstance(value, int | float) and not isinstance(value, bool))
 
 
 def _row(r: dict) -> list[str]:

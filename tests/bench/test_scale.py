@@ -10,6 +10,7 @@ from pathlib import Path
 import pytest
 
 from heural.bench.scale_report import FIGURES, figures, load, markdown, ratios, save, tasks_per_step
+from heural.errors import ConfigError
 
 ROOT = Path(__file__).resolve().parents[2]
 # What a run's process reports (heural.bench.scale.run_one).
@@ -123,3 +124,19 @@ def test_a_run_that_cannot_start_is_one_line_and_exit_code_2():
     assert out.stderr.strip().splitlines()[-1] == (
         "error: scale: solver, 6000 robots: solver: --fleet 6000 on warehouse-10-20-10-2-1.map must be in 1..5698 "
         "(fewer robots than its 5699 free cells)")
+
+
+@pytest.mark.parametrize("runs, says", [
+    (5, "runs must be a list"),
+    ([{"planner": "pibt", "fleet": 1, **figures(RAW), "tasks": "many"}], "runs[0]: tasks must be a number"),
+    ([{"planner": "pibt", "fleet": 1, **figures(RAW), "utilization": None}], None),
+    ([{"planner": "pibt", "fleet": 1, **figures(RAW), "makespan": None}], "runs[0]: makespan must be a number"),
+])
+def test_a_data_files_figures_must_be_numbers(tmp_path, runs, says):
+    (tmp_path / "d.json").write_text(json.dumps({**HEADER, "runs": runs}))
+    if says is None:
+        assert load(tmp_path / "d.json")["runs"] == runs
+    else:
+        with pytest.raises(ConfigError) as err:
+            load(tmp_path / "d.json")
+        assert str(err.value) == f"{tmp_path / 'd.json'}: {says}"
