@@ -13,19 +13,24 @@ CELLS = {"type": "array", "items": {"type": "array", "items": {"type": "integer"
 @pytest.mark.parametrize("schema, value, problem", [
     ({"type": "integer"}, 3, None),
     ({"type": "integer"}, True, ("", "is true, not integer")),
-    ({"type": "integer"}, 3.0, ("", "is 3.0, not integer")),
+    ({"type": "integer"}, 3.0, None),
+    ({"type": "integer"}, 3.5, ("", "is 3.5, not integer")),
     ({"type": "number"}, 3, None),
     ({"type": "number"}, False, ("", "is false, not number")),
     ({"type": ["integer", "null"]}, None, None),
     ({"type": ["integer", "null"]}, "1", ("", 'is "1", not integer or null')),
     ({"const": 2}, 2, None),
-    ({"const": 2}, 2.0, ("", "is 2.0, not 2")),
+    ({"const": 2}, 2.0, None),
+    ({"const": 2}, True, ("", "is true, not 2")),
+    ({"const": 2}, "2", ("", 'is "2", not 2')),
     ({"enum": ["a", "b"]}, "b", None),
     ({"enum": ["a", "b"]}, ["a"], ("", 'is ["a"], not one of a|b')),
     ({"type": "array", "minItems": 2, "maxItems": 2}, [1], ("", "holds 1 item, not 2")),
     ({"type": "array", "minItems": 1}, [], ("", "holds 0 items, not 1..")),
     ({"type": ["array", "null"], "items": {"type": "number"}}, None, None),
     ({"type": "array", "items": {"type": "number"}}, [1, 2.5, "x"], ("[2]", 'is "x", not number')),
+    ({"type": "array", "items": {"type": "integer"}}, [1, 2.0, -0.0], None),
+    ({"type": "array", "items": {"type": "integer"}}, [1, 2.0, 2.5], ("[2]", "is 2.5, not integer")),
     ({"type": "array", "items": {"enum": ["a"]}}, ["a", {"b": 1}], ("[1]", 'is {"b": 1}, not one of a')),
     (CELLS, [[0, 1], [2, 3]], None),
     (CELLS, [[0, 1], [2]], ("[1]", "holds 1 item, not 2")),
@@ -45,11 +50,26 @@ def test_the_first_problem_is_named_by_where_it_is(schema, value, problem):
     assert checker(schema)(value) == problem
 
 
+@pytest.mark.parametrize("schema, value, problem", [
+    ({"type": "integer"}, 3.0, ("", "is 3.0, not integer")),
+    ({"type": ["integer", "null"]}, 3.0, ("", "is 3.0, not integer or null")),
+    ({"type": "number"}, 3.0, None),
+    ({"type": "array", "items": {"type": "integer"}}, [1, 2.0], ("[1]", "is 2.0, not integer")),
+    ({"type": "object", "properties": {"a": CELLS}}, {"a": [[1, 2.0]]}, ("a[0][1]", "is 2.0, not integer")),
+    ({"oneOf": [{"type": "null"}, {"type": "integer"}]}, 1.0, ("", "is 1.0, which matches not exactly one of its 2 forms")),
+    ({"const": 2}, 2.0, None),
+])
+def test_exact_integers_refuse_a_float_even_without_a_fraction(schema, value, problem):
+    assert checker(schema, exact_integers=True)(value) == problem
+
+
 def test_a_keyword_outside_the_subset_is_refused():
     with pytest.raises(ValueError, match=r"schema keywords \['minimum'\] are not supported"):
         checker({"type": "integer", "minimum": 0})
     with pytest.raises(ValueError, match="only enums of strings"):
         checker({"enum": [1, 2]})
+    with pytest.raises(ValueError, match="only consts of plain values"):
+        checker({"const": [1, 2]})
 
 
 @pytest.mark.parametrize("version", VERSIONS)
@@ -59,13 +79,13 @@ def test_every_schema_of_every_version_compiles(version):
 
 def test_the_whole_array_shortcut_agrees_with_the_items_one_by_one():
     rng = np.random.default_rng(0)
-    pool = [0, 1, -7, 2.5, True, None, "a", [1, 2], [1], [1, "2"], [], {"a": 1}]
+    pool = [0, 1, -7, 2.5, 2.0, True, None, "a", [1, 2], [1], [1, "2"], [1, 2.0], [], {"a": 1}]
     arrays = {"integers": {"type": "array", "items": {"type": "integer"}},
               "numbers or null": {"type": "array", "items": {"type": ["number", "null"]}},
               "names": {"type": "array", "items": {"enum": ["a", "b"]}},
               "cells": CELLS}
-    for schema in arrays.values():
-        check, item = checker(schema), checker(schema["items"])
+    for schema, exact in [(s, e) for s in arrays.values() for e in (False, True)]:
+        check, item = checker(schema, exact), checker(schema["items"], exact)
         for _ in range(300):
             values = [pool[i] for i in rng.integers(len(pool), size=rng.integers(0, 4))]
             bad = [i for i, v in enumerate(values) if item(v) is not None]
