@@ -4,7 +4,9 @@ import logging
 import re
 
 import pytest
+from tqdm import tqdm
 
+import heural.progress
 from heural.progress import Progress, show_bars
 
 LINE = re.compile(r"training: (\d+)/(\d+) episodes \[\d\d:\d\d<\d\d:\d\d, +[\d.]+(s/episode|episode/s)\](.*)")
@@ -32,8 +34,17 @@ def test_a_resumed_run_counts_on_from_its_checkpoint(caplog):
     assert [(done, figures) for done, _, _, figures in lines(caplog)] == [("6", "")]
 
 
+class EveryUpdate(tqdm):
+    """tqdm redrawing at every update: tqdm's own bar skips redraws closer than `mininterval` (0.1 s)
+    apart, so on a fast machine four quick episodes would leave the bar at 0/4."""
+
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs, mininterval=0)
+
+
 @pytest.fixture
-def bars():
+def bars(monkeypatch):
+    monkeypatch.setattr(heural.progress, "tqdm", EveryUpdate)
     show_bars(True)
     yield
     show_bars(False)
