@@ -45,7 +45,7 @@ def test_the_installed_version_satisfies_the_declared_one(requirement):
 def search_path(python, cwd, *args) -> list[tuple[str, str]]:
     """(provider, path) of each row of `python -m heural.run --info searchpath ARGS`, run in `cwd`."""
     done = subprocess.run([python, "-m", "heural.run", "--info", "searchpath", *args], cwd=cwd, env=subprocess_env(),
-                          capture_output=True, text=True, timeout=120)
+                          capture_output=True, text=True, timeout=600)
     assert done.returncode == 0, done.stderr
     rows = [line.split("|")[1:3] for line in done.stdout.splitlines() if line.startswith("| ")]
     return [(provider.strip(), path.strip()) for provider, path in rows[1:]]

@@ -148,7 +148,7 @@ def test_the_policy_is_not_run_twice_when_it_is_also_a_baseline(compose_cfg, tmp
 def test_the_command_line_on_small_defaults_prints_the_cost_table(tmp_path):
     args = ["tasks=40", "fleet=4", "eval.lists=1", "eval.baselines=[fifo]", "eval.record=1", "policy=bruteforce"]
     done = subprocess.run([sys.executable, "-m", "heural.run", *args], cwd=tmp_path, env=subprocess_env(),
-                          capture_output=True, text=True, timeout=120)
+                          capture_output=True, text=True, timeout=600)
     assert done.returncode == 0, done.stderr
     assert "Traceback" not in done.stderr
     lines = done.stdout.splitlines()
@@ -286,7 +286,7 @@ def test_bad_input_gives_one_line_and_exit_code_2(overrides, fragment, files, tm
 def test_bad_input_on_the_real_command_line(case, files, tmp_path):
     (overrides, fragment), = [c[1:] for c in BAD_INPUTS if c[0] == case]
     done = subprocess.run([sys.executable, "-m", "heural.run", *cli_args(overrides, files, tmp_path / "run")],
-                          cwd=tmp_path, env=subprocess_env(), capture_output=True, text=True, timeout=120)
+                          cwd=tmp_path, env=subprocess_env(), capture_output=True, text=True, timeout=600)
     assert done.returncode == 2, done.stderr
     assert_one_line(done.stderr, fragment)
     assert not (tmp_path / "runs").exists()

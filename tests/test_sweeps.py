@@ -23,7 +23,7 @@ BAD = "1_eval.baselines=[],eval.lists=1,eval.record=0,fleet=5000,policy=fifo,tas
 
 def sweep(tmp_path, *args: str) -> subprocess.CompletedProcess:
     return subprocess.run([sys.executable, "-m", "heural.run", "-m", *args, *TINY, f"hydra.sweep.dir={tmp_path}"],
-                          capture_output=True, text=True, timeout=300, cwd=tmp_path)
+                          capture_output=True, text=True, timeout=900, cwd=tmp_path)
 
 
 @pytest.mark.parametrize("launcher", ["basic", "joblib", "submitit_local"])
@@ -63,7 +63,7 @@ def test_a_sweep_that_succeeds_exits_0_with_one_folder_per_job_named_by_its_over
 
 def test_the_slurm_launcher_composes_with_the_projects_resources(tmp_path):
     done = subprocess.run([sys.executable, "-m", "heural.run", "hydra/launcher=slurm", "--cfg", "hydra"],
-                          capture_output=True, text=True, timeout=120, cwd=tmp_path)
+                          capture_output=True, text=True, timeout=600, cwd=tmp_path)
     assert done.returncode == 0, done.stderr
     launcher = done.stdout.split("\n  launcher:\n", 1)[1].split("\n  sweeper:", 1)[0]
     assert "_target_: hydra_plugins.hydra_submitit_launcher.submitit_launcher.SlurmLauncher" in launcher

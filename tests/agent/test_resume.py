@@ -2,6 +2,7 @@
 train.csv (wall-clock columns aside), the same checkpoints and the same eval.parquet (timings
 aside) as a run never killed. And the run folder guards: nothing is overwritten silently."""
 
+import shutil
 import signal
 import subprocess
 import sys
@@ -35,6 +36,11 @@ def killed_then_resumed(folder: Path, envs: str, delay: float) -> None:
     process.send_signal(signal.SIGKILL)
     process.wait()
     resume = ["resume=true"] if (folder / "checkpoints" / "last.pt").is_file() else []
+    if not resume:
+        # Killed before the first last.pt (perhaps just after a best.pt): nothing to resume, and a
+        # folder holding checkpoints/ refuses a fresh run, so it starts over in an empty folder, as
+        # it would have had the kill come earlier on a slower machine.
+        shutil.rmtree(folder, ignore_errors=True)
     done = run(folder, envs, *resume)
     assert done.returncode == 0, done.stderr
 
