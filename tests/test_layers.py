@@ -3,10 +3,13 @@
 The arrows are the ones docs/choices.md draws: the path planning knows nothing of tasks or
 batteries, the simulator nothing of policies or learning, the rules nothing of the agent
 (which the policy registry names by an entry-point string), and the generic RL code nothing
-of warehouses. A new import against an arrow fails here, not in a review.
+of warehouses. A new import against an arrow fails here, not in a review. Within a layer too,
+no module imports itself round a cycle: every import counts, also one inside a function or
+under `if TYPE_CHECKING:`, since each is a dependency a reader must follow both ways.
 """
 
 import ast
+import textwrap
 from pathlib import Path
 
 import pytest
@@ -65,6 +68,112 @@ def test_the_arrows_hold_no_cycle():
     for a, below in ALLOWED.items():
         for b in below:
             assert a not in ALLOWED.get(b, set()), (a, b)
+
+
+def module_name(path: Path, root: Path) -> str:
+    """heural/sim/setup.py -> heural.sim.setup; a package's __init__.py is the package."""
+    parts = path.relative_to(root.parent).with_suffix("").parts
+    return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+
+
+def imported_modules(path: Path, root: Path, known: set[str]) -> set[str]:
+    """The package's modules that `path` imports anywhere in it: `from a import b` is module a.b when
+    b is one, else a; a relative import is resolved from the module's package."""
+    me = module_name(path, root)
+    package = me if path.name == "__init__.py" else me.rpartition(".")[0]
+    found = set()
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.Import):
+            found |= {alias.name for alias in node.names}
+        elif isinstance(node, ast.ImportFrom):
+            base = node.module or ""
+            if node.level:
+                above = package.split(".")[:len(package.split(".")) - node.level + 1]
+                base = ".".join([*above, base] if base else above)
+            found |= {f"{base}.{alias.name}" if f"{base}.{alias.name}" in known else base for alias in node.names}
+    return {name for name in found if name in known and name != me}
+
+
+def import_graph(root: Path) -> dict[str, set[str]]:
+    """Every module of the package at `root` and the modules of it that it imports."""
+    paths = sorted(root.rglob("*.py"))
+    known = {module_name(p, root) for p in paths}
+    return {module_name(p, root): imported_modules(p, root, known) for p in paths}
+
+
+def cycles(graph: dict[str, set[str]]) -> list[tuple[list[str], list[str]]]:
+    """(one cycle, as the modules round it; the whole group) for each group of modules that import
+    each other (a strongly connected component of more than one module, by Tarjan's algorithm)."""
+    order, low, stack, groups = {}, {}, [], []
+
+    def visit(v):
+        order[v] = low[v] = len(order)
+        stack.append(v)
+        for w in sorted(graph[v]):
+            if w not in order:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in stack:
+                low[v] = min(low[v], order[w])
+        if low[v] == order[v]:
+            group = {stack.pop()}
+            while v not in group:
+                group.add(stack.pop())
+            if len(group) > 1:
+                groups.append(group)
+
+    for v in sorted(graph):
+        if v not in order:
+            visit(v)
+    return [(_round(min(group), group, graph), sorted(group)) for group in groups]
+
+
+def _round(start: str, group: set[str], graph: dict[str, set[str]]) -> list[str]:
+    """The shortest way from `start` back to itself inside `group`, start to start."""
+    came, frontier = {start: None}, [start]
+    while frontier:
+        step = []
+        for v in frontier:
+            for w in sorted(graph[v] & group):
+                if w == start:
+                    path = [v]
+                    while path[-1] != start:
+                        path.append(came[path[-1]])
+                    return [*reversed(path), start]
+                if w not in came:
+                    came[w] = v
+                    step.append(w)
+        frontier = step
+    raise AssertionError(f"{sorted(group)} holds no cycle through {start}")
+
+
+def test_no_module_imports_itself_round_a_cycle():
+    found = [f"{' -> '.join(cycle)} (the group: {', '.join(group)})" for cycle, group in cycles(import_graph(PACKAGE))]
+    assert not found, f"import cycles: {found}"
+
+
+def test_the_cycle_finder_counts_every_import(tmp_path):
+    """A cycle is found through an import under TYPE_CHECKING, one inside a function, a module
+    imported from its package by name and a relative import; a one-way chain is none."""
+    files = {
+        "__init__.py": "",
+        "low.py": "from typing import TYPE_CHECKING\nif TYPE_CHECKING:\n    from pkg.high import High\n",
+        "high.py": "import pkg.low\n",
+        "sub/__init__.py": "",
+        "sub/a.py": "def f():\n    from pkg.sub import b\n",
+        "sub/b.py": "from . import c\n",
+        "sub/c.py": "from .a import f\n",
+        "top.py": "import pkg.high\nfrom pkg.sub import a\n",
+    }
+    for name, text in files.items():
+        (tmp_path / "pkg" / name).parent.mkdir(parents=True, exist_ok=True)
+        (tmp_path / "pkg" / name).write_text(textwrap.dedent(text))
+    graph = import_graph(tmp_path / "pkg")
+    assert graph["pkg.sub.a"] == {"pkg.sub.b"} and graph["pkg.sub.b"] == {"pkg.sub.c"}
+    assert graph["pkg.top"] == {"pkg.high", "pkg.sub.a"}
+    assert sorted(cycles(graph)) == [(["pkg.high", "pkg.low", "pkg.high"], ["pkg.high", "pkg.low"]),
+                                     (["pkg.sub.a", "pkg.sub.b", "pkg.sub.c", "pkg.sub.a"],
+                                      ["pkg.sub.a", "pkg.sub.b", "pkg.sub.c"])]
 
 
 def test_every_folder_says_what_it_is_for():

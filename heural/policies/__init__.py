@@ -13,16 +13,11 @@ from collections.abc import Callable
 
 from heural.errors import ConfigError
 from heural.policies.base import Choice, Policy
-from heural.policies.baselines import Bruteforce, BruteforceAging, Fifo, GreedyCost, Lifo, Random
+from heural.policies.baselines import BASELINES
 from heural.policies.rollout import Rollout
 
 POLICIES: dict[str, Callable[..., Policy] | str] = {
-    "fifo": Fifo,
-    "lifo": Lifo,
-    "bruteforce": Bruteforce,
-    "random": Random,
-    "greedy_cost": GreedyCost,
-    "bruteforce_aging": BruteforceAging,
+    **BASELINES,
     "rollout": Rollout,
     "ppo": "heural.agent.learned:from_config",
     "pairnet": "heural.agent.learned:pairnet_from_config",

@@ -104,3 +104,8 @@ class BruteforceAging(Policy):
         if due.any():
             return Choice(int(np.argmax(np.where(due, age, -1))))
         return Choice(_bruteforce_slot(view.estimates.completion))
+
+
+# The rules by their `policy` names, in the registry's order: heural.policies registers them, and the
+# rollout plays any of them as its base (a module of their own, so that neither imports the other).
+BASELINES = {policy.name: policy for policy in (Fifo, Lifo, Bruteforce, Random, GreedyCost, BruteforceAging)}

@@ -22,6 +22,7 @@ import numpy as np
 
 from heural.errors import ConfigError
 from heural.policies.base import Choice, Policy
+from heural.policies.baselines import BASELINES
 from heural.sim.datasets import draw_tasks, read_config
 from heural.sim.reward import step_costs
 from heural.sim.view import DecisionView
@@ -54,14 +55,12 @@ class ListTail:
 
 
 def _make_base(name: str) -> Policy:
-    """The rule a rollout plays, with its own defaults: any registered policy but the learned agent and the rollout."""
-    # The registry imports this module, so it is looked up when a rollout is built.
-    from heural.policies import RULES, make_policy
-
-    rules = [rule for rule in RULES if rule != "rollout"]
-    if name not in rules:
-        raise ConfigError(f"policy rollout: policy.base={name!r} is not a rule; allowed {', '.join(rules)}")
-    return make_policy(name)
+    """The rule a rollout plays, with its own defaults: any of the baselines (every registered policy
+    but the learned agent and the rollout itself)."""
+    if name not in BASELINES:
+        raise ConfigError(f"policy rollout: policy.base={name!r} is not a rule; "
+                          f"allowed {', '.join(BASELINES)}")
+    return BASELINES[name]()
 
 
 class Rollout(Policy):

@@ -168,7 +168,8 @@ def _messages(path) -> Iterator[Message | Footer]:
 @cache
 def _checks(version: int) -> dict:
     """The check of every topic; integers exact, since the consumers index arrays with the ids and cells."""
-    return {topic: checker(topic_schema, exact_integers=True) for topic, topic_schema in schema.schemas(version).items()}
+    return {topic: checker(topic_schema, exact_integers=True)
+            for topic, topic_schema in schema.schemas(version).items()}
 
 
 def _version(path, episode) -> int:

@@ -8,6 +8,8 @@ every robot one step at a time with a step-wise solver such as PIBT (fleets of h
 `Setup.motion` picks one by the run's `planner`; a third planner is a new class that keeps
 this protocol, built as `Motion(setup, fleet, ledger, schedule, metrics)` over the episode's
 parts (heural.sim.warehouse), and is told of its observer through the `observer` attribute.
+It sees the run's `heural.sim.setup.Setup` as a `MotionSetup`: the setup module imports the
+motions to pick one, so they name only what they read of it, and the imports run one way.
 
 How the warehouse drives it, step by step: robots' events come from the `schedule` (the
 motion schedules each robot's arrival, found when it is planned or when it happens); at each
@@ -18,7 +20,14 @@ then lets the robots move there (`move`).
 
 from __future__ import annotations
 
-from typing import Protocol
+from typing import TYPE_CHECKING, Protocol
+
+if TYPE_CHECKING:
+    from heural.planning.planner import Planner
+    from heural.planning.solver import Solver
+    from heural.sim.distances import DistanceTable
+    from heural.sim.layout import Layout
+    from heural.sim.params import SimParams
 
 
 class Stuck(RuntimeError):
@@ -63,3 +72,24 @@ class Motion(Protocol):
 
     def load_state_dict(self, state: dict) -> None:
         """Continue from `state_dict()`, over parts already restored."""
+
+
+class MotionSetup(Protocol):
+    """What a motion reads of the run's `Setup`, shared by every episode and fork (module docstring)."""
+
+    @property
+    def layout(self) -> Layout: ...
+
+    @property
+    def distances(self) -> DistanceTable: ...
+
+    @property
+    def params(self) -> SimParams: ...
+
+    @property
+    def planner(self) -> Planner:
+        """Space-time A*'s planner, which `Traffic` plans every leg with."""
+
+    @property
+    def solver(self) -> Solver:
+        """The step-wise solver with no robots yet, which each `Stepwise` episode forks."""

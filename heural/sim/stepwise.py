@@ -31,7 +31,6 @@ best, d away (`leg_end`), as A* re-anchors on the planned end.
 from __future__ import annotations
 
 from collections import deque
-from typing import TYPE_CHECKING
 
 import numpy as np
 from numba import njit
@@ -41,12 +40,9 @@ from heural.sim import battery as _battery
 from heural.sim.fleet import CHARGING, IDLE, NONE, STATE_NAMES, TASK_LEGS, TO_DOCK, Fleet
 from heural.sim.ledger import Ledger
 from heural.sim.metrics import EpisodeMetrics
-from heural.sim.motion import Stuck
+from heural.sim.motion import MotionSetup, Stuck
 from heural.sim.observer import NULL
 from heural.sim.schedule import Schedule
-
-if TYPE_CHECKING:  # heural.sim.setup picks this class, so it cannot be imported here at run time
-    from heural.sim.setup import Setup
 
 _after_moves = njit(cache=True)(_battery.after_moves)
 _moves_left = njit(cache=True)(_battery.moves_left)
@@ -59,7 +55,7 @@ _ROBOT_ARRAYS = ("goal", "arrive_at", "nearest", "since")
 class Stepwise:
     """The goal and dock queues, parking and progress of one episode, moved by the setup's solver."""
 
-    def __init__(self, setup: Setup, fleet: Fleet, ledger: Ledger, schedule: Schedule, metrics: EpisodeMetrics):
+    def __init__(self, setup: MotionSetup, fleet: Fleet, ledger: Ledger, schedule: Schedule, metrics: EpisodeMetrics):
         p = setup.params
         self.setup, self.distances, self.xy = setup, setup.distances, setup.layout.grid.xy
         self.stuck_bound, self.service_steps = p.stuck_bound, p.service_steps

@@ -26,7 +26,6 @@ being looked at.
 from __future__ import annotations
 
 from collections import deque
-from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -35,12 +34,9 @@ from heural.planning.reservation import ReservationTable
 from heural.sim.fleet import ASIDE, NONE, STATE_NAMES, TASK_LEGS, TO_DOCK, Fleet
 from heural.sim.ledger import Ledger
 from heural.sim.metrics import EpisodeMetrics
-from heural.sim.motion import Stuck
+from heural.sim.motion import MotionSetup, Stuck
 from heural.sim.observer import NULL
 from heural.sim.schedule import Schedule
-
-if TYPE_CHECKING:  # heural.sim.setup picks this class, so it cannot be imported here at run time
-    from heural.sim.setup import Setup
 
 
 class Traffic:
@@ -51,7 +47,7 @@ class Traffic:
     sends aside is free, in the `ledger`, where its aside ends.
     """
 
-    def __init__(self, setup: Setup, fleet: Fleet, ledger: Ledger, schedule: Schedule, metrics: EpisodeMetrics):
+    def __init__(self, setup: MotionSetup, fleet: Fleet, ledger: Ledger, schedule: Schedule, metrics: EpisodeMetrics):
         p = setup.params
         self.setup, self.planner, self.xy = setup, setup.planner, setup.layout.grid.xy
         self.max_backoff, self.stuck_bound, self.service_steps = p.max_backoff, p.stuck_bound, p.service_steps
