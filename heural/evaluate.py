@@ -19,6 +19,7 @@ from heural.config import Setup, load_group, plain, list_seed
 from heural.errors import ConfigError
 from heural.planning.validator import validate_episode
 from heural.policies import Policy
+from heural.policies.base import TrainedOn
 from heural.policies.episode import run_episode
 from heural.progress import Progress
 from heural.record import EpisodeWriter, Recorder, load_episode
@@ -105,14 +106,14 @@ def _evaluate_one(cfg, setup: Setup, policy: Policy, name: str, test: EvalSet, i
         summary = run_episode(setup, policy, dataset)
     # A loaded agent's rows name what it was trained on and how (`agent`: "paper" or its
     # ablation's settings); a rule's, the run itself, and `agent` is empty.
-    trained_on = policy.trained_on or {"fleet": setup.fleet, "tasks": setup.n_tasks,
-                                       "dataset": cfg.dataset.name, "seed": int(cfg.seed)}
-    return {"policy": name, "train_dataset": trained_on["dataset"], "test_set": test.name,
-            "test_dataset": test.source, "list": i, "seed": trained_on["seed"],
+    trained_on = policy.trained_on or TrainedOn(setup.fleet, setup.n_tasks, cfg.dataset.name,
+                                                setup.params.charging, int(cfg.seed), variant="")
+    return {"policy": name, "train_dataset": trained_on.dataset, "test_set": test.name,
+            "test_dataset": test.source, "list": i, "seed": trained_on.seed,
             "layout": setup.layout.name, "fleet": setup.fleet, "la": setup.params.la,
             "charging": setup.params.charging, "tasks": setup.n_tasks,
-            "train_fleet": trained_on["fleet"], "train_tasks": trained_on["tasks"],
-            "agent": trained_on.get("variant", ""),
+            "train_fleet": trained_on.fleet, "train_tasks": trained_on.tasks,
+            "agent": trained_on.variant,
             "recorded": path is not None, **summary}
 
 

@@ -36,12 +36,14 @@ from heural.agent import dagger, scalars
 from heural.agent.learned import load_agent
 from heural.agent.dagger import DaggerConfig
 from heural.agent.spec import AgentSpec, PairSpec
-from heural.agent.train import Trainer, flat_keys, train
+from heural.agent.train import Trainer, train
+from heural.agent.training import TrainingJob, flat_keys
 from heural.cli import check_command_line
 from heural.config import CONF_SEARCH_PATH, CONFIG_NAME, build, checked, load_group, plain, validation_lists
 from heural.errors import ConfigError
 from heural.evaluate import cost_table, episode_path, evaluate
 from heural.policies import make_policy
+from heural.policies.base import TrainedOn
 from heural.progress import show_bars
 from heural.replay import replay
 from heural.schema import RunConfig
@@ -101,15 +103,15 @@ def trained_agent(cfg: DictConfig, settings: RunConfig, setup, out_dir: Path) ->
         raise ConfigError("trainer.episodes=0 evaluates a trained agent: set policy.checkpoint=PATH")
     path = spec.checkpoint
     if not path:
-        trained_on = {"fleet": setup.fleet, "tasks": setup.n_tasks, "dataset": cfg.dataset.name,
-                      "charging": settings.charging, "seed": settings.seed, "variant": variant(cfg)}
-        args = (setup, plain(cfg.dataset), spec, trainer, validation_lists(cfg, setup), out_dir, trained_on,
-                plain(cfg))
+        trained_on = TrainedOn(fleet=setup.fleet, tasks=setup.n_tasks, dataset=cfg.dataset.name,
+                               charging=settings.charging, seed=settings.seed, variant=variant(cfg))
+        job = TrainingJob(setup=setup, dataset=plain(cfg.dataset), validation=validation_lists(cfg, setup),
+                          out_dir=out_dir, trained_on=trained_on, config=plain(cfg), resume=settings.resume)
         if isinstance(spec, PairSpec):
-            path = dagger.train(*args, resume=settings.resume)
+            path = dagger.train(job, spec, trainer)
         else:
             tensorboard = out_dir / scalars.FOLDER if settings.logger is not None else None
-            path = train(*args, resume=settings.resume, tensorboard=tensorboard)
+            path = train(job, spec, trainer, tensorboard=tensorboard)
     return {spec.name: load_agent(setup, spec, path, greedy=True),
             f"{spec.name}_sampled": load_agent(setup, spec, path, greedy=False)}
 

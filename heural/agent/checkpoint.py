@@ -1,11 +1,16 @@
 """Checkpoints: written atomically, read with torch.load(weights_only=True), checked against the config."""
 
+import dataclasses
 from pathlib import Path
 
 import torch
 
 from heural.files import atomic_write
 from heural.errors import ConfigError
+from heural.policies.base import TrainedOn
+
+# The keys of a checkpoint's trained_on dict: TrainedOn's fields.
+TRAINED_ON = tuple(f.name for f in dataclasses.fields(TrainedOn))
 
 
 def save(path: Path, state: dict) -> None:
@@ -14,7 +19,8 @@ def save(path: Path, state: dict) -> None:
 
 
 def load(path: Path, net: torch.nn.Module) -> dict:
-    """Read a checkpoint and load its policy weights into `net`.
+    """Read a checkpoint and load its policy weights into `net`; returns its state, with
+    `trained_on` (stored as a dict) read as TrainedOn.
 
     A file that is not a checkpoint, or whose network does not fit the config (robot
     features, widths), is a ConfigError with one line.
@@ -36,5 +42,9 @@ def load(path: Path, net: torch.nn.Module) -> dict:
         diff = sorted(set(expected.items()) ^ set(found.items()))[0][0]
         raise ConfigError(f"checkpoint {path}: its network does not fit the config (first difference at {diff}: "
                           f"config {expected.get(diff)}, checkpoint {found.get(diff)}); check charging and policy.hidden/head")
+    trained_on = state["trained_on"]
+    if not isinstance(trained_on, dict) or sorted(trained_on) != sorted(TRAINED_ON):
+        found = sorted(trained_on) if isinstance(trained_on, dict) else type(trained_on).__name__
+        raise ConfigError(f"checkpoint {path}: its trained_on holds {found}, not {list(TRAINED_ON)}")
     net.load_state_dict(state["policy"])
-    return state
+    return {**state, "trained_on": TrainedOn(**trained_on)}

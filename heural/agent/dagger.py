@@ -11,17 +11,20 @@
   is `checkpoints/best.pt`.
 
 Labelling is almost all of the cost (the teacher forks the episode for every LA task), so
-episodes are labelled by `workers` processes. An episode is a function of its list, its
-seed and the student's weights alone, so the result does not depend on the number of workers.
+episodes are labelled by `workers` processes, each handed the run's `Labeller` once, by its
+pool's initializer. An episode is a function of its list, its seed and the student's weights
+alone, so the result does not depend on the number of workers. The run's log counts the
+lists labelled, with an ETA (heural.progress), and sums up each round as it ends.
 
-Resume is exact: each labelled episode is saved as it comes in (`checkpoints/labels/`), and
-`checkpoints/last.pt`, written after every iteration, holds the network, the optimizer, the
-minibatch generator, train.csv's rows and the run's config. A resumed run reloads the
+Resume is exact (heural.agent.training holds the checkpoints, train.csv and the same-run
+check): each labelled episode is saved as it comes in (`checkpoints/labels/`), and
+`checkpoints/last.pt`, written after every iteration, holds beside the network and the rows
+DAgger's own state: the optimizer and the minibatch generator. A resumed run reloads the
 labels, relabels only the episodes that were not saved, and trains on as if it had never
 stopped.
 """
 
-import math
+import logging
 import multiprocessing
 import os
 import time
@@ -35,7 +38,7 @@ from heural.agent import checkpoint
 from heural.agent.imitation import KEYS, Labels, imitation_loss, label_episode, soft_targets
 from heural.agent.learned import Learned
 from heural.agent.spec import PairSpec
-from heural.agent.train import TrainLog, check_same_run, validate
+from heural.agent.training import TrainingJob, TrainingRun
 from heural.checks import boolean, integer, number
 from heural.errors import ConfigError
 from heural.policies import Policy, make_policy
@@ -50,6 +53,7 @@ TRAIN_STREAM = 1
 SUMMARY = ("cost", "trto", "ttgt", "penalty", "makespan")
 COLUMNS = ["episode", "iteration", "player", "cost", "trto", "ttgt", "penalty", "makespan", "labels",
            "label_cpu_s", "loss", "agreement", "validation_cost", "wall_s", "cpu_s"]
+log = logging.getLogger(__name__)
 
 
 @dataclass
@@ -118,29 +122,44 @@ def episode_seed(seed: int, episode: int) -> tuple[int, int, int]:
     return (TRAIN_STREAM, seed, episode)
 
 
-# The labelling processes' share of the run, set before they fork (and inherited, not pickled).
-_RUN: dict = {}
+class Labeller:
+    """Labels one episode of training list `episode`: everything it needs but the job is fixed for the run."""
+
+    def __init__(self, setup: Setup, dataset_cfg: dict, spec: PairSpec, cfg: DaggerConfig):
+        self.setup, self.dataset_cfg, self.spec, self.cfg = setup, dataset_cfg, spec, cfg
+
+    def __call__(self, job: tuple) -> tuple[int, Labels, dict, float]:
+        """job = (episode, the student's weights or None for the teacher's round, label share)."""
+        episode, weights, share = job
+        setup, dataset_cfg, spec, cfg = self.setup, self.dataset_cfg, self.spec, self.cfg
+        student = teacher_base = None
+        if weights is not None:
+            net = spec.net(setup.params.charging)
+            net.load_state_dict(weights)
+            student = Learned(net, spec, setup.fleet, greedy=True)
+            teacher_base = student if cfg.expert_iteration else None
+        teacher = make_teacher(setup, dataset_cfg, cfg.teacher, teacher_base)
+        entropy = episode_seed(cfg.seed, episode)
+        dataset = generate(dataset_cfg, setup.n_tasks, setup.layout, setup.fleet, setup.params.charging, entropy)
+        started = time.process_time()
+        wh = Warehouse(setup)
+        wh.reset(dataset)
+        labels, summary = label_episode(wh, teacher, student, spec.time_scale, share,
+                                        int(np.random.SeedSequence(entropy).generate_state(1)[0]))
+        return episode, labels, {k: float(summary[k]) for k in SUMMARY}, time.process_time() - started
 
 
-def _label(job: tuple) -> tuple[int, Labels, dict, float]:
-    """Label one episode: job = (episode, the student's weights or None for the teacher's round, label share)."""
-    episode, weights, share = job
-    setup, dataset_cfg, spec, cfg = _RUN["setup"], _RUN["dataset"], _RUN["spec"], _RUN["cfg"]
-    student = teacher_base = None
-    if weights is not None:
-        net = spec.net(setup.params.charging)
-        net.load_state_dict(weights)
-        student = Learned(net, spec, setup.fleet, greedy=True)
-        teacher_base = student if cfg.expert_iteration else None
-    teacher = make_teacher(setup, dataset_cfg, cfg.teacher, teacher_base)
-    entropy = episode_seed(cfg.seed, episode)
-    dataset = generate(dataset_cfg, setup.n_tasks, setup.layout, setup.fleet, setup.params.charging, entropy)
-    started = time.process_time()
-    wh = Warehouse(setup)
-    wh.reset(dataset)
-    labels, summary = label_episode(wh, teacher, student, spec.time_scale, share,
-                                    int(np.random.SeedSequence(entropy).generate_state(1)[0]))
-    return episode, labels, {k: float(summary[k]) for k in SUMMARY}, time.process_time() - started
+# A labelling process's Labeller, which its pool's initializer hands it; unset in the main process.
+_worker: Labeller | None = None
+
+
+def _start_worker(labeller: Labeller) -> None:
+    global _worker
+    _worker = labeller
+
+
+def _label_in_worker(job: tuple) -> tuple[int, Labels, dict, float]:
+    return _worker(job)
 
 
 def _cpu() -> float:
@@ -156,15 +175,17 @@ def make_teacher(setup: Setup, dataset_cfg: dict, keys: dict, base: Policy | Non
     return make_policy("rollout", setup=setup, dataset=dataset_cfg, **{**keys, "base": base})
 
 
-def _label_all(jobs: list[tuple], workers: int, done):
+def _label_all(labeller: Labeller, jobs: list[tuple], workers: int, done):
     """Label `jobs` in order, `workers` at a time, calling `done(result)` as each comes in."""
     if workers == 1 or len(jobs) <= 1:
         for job in jobs:
-            done(_label(job))
+            done(labeller(job))
         return
-    # Forked, so the processes share the setup's tables instead of pickling them.
-    with multiprocessing.get_context("fork").Pool(min(workers, len(jobs))) as pool:
-        for result in pool.imap(_label, jobs):
+    # Forked, so the processes share the setup's tables instead of pickling them (a forked pool's
+    # initargs are inherited, not sent).
+    with multiprocessing.get_context("fork").Pool(min(workers, len(jobs)), initializer=_start_worker,
+                                                  initargs=(labeller,)) as pool:
+        for result in pool.imap(_label_in_worker, jobs):
             done(result)
 
 
@@ -202,73 +223,63 @@ def fit(net, optimizer, labels: Labels, cfg: DaggerConfig, generator: torch.Gene
     return total / n, agreement
 
 
-def train(setup: Setup, dataset_cfg: dict, spec: PairSpec, cfg: DaggerConfig, validation: list, out_dir: Path,
-          trained_on: dict, config: dict, resume: bool = False) -> Path:
-    """Train PairNet by DAgger (module docstring) for `cfg.episodes` labelled lists, or resume; returns best.pt's path.
-
-    `validation` holds the validation task lists; `trained_on` is what the checkpoints record
-    of the run, `config` the whole composed config, which a resume must match.
-    """
-    out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
-    torch.set_num_threads(1)
-    torch.manual_seed(cfg.seed)
-    make_teacher(setup, dataset_cfg, cfg.teacher)  # a bad teacher key stops the run before any work
+def train(job: TrainingJob, spec: PairSpec, cfg: DaggerConfig) -> Path:
+    """Train PairNet by DAgger (module docstring) for `cfg.episodes` labelled lists of `job`, or resume;
+    returns best.pt's path."""
+    setup = job.setup
+    run = TrainingRun(job, spec, cfg.seed, COLUMNS)
+    make_teacher(setup, job.dataset, cfg.teacher)  # a bad teacher key stops the run before any work
     net = spec.net(setup.params.charging)
-    print(net.describe())
+    log.info(net.describe())
     optimizer = torch.optim.Adam(net.parameters(), lr=cfg.lr)
     generator = torch.Generator().manual_seed(cfg.seed)
-    folder = out_dir / "checkpoints"
-    last, best_path, label_dir = folder / "last.pt", folder / "best.pt", folder / "labels"
-    iteration, best, rows = 0, math.inf, []
-    if resume:
-        state = checkpoint.load(last, net)
-        check_same_run(state["config"], config, last)
+    label_dir = run.out_dir / "checkpoints" / "labels"
+    state = run.resume(net)
+    iteration = 0
+    if state is not None:
         optimizer.load_state_dict(state["optimizer"])
         generator.set_state(state["generator"])
-        iteration, best, rows = int(state["iteration"]), float(state["best"]), state["rows"]
-        print(f"resumed from {last}: {iteration} iterations done")
-    log = TrainLog(out_dir / "train.csv", rows, COLUMNS)
+        iteration = int(state["iteration"])
     iterations = cfg.iterations()
     parts = [_load_labels(label_dir / f"episode_{e:05d}.pt")[0] for it in iterations[:iteration] for e in it]
-    _RUN.update(setup=setup, dataset=dataset_cfg, spec=spec, cfg=cfg)
+    labeller = Labeller(setup, job.dataset, spec, cfg)
+    progress = run.progress(cfg.episodes, every=1)
     started, cpu0 = time.perf_counter(), _cpu()
-    for iteration in range(iteration, len(iterations)):
-        episodes = iterations[iteration]
-        student = None if iteration == 0 else {k: v.clone() for k, v in net.state_dict().items()}
-        share = 1.0 if iteration == 0 else cfg.label_share
-        new = {}
+    with progress:
+        for iteration in range(iteration, len(iterations)):
+            episodes = iterations[iteration]
+            student = None if iteration == 0 else {k: v.clone() for k, v in net.state_dict().items()}
+            share = 1.0 if iteration == 0 else cfg.label_share
+            player = "teacher" if iteration == 0 else "student"
+            new = {}
 
-        def done(result, new=new):
-            episode, labels, summary, seconds = result
-            path = label_dir / f"episode_{episode:05d}.pt"
-            if not path.is_file():
-                _save_labels(path, labels, summary, seconds)
-            new[episode] = (labels, summary, seconds)
+            def done(result, new=new, player=player, round_=iteration):
+                episode, labels, summary, seconds = result
+                path = label_dir / f"episode_{episode:05d}.pt"
+                if not path.is_file():
+                    _save_labels(path, labels, summary, seconds)
+                new[episode] = (labels, summary, seconds)
+                progress.advance(round=f"{round_ + 1}/{len(iterations)} ({player})", labels=str(len(labels)),
+                                 cost=f"{summary['cost']:.2f}")
 
-        saved = [e for e in episodes if (label_dir / f"episode_{e:05d}.pt").is_file()]
-        for e in saved:
-            new[e] = _load_labels(label_dir / f"episode_{e:05d}.pt")
-        _label_all([(e, student, share) for e in episodes if e not in new], cfg.workers, done)
-        parts += [new[e][0] for e in episodes]
-        loss, agreement = fit(net, optimizer, Labels.join(parts), cfg, generator)
-        cost = validate(Learned(net, spec, setup.fleet, greedy=True), setup, validation)
-        if cost < best:
-            best = cost
-            checkpoint.save(best_path, {"policy": net.state_dict(), "episodes": episodes.stop, "best": best,
-                                        "trained_on": trained_on})
-        wall = time.perf_counter() - started
-        player = "teacher" if iteration == 0 else "student"
-        added = [{"episode": e + 1, "iteration": iteration, "player": player, **new[e][1], "labels": len(new[e][0]),
-                  "label_cpu_s": new[e][2], "loss": "", "agreement": "", "validation_cost": "", "wall_s": wall,
-                  "cpu_s": _cpu() - cpu0}
-                 for e in episodes]
-        added[-1].update(loss=loss, agreement=agreement, validation_cost=cost)
-        checkpoint.save(last, {"policy": net.state_dict(), "optimizer": optimizer.state_dict(),
-                               "generator": generator.get_state(), "iteration": iteration + 1, "best": best,
-                               "trained_on": trained_on, "rows": log.rows + added, "config": config})
-        log.flush(added)
-        print(f"iteration {iteration + 1}/{len(iterations)}: {sum(len(new[e][0]) for e in episodes)} labels, "
-              f"{sum(len(p) for p in parts)} in all, {player} cost {np.mean([new[e][1]['cost'] for e in episodes]):.2f}, "
-              f"validation {cost:.2f} (best {best:.2f}), {wall:.0f} s", flush=True)
-    return best_path
+            saved = [e for e in episodes if (label_dir / f"episode_{e:05d}.pt").is_file()]
+            for e in saved:
+                done((e, *_load_labels(label_dir / f"episode_{e:05d}.pt")))
+            _label_all(labeller, [(e, student, share) for e in episodes if e not in new], cfg.workers, done)
+            parts += [new[e][0] for e in episodes]
+            loss, agreement = fit(net, optimizer, Labels.join(parts), cfg, generator)
+            cost = run.validate(net, episodes.stop)
+            wall = time.perf_counter() - started
+            added = [{"episode": e + 1, "iteration": iteration, "player": player, **new[e][1],
+                      "labels": len(new[e][0]), "label_cpu_s": new[e][2], "loss": "", "agreement": "",
+                      "validation_cost": "", "wall_s": wall, "cpu_s": _cpu() - cpu0}
+                     for e in episodes]
+            added[-1].update(loss=loss, agreement=agreement, validation_cost=cost)
+            run.checkpoint(net, {"optimizer": optimizer.state_dict(), "generator": generator.get_state(),
+                                 "iteration": iteration + 1}, added)
+            lists = f"{episodes.start + 1}-{episodes.stop}" if len(episodes) > 1 else str(episodes.stop)
+            log.info(f"round {iteration + 1}/{len(iterations)} ({player}, lists {lists}): "
+                     f"{sum(len(new[e][0]) for e in episodes)} labels, {sum(len(p) for p in parts)} in all, "
+                     f"{player} cost {np.mean([new[e][1]['cost'] for e in episodes]):.2f}, loss {loss:.4f}, "
+                     f"agreement {agreement:.3f}, validation {cost:.2f} (best {run.best:.2f})")
+    return run.finish()

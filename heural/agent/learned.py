@@ -11,7 +11,7 @@ from heural.agent.network import HeuralNet
 from heural.agent.pairnet import PairNet
 from heural.agent.spec import AgentSpec, PairSpec
 from heural.errors import ConfigError
-from heural.policies.base import Choice, Policy
+from heural.policies.base import Choice, Policy, TrainedOn
 from heural.sim.setup import Setup
 from heural.sim.view import DecisionView
 
@@ -26,7 +26,7 @@ class Learned(Policy):
     """
 
     def __init__(self, net: HeuralNet | PairNet, spec: AgentSpec | PairSpec, fleet: int, *, greedy: bool,
-                 name: str | None = None, trained_on: dict | None = None):
+                 name: str | None = None, trained_on: TrainedOn | None = None):
         self.net = net
         self.numpy = net.inference()
         self.spec = spec

@@ -8,6 +8,7 @@ kind of policy drives it.
 """
 
 import abc
+from dataclasses import dataclass
 from typing import NamedTuple
 
 import numpy as np
@@ -22,13 +23,34 @@ class Choice(NamedTuple):
     probs: np.ndarray | None = None
 
 
+@dataclass(frozen=True)
+class TrainedOn:
+    """What a learned policy was trained on: its evaluation rows name it (train_fleet, train_tasks,
+    agent), so an agent run on another fleet or task count says so. A checkpoint stores it as a
+    plain dict (dataclasses.asdict), which torch.load(weights_only=True) reads back."""
+
+    # Robots of the training fleet.
+    fleet: int
+    # Tasks per training list.
+    tasks: int
+    # The training lists' dataset (gauss, uniform, ...).
+    dataset: str
+    # Whether the training episodes drained the batteries (the run's `charging`).
+    charging: bool
+    # The run's seed.
+    seed: int
+    # "paper" for the paper's agent ("default" for PairNet's shipped settings), else the training
+    # settings that differ from them (heural.run.variant): the tables' `agent` column.
+    variant: str
+
+
 class Policy(abc.ABC):
     """Chooses an LA slot at each decision; `reset` is called once per episode with its seed."""
 
     name: str
-    # What a learned policy was trained on ({"fleet", "tasks", "dataset", "charging", "seed"});
-    # None for a rule, which is the same policy on any fleet and task count.
-    trained_on: dict | None = None
+    # What a learned policy was trained on; None for a rule, which is the same policy on any
+    # fleet and task count.
+    trained_on: TrainedOn | None = None
 
     def reset(self, seed: int | None) -> None:
         """Start an episode; a policy without randomness or memory has nothing to do."""

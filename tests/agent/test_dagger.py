@@ -11,13 +11,18 @@ from hydra import compose, initialize_config_dir
 from heural.agent import checkpoint, dagger
 from heural.agent.learned import Learned, load_agent
 from heural.agent.spec import AgentSpec, PairSpec
-from heural.agent.train import Trainer, validate
+from heural.agent.train import Trainer
+from heural.agent.training import TrainingJob, validate
 from heural.config import CONF_DIR, build, checked, validation_lists
+from heural.policies.base import TrainedOn
 from heural.run import main, run
 
 TINY = ("policy=pairnet", "trainer=dagger", "trainer.episodes=3", "trainer.teacher_episodes=1",
         "trainer.episodes_per_iteration=1", "trainer.validation_lists=1", "trainer.teacher.horizon=4",
         "trainer.epochs=5", "trainer.workers=1")
+# TINY's training settings beside the shipped ones: its checkpoints' variant.
+VARIANT = ("trainer.episodes=3,trainer.episodes_per_iteration=1,trainer.epochs=5,trainer.teacher.horizon=4,"
+           "trainer.teacher_episodes=1,trainer.validation_lists=1")
 # What differs from run to run of the same config: the clock.
 CLOCKS = ("label_cpu_s", "wall_s", "cpu_s")
 
@@ -57,8 +62,7 @@ def test_training_writes_train_csv_checkpoints_and_evaluates_the_agent(compose_c
         "episode_00000.pt", "episode_00001.pt", "episode_00002.pt"]
     assert set(frame["policy"]) == {"pairnet", "pairnet_sampled"}
     assert (frame["delivered"] == 40).all()
-    assert (frame["agent"] == "trainer.episodes=3,trainer.episodes_per_iteration=1,trainer.epochs=5,"
-                              "trainer.teacher.horizon=4,trainer.teacher_episodes=1,trainer.validation_lists=1").all()
+    assert (frame["agent"] == VARIANT).all()
     best = torch.load(tmp_path / "checkpoints" / "best.pt", weights_only=True)
     assert best["trained_on"]["fleet"] == 4 and best["best"] == min(float(r["validation_cost"]) for r in log)
 
@@ -113,7 +117,8 @@ def test_a_checkpoint_is_evaluated_on_another_fleet_and_task_count(compose_cfg, 
     cfg = compose_cfg("policy=pairnet", f"policy.checkpoint={best}")
     setup = build(cfg)
     loaded = load_agent(setup, checked(cfg).policy, best)
-    assert isinstance(loaded, Learned) and loaded.trained_on["tasks"] == 40
+    assert isinstance(loaded, Learned) and loaded.trained_on == TrainedOn(
+        fleet=4, tasks=40, dataset="gauss", charging=True, seed=0, variant=VARIANT)
 
 
 def test_a_short_training_lowers_the_validation_cost_below_the_untrained_agents(compose_cfg, tmp_path):
@@ -125,8 +130,9 @@ def test_a_short_training_lowers_the_validation_cost_below_the_untrained_agents(
     spec = settings.policy
     torch.manual_seed(cfg.trainer.seed)  # the initial weights dagger.train starts from
     untrained = validate(Learned(spec.net(cfg.charging), spec, setup.fleet, greedy=True), setup, lists)
-    path = dagger.train(setup, dict(cfg.dataset), spec, settings.trainer, lists, tmp_path, trained_on={},
-                        config={})
+    job = TrainingJob(setup=setup, dataset=dict(cfg.dataset), validation=lists, out_dir=tmp_path,
+                      trained_on=TrainedOn(4, 40, "gauss", True, 0, "test"), config={})
+    path = dagger.train(job, spec, settings.trainer)
     best = checkpoint.load(path, spec.net(cfg.charging))["best"]
     # Seeded, so these are the same figures on every run (untrained 4.33, best 3.62 here).
     assert best < 0.95 * untrained

@@ -9,8 +9,10 @@ import torch
 from heural.agent import checkpoint
 from heural.agent.learned import Learned
 from heural.agent.scalars import FOLDER, TAGS, Scalars
-from heural.agent.train import COLUMNS, train, validate
+from heural.agent.train import COLUMNS, train
+from heural.agent.training import TrainingJob, validate
 from heural.config import build, checked, validation_lists
+from heural.policies.base import TrainedOn
 from heural.run import main, run
 
 def make_net(cfg):
@@ -137,7 +139,9 @@ def test_a_short_seeded_training_lowers_the_validation_cost_below_the_untrained_
     settings = checked(cfg)
     spec = settings.policy
     untrained = validate(Learned(spec.net(cfg.charging), spec, setup.fleet, greedy=True), setup, lists)
-    path = train(setup, dict(cfg.dataset), spec, settings.trainer, lists, tmp_path, trained_on={}, config={})
+    job = TrainingJob(setup=setup, dataset=dict(cfg.dataset), validation=lists, out_dir=tmp_path,
+                      trained_on=TrainedOn(4, 60, "gauss", True, 0, "test"), config={})
+    path = train(job, spec, settings.trainer)
     best = checkpoint.load(path, make_net(cfg))["best"]
     validations = [float(r["validation_cost"]) for r in rows(tmp_path / "train.csv") if r["validation_cost"]]
     assert len(validations) == 6

@@ -1,0 +1,181 @@
+"""What every learner's run shares, PPO (heural.agent.train) and DAgger (heural.agent.dagger) alike.
+
+A `TrainingJob` says what to train for (the setup, the dataset keys, the validation lists,
+the run folder, what the checkpoints record, the config a resume must match); a
+`TrainingRun` is the skeleton the learner's own loop runs inside:
+
+- **Seeding:** every global generator from the learner's seed before it builds its network.
+- **Exact resume:** `checkpoints/last.pt` is written (atomically) after each step of the
+  learner's loop with everything the next step depends on: the network, the learner's own
+  state (optimizer, random states, episodes under way), the best validation cost and
+  train.csv's rows. A resume whose config differs from the checkpoint's (but for `RESUMABLE`
+  keys) is refused with one line.
+- **train.csv:** a step's rows are written only after the checkpoint that counts them, and
+  a resumed run rewrites the file from the checkpoint's own rows, so the file never holds an
+  episode the last checkpoint lacks (nor, with `logger=tensorboard`, do the event files).
+- **Validation and the best:** the greedy agent is scored on the validation lists; each new
+  best is `checkpoints/best.pt`, the one a run evaluates.
+- **Progress:** one episode at a time, with an ETA (heural.progress).
+
+When to validate and what a step is are the learner's: PPO validates every `validate_every`
+episodes and checkpoints after every update, DAgger validates and checkpoints after each
+round's fit.
+"""
+
+import csv
+import dataclasses
+import io
+import logging
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from heural.agent import checkpoint
+from heural.agent.learned import Learned
+from heural.agent.scalars import Scalars
+from heural.agent.spec import AgentSpec, PairSpec
+from heural.errors import ConfigError
+from heural.files import atomic_write_bytes
+from heural.policies.base import TrainedOn
+from heural.policies.episode import run_episode
+from heural.progress import Progress
+from heural.sim.setup import Setup
+
+# Keys a resumed run may change: how long it trains, and how it is evaluated afterwards.
+RESUMABLE = ("resume", "trainer.episodes", "eval.")
+log = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class TrainingJob:
+    """What a learner trains for, whichever it is: heural.run fills it from the composed config."""
+
+    setup: Setup
+    # The dataset group's keys: how the training lists are drawn.
+    dataset: dict
+    # The validation task lists, from a seed stream that neither training nor the test sets use.
+    validation: list
+    # The run folder: train.csv and checkpoints/ go there.
+    out_dir: Path
+    # What the checkpoints record of the run, for the evaluation rows of the agent they hold.
+    trained_on: TrainedOn
+    # The whole composed config, stored in last.pt: a resume must match it.
+    config: dict
+    # Continue from checkpoints/last.pt instead of starting afresh.
+    resume: bool = False
+
+
+def validate(policy: Learned, setup: Setup, lists: list) -> float:
+    """Mean episode cost (x 10^3) of the greedy agent on the validation lists."""
+    return float(np.mean([run_episode(setup, policy, ds)["cost"] for ds in lists]))
+
+
+class TrainLog:
+    """train.csv: one row per finished episode, written (atomically, with the rows before) once a
+    checkpoint counts them, so the file never holds an episode the last checkpoint lacks."""
+
+    def __init__(self, path: Path, rows: list[dict], columns: list[str]):
+        self.path = path
+        self.rows = list(rows)
+        self.columns = columns
+        if self.rows:
+            self.flush([])
+
+    def flush(self, new: list[dict]) -> None:
+        self.rows += new
+        buffer = io.StringIO()
+        writer = csv.DictWriter(buffer, fieldnames=self.columns, lineterminator="\n")
+        writer.writeheader()
+        writer.writerows(self.rows)
+        # Not fsynced: the checkpoint written just before is, and a resume rebuilds this file from it.
+        atomic_write_bytes(self.path, buffer.getvalue(), durable=False)
+
+
+def check_same_run(saved: dict, current: dict, path: Path) -> None:
+    """Refuse to resume `path` under a config that differs from the one it was trained with."""
+    a, b = flat_keys(saved), flat_keys(current)
+    differ = sorted(k for k in a.keys() | b.keys() if a.get(k) != b.get(k) and not k.startswith(RESUMABLE))
+    if differ:
+        shown = ", ".join(f"{k}: {a.get(k)!r} then, {b.get(k)!r} now" for k in differ[:4])
+        raise ConfigError(f"resume=true: {path} was trained with another config ({shown}"
+                          f"{', ...' if len(differ) > 4 else ''}); only {', '.join(RESUMABLE[1:])}* may change")
+
+
+def flat_keys(cfg: dict, prefix: str = "") -> dict:
+    """A config's values by their dotted keys (trainer.teacher.horizon)."""
+    out = {}
+    for key, value in cfg.items():
+        if isinstance(value, dict):
+            out.update(flat_keys(value, f"{prefix}{key}."))
+        else:
+            out[f"{prefix}{key}"] = value
+    return out
+
+
+class TrainingRun:
+    """One learner's run in `job.out_dir` (module docstring); the learner's loop calls, in order:
+    `resume(net)` once its network and state are built, then per step `validate` when due,
+    `progress.advance` per episode and `checkpoint` with the step's rows; `finish` at the end."""
+
+    def __init__(self, job: TrainingJob, spec: AgentSpec | PairSpec, seed: int, columns: list[str],
+                 tensorboard: Path | None = None):
+        self.job, self.spec, self.columns, self.tensorboard = job, spec, columns, tensorboard
+        self.out_dir = Path(job.out_dir)
+        self.out_dir.mkdir(parents=True, exist_ok=True)
+        folder = self.out_dir / "checkpoints"
+        self.last, self.best_path = folder / "last.pt", folder / "best.pt"
+        self.best = math.inf
+        # The networks are tiny: more threads cost more than they give, and runs side by side
+        # (a sweep on one machine) would fight over the cores.
+        torch.set_num_threads(1)
+        # Every global generator seeded, as CleanRL does, before the learner draws its initial weights.
+        torch.manual_seed(seed)
+        np.random.seed(seed)
+
+    def resume(self, net: torch.nn.Module) -> dict | None:
+        """On resume, load last.pt's weights into `net` and return its state, whose own parts the learner
+        restores; else None. Either way train.csv starts from the checkpoint's rows (none afresh)."""
+        state, rows = None, []
+        if self.job.resume:
+            state = checkpoint.load(self.last, net)
+            check_same_run(state["config"], self.job.config, self.last)
+            self.best, rows = float(state["best"]), state["rows"]
+            log.info(f"resumed from {self.last}: {len(rows)} episodes done")
+        self.train_csv = TrainLog(self.out_dir / "train.csv", rows, self.columns)
+        self.scalars = Scalars(self.tensorboard, rows) if self.tensorboard is not None else None
+        return state
+
+    def progress(self, total: int, every: int) -> Progress:
+        """The episode meter, from the episodes train.csv already holds."""
+        return Progress(log, "training", total, every=every, start=len(self.train_csv.rows))
+
+    def validate(self, net: torch.nn.Module, episodes: int) -> float:
+        """The greedy agent's validation cost; a new best is saved as best.pt, `episodes` in."""
+        cost = validate(Learned(net, self.spec, self.job.setup.fleet, greedy=True), self.job.setup,
+                        self.job.validation)
+        if cost < self.best:
+            self.best = cost
+            checkpoint.save(self.best_path, {"policy": net.state_dict(), "episodes": episodes, "best": self.best,
+                                             "trained_on": dataclasses.asdict(self.job.trained_on)})
+        return cost
+
+    def checkpoint(self, net: torch.nn.Module, own: dict, new: list[dict]) -> None:
+        """Save last.pt (the learner's `own` state beside the weights, the best and the rows), then
+        hand the step's `new` rows to train.csv (and TensorBoard)."""
+        checkpoint.save(self.last, {"policy": net.state_dict(), **own, "best": self.best,
+                                    "trained_on": dataclasses.asdict(self.job.trained_on),
+                                    "rows": self.train_csv.rows + new, "config": self.job.config})
+        self.train_csv.flush(new)
+        if self.scalars is not None:
+            self.scalars.write(new)
+
+    def finish(self) -> Path:
+        """Close the event files and say where the best agent is; returns best.pt's path."""
+        if self.scalars is not None:
+            self.scalars.close()
+        log.info(f"trained {len(self.train_csv.rows)} episodes; best validation cost {self.best:.2f} x 10^3: "
+                 f"{self.best_path}")
+        return self.best_path
