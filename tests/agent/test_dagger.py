@@ -2,6 +2,8 @@
 determinism whatever the number of workers, exact resume, evaluation of a checkpoint, bad config."""
 
 import csv
+import logging
+import re
 import sys
 
 import pytest
@@ -14,6 +16,7 @@ from heural.agent.spec import AgentSpec, PairSpec
 from heural.agent.train import Trainer
 from heural.agent.training import TrainingJob, validate
 from heural.config import CONF_DIR, build, checked, validation_lists
+from heural.errors import ConfigError
 from heural.policies.base import TrainedOn
 from heural.run import main, run
 
@@ -50,9 +53,24 @@ def test_the_rounds_are_the_teachers_then_the_students():
     assert dagger.DaggerConfig(episodes=8, teacher_episodes=8).iterations() == [range(0, 8)]
 
 
-def test_training_writes_train_csv_checkpoints_and_evaluates_the_agent(compose_cfg, tmp_path):
+# The progress line of one labelled list: lists done, elapsed<remaining, the round and the list's figures.
+LISTED = re.compile(r"training: (\d)/3 episodes \[\d\d:\d\d<\d\d:\d\d, +[\d.]+(?:s/episode|episode/s)\], "
+                    r"round (\d)/3 \((teacher|student)\), labels (\d+), cost ([\d.]+)")
+
+
+def test_training_writes_train_csv_checkpoints_and_evaluates_the_agent(compose_cfg, tmp_path, caplog):
+    caplog.set_level(logging.INFO)
     frame = run(compose_cfg(*TINY), tmp_path)
     log = rows(tmp_path / "train.csv")
+    # The log counts the lists labelled, with an ETA, and sums up each round: the figures of train.csv.
+    messages = [r.getMessage() for r in caplog.records if r.name.startswith("heural.agent")]
+    listed = [m.groups() for m in map(LISTED.fullmatch, messages) if m]
+    assert listed == [(r["episode"], str(int(r["iteration"]) + 1), r["player"], r["labels"], f"{float(r['cost']):.2f}")
+                      for r in log]
+    rounds = [m for m in messages if m.startswith("round ")]
+    assert [m.partition(":")[0] for m in rounds] == [
+        "round 1/3 (teacher, lists 1)", "round 2/3 (student, lists 2)", "round 3/3 (student, lists 3)"]
+    assert all(f"validation {float(r['validation_cost']):.2f}" in m for r, m in zip(log, rounds))
     assert list(log[0]) == dagger.COLUMNS
     assert [(r["episode"], r["iteration"], r["player"]) for r in log] == [
         ("1", "0", "teacher"), ("2", "1", "student"), ("3", "2", "student")]
@@ -70,6 +88,8 @@ def test_training_writes_train_csv_checkpoints_and_evaluates_the_agent(compose_c
 def test_the_same_seed_gives_the_same_agent_with_one_worker_or_two(compose_cfg, tmp_path):
     run(compose_cfg(*TINY), tmp_path / "one")
     run(compose_cfg(*TINY, "trainer.workers=2"), tmp_path / "two")
+    # The workers got their labeller from the pool's initializer: this process never held one.
+    assert dagger._worker is None
     assert timeless(tmp_path / "one" / "train.csv") == timeless(tmp_path / "two" / "train.csv")
     assert same_weights(weights(tmp_path / "one" / "checkpoints" / "last.pt"),
                         weights(tmp_path / "two" / "checkpoints" / "last.pt"))
@@ -83,6 +103,8 @@ def test_a_resumed_run_goes_on_as_if_it_had_never_stopped(compose_cfg, tmp_path)
     short = (*TINY, "trainer.episodes=2")
     run(compose_cfg(*short), tmp_path / "resumed")
     # Killed while labelling the third episode: its label file is not there yet.
+    with pytest.raises(ConfigError, match="seed: 0 then, 1 now"):
+        run(compose_cfg(*TINY, "resume=true", "seed=1"), tmp_path / "resumed")
     run(compose_cfg(*TINY, "resume=true"), tmp_path / "resumed")
     assert timeless(tmp_path / "straight" / "train.csv") == timeless(tmp_path / "resumed" / "train.csv")
     for name in ("last.pt", "best.pt"):

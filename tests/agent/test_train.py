@@ -95,8 +95,11 @@ def test_a_checkpoint_runs_on_another_fleet_and_task_count_and_says_what_it_was_
     run(compose_cfg(*TINY), tmp_path / "train")
     best = tmp_path / "train" / "checkpoints" / "best.pt"
     variant = "trainer.episodes=4,trainer.num_envs=2,trainer.num_steps=16,trainer.validate_every=2,trainer.validation_lists=1"
+    # Stored as a plain dict (what torch.load(weights_only=True) reads), loaded as TrainedOn.
     assert torch.load(best, weights_only=True)["trained_on"] == {
         "fleet": 4, "tasks": 30, "dataset": "gauss", "charging": True, "seed": 0, "variant": variant}
+    assert checkpoint.load(best, make_net(compose_cfg(*TINY)))["trained_on"] == TrainedOn(
+        fleet=4, tasks=30, dataset="gauss", charging=True, seed=0, variant=variant)
     # The paper's way to run fewer robots: 4 observation rows, the absent one with a huge wait.
     frame = run(compose_cfg(*TINY, "fleet=3", "tasks=45", f"policy.checkpoint={best}", "policy.max_robots=4",
                             "policy.absent=wait", "eval.baselines=[fifo]"), tmp_path / "eval")
@@ -108,7 +111,7 @@ def test_a_checkpoint_runs_on_another_fleet_and_task_count_and_says_what_it_was_
     assert not (tmp_path / "eval" / "train.csv").exists()
 
 
-@pytest.mark.parametrize("case", ["garbage", "other_network", "no_trained_on"])
+@pytest.mark.parametrize("case", ["garbage", "other_network", "no_trained_on", "trained_on_lacks_the_variant"])
 def test_a_bad_checkpoint_gives_one_line_and_exit_2(case, compose_cfg, tmp_path, monkeypatch, capsys):
     path = tmp_path / "agent.pt"
     fits = make_net(compose_cfg(*TINY)).state_dict()
@@ -117,6 +120,9 @@ def test_a_bad_checkpoint_gives_one_line_and_exit_2(case, compose_cfg, tmp_path,
     elif case == "other_network":
         checkpoint.save(path, {"policy": make_net(compose_cfg("charging=false", "policy=ppo")).state_dict(),
                                "trained_on": {"fleet": 4, "tasks": 30}})
+    elif case == "trained_on_lacks_the_variant":
+        checkpoint.save(path, {"policy": fits, "trained_on": {"fleet": 4, "tasks": 30, "dataset": "gauss",
+                                                              "charging": True, "seed": 0}})
     else:
         checkpoint.save(path, {"policy": fits})
     monkeypatch.chdir(tmp_path)
