@@ -123,7 +123,9 @@ def episode_seed(seed: int, episode: int) -> tuple[int, int, int]:
 
 
 class Labeller:
-    """Labels one episode of training list `episode`: everything it needs but the job is fixed for the run."""
+    """Plays and labels training list `episode` for a job (episode, student weights, label share). What it
+    holds (the setup, the dataset keys, the spec, the config) is the same for every episode of the run,
+    so a labelling process is handed it once."""
 
     def __init__(self, setup: Setup, dataset_cfg: dict, spec: PairSpec, cfg: DaggerConfig):
         self.setup, self.dataset_cfg, self.spec, self.cfg = setup, dataset_cfg, spec, cfg

@@ -116,9 +116,10 @@ def flat_keys(cfg: dict, prefix: str = "") -> dict:
 
 
 class TrainingRun:
-    """One learner's run in `job.out_dir` (module docstring); the learner's loop calls, in order:
-    `resume(net)` once its network and state are built, then per step `validate` when due,
-    `progress.advance` per episode and `checkpoint` with the step's rows; `finish` at the end."""
+    """One learner's run in `job.out_dir` (module docstring). Made before the learner draws its network
+    (it seeds); then the learner calls `resume(net)` once its network and own state are built,
+    `progress(...)` for its meter, per step `validate` when due and `checkpoint` with the step's
+    rows, and `finish` at the end."""
 
     def __init__(self, job: TrainingJob, spec: AgentSpec | PairSpec, seed: int, columns: list[str],
                  tensorboard: Path | None = None):
@@ -131,7 +132,8 @@ class TrainingRun:
         # The networks are tiny: more threads cost more than they give, and runs side by side
         # (a sweep on one machine) would fight over the cores.
         torch.set_num_threads(1)
-        # Every global generator seeded, as CleanRL does, before the learner draws its initial weights.
+        # Every global generator seeded, as CleanRL does, before the learner draws its initial weights
+        # (PPO's last.pt saves them, heural.rl.rng).
         torch.manual_seed(seed)
         np.random.seed(seed)
 
