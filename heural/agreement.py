@@ -13,7 +13,8 @@ import numpy as np
 
 from heural.agent.learned import load_agent
 from heural.cli import compose_run
-from heural.config import build, checked, load_group
+from heural.compose import load_group
+from heural.config import build, checked
 from heural.errors import exit_code
 from heural.evaluate import eval_sets
 from heural.policies import Policy, make_policy

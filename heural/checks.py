@@ -2,7 +2,7 @@
 
 The dataclasses of the config schema (heural.schema) call these beside their fields
 (`__post_init__`); OmegaConf checks the types first, and a value of the wrong type is
-reported by the same check (heural.config.schema_error), so a key has one message.
+reported by the same check (heural.compose.schema_error), so a key has one message.
 """
 
 import math

@@ -4,28 +4,21 @@ Every value a user can set is checked here: its key and type by the schema (heur
 as the config is composed, its range by the schema's dataclasses (`checked`), what depends
 on the floor (the fleet, the battery's reach) by `build`, and layouts and datasets by their
 own loaders, which `build` calls. A bad value stops the run with one line naming the key
-and the allowed range (SPEC section 8) before anything is computed.
+and the allowed range before anything is computed.
 """
 
 import dataclasses
-import typing
 import zlib
 from importlib import resources
 from pathlib import Path
 
 import numpy as np
-from hydra._internal.config_loader_impl import ConfigLoaderImpl
-from hydra._internal.utils import create_config_search_path
-from hydra.core.global_hydra import GlobalHydra
-from hydra.core.object_type import ObjectType
-from hydra.types import RunMode
 from omegaconf import DictConfig, OmegaConf, open_dict
-from omegaconf.errors import (ConfigAttributeError, ConfigKeyError, MissingMandatoryValue, OmegaConfBaseException,
-                              ValidationError)
+from omegaconf.errors import MissingMandatoryValue, OmegaConfBaseException
 
 from heural.checks import boolean
 from heural.checks import integer as _int
-from heural.checks import shown
+from heural.compose import CONF_PACKAGE, composition_error, load_group, unknown_key
 from heural.errors import ConfigError
 from heural.schema import RUN_SCHEMA, RunConfig
 from heural.sim.battery import Battery
@@ -36,13 +29,7 @@ from heural.sim.layout import Layout, load_layout
 from heural.sim.params import SimParams
 from heural.sim.setup import Setup
 
-# The configs are the repository's top-level conf/, installed as the package heural.conf
-# (pyproject.toml maps it), so that Hydra finds them by package from any folder, whether
-# heural is installed from a wheel or editable.
-CONF_PACKAGE = "heural.conf"
-CONF_SEARCH_PATH = f"pkg://{CONF_PACKAGE}"
-CONFIG_NAME = "config"
-# The same folder on disk, for Hydra's compose API (initialize_config_dir) in the tests and the bench.
+# The packaged configs' folder on disk, for Hydra's compose API (initialize_config_dir) in the tests and the bench.
 CONF_DIR = Path(str(resources.files(CONF_PACKAGE)))
 # First entropy word of the validation lists' seeds; the test lists' is eval.test_seed (7357).
 VALIDATION_STREAM = 2
@@ -154,7 +141,7 @@ def _check_keys(node: DictConfig, prefix: str = "") -> None:
         names = [f.name for f in dataclasses.fields(kind)]
         extra = next((key for key in node if key not in names), None)
         if extra is not None:
-            raise _unknown_key(f"{prefix}{extra}", kind)
+            raise unknown_key(f"{prefix}{extra}", kind)
         gone = next((name for name in names if name not in node), None)
         if gone is not None:
             raise ConfigError(f"{prefix}{gone} was deleted; the run needs every key of its schema: set "
@@ -162,55 +149,6 @@ def _check_keys(node: DictConfig, prefix: str = "") -> None:
     for key in node:
         if not OmegaConf.is_missing(node, key) and isinstance(node[key], DictConfig):
             _check_keys(node[key], f"{prefix}{key}.")
-
-
-def _unknown_key(full_key: str, kind) -> ConfigError:
-    where, _, key = full_key.rpartition(".")
-    names = ", ".join(f.name for f in dataclasses.fields(kind))
-    return ConfigError(f"{full_key}: {where or 'the run'} has no key {key!r}; it has {names}")
-
-
-def schema_error(err: OmegaConfBaseException) -> ConfigError | None:
-    """OmegaConf's refusal of a key or a value of a schema node as one line naming the key (None for other nodes).
-
-    A value of the wrong type (`fleet=abc`) is reported by the check of its own dataclass,
-    run on the value as given, so that it reads as a value out of range does; an unknown key
-    lists the keys its node has; any other refusal names the key and the type it needs.
-    """
-    kind, key = err.object_type, err.key
-    if dataclasses.is_dataclass(kind) and isinstance(key, str):
-        if isinstance(err, ConfigAttributeError | ConfigKeyError) and key not in {f.name for f in dataclasses.fields(kind)}:
-            return _unknown_key(err.full_key, kind)
-        if isinstance(err, ValidationError):
-            try:
-                kind(**{key: err.value})
-            except ConfigError as refused:
-                return refused
-            except Exception:  # noqa: BLE001 - the dataclass takes no such value at all: name the type below
-                pass
-            kind = next(f.type for f in dataclasses.fields(kind) if f.name == key)
-            return ConfigError(f"{err.full_key}={shown(err.value)}: allowed {_allowed(kind)}")
-    return None
-
-
-def _allowed(kind) -> str:
-    """A field's type in words, for a value OmegaConf refused."""
-    args = typing.get_args(kind)
-    if type(None) in args:
-        return " or ".join(["null", *(_allowed(arg) for arg in args if arg is not type(None))])
-    origin = typing.get_origin(kind) or kind
-    if dataclasses.is_dataclass(origin):
-        return f"a mapping of {', '.join(f.name for f in dataclasses.fields(origin))}"
-    words = {int: "an integer", float: "a number", bool: "true or false", str: "a string", list: "a list",
-             dict: "a mapping"}
-    return words.get(origin, str(kind))
-
-
-def one_line(err: Exception) -> str:
-    """Hydra's or OmegaConf's message in one line: its first paragraph, without caret lines and links."""
-    lines = str(err).split("\n\n")[0].splitlines()
-    return " ".join(" ".join(line.split()) for line in lines
-                    if line.strip() not in ("", "^") and not line.startswith(("See https://", "Error parsing override")))
 
 
 def build(cfg) -> Setup:
@@ -232,55 +170,6 @@ def build(cfg) -> Setup:
         check_threshold_reaches_docks(layout, distances, run.battery)
         check_battery_covers_trips(layout, distances, run.battery)
     return Setup(layout, distances, params, run.fleet, run.tasks)
-
-
-def group_options(group: str) -> list[str]:
-    """The options of a config group: conf/<group>/ and the schema's, and within a Hydra run those of its
-    other config folders (--config-dir)."""
-    return _loader().get_group_options(group, results_filter=ObjectType.CONFIG)
-
-
-def load_group(group: str, name: str) -> dict:
-    """Option `name` of a config group as a plain dict (test sets name dataset configs this way, baselines
-    policy configs): from the first folder of the run's search path that has it (outside a run, the packaged one)."""
-    options = group_options(group)
-    if name not in options:
-        raise ConfigError(f"{group}={name!r} is unknown; allowed {', '.join(options)}")
-    loader = _loader()
-    source = next(s for s in loader.get_sources() if s.is_config(f"{group}/{name}"))
-    return plain(source.load_config(f"{group}/{name}").config)
-
-
-def _loader():
-    """The running Hydra's config loader, whose search path holds --config-dir too; outside Hydra, one of the
-    packaged configs and the schema."""
-    hydra = GlobalHydra.instance()
-    return hydra.config_loader() if hydra.is_initialized() else _packaged_loader()
-
-
-def _packaged_loader() -> ConfigLoaderImpl:
-    return ConfigLoaderImpl(config_search_path=create_config_search_path(CONF_SEARCH_PATH))
-
-
-def compose(overrides: list[str]) -> DictConfig:
-    """The run config with `overrides` (Hydra's grammar), composed from the packaged configs as heural.run
-    composes it, without its `hydra` node; it leaves a running Hydra (a user's own app) alone."""
-    try:
-        cfg = _packaged_loader().load_configuration(CONFIG_NAME, overrides, run_mode=RunMode.RUN)
-    except Exception as err:  # noqa: BLE001 - whatever composing the caller's overrides raises is their input's fault
-        raise composition_error(err) from None
-    with open_dict(cfg):
-        del cfg["hydra"]
-    return cfg
-
-
-def composition_error(err: Exception) -> ConfigError:
-    """What composing a config raised, as one line: the schema's own (schema_error) if it refused a key or
-    value, else Hydra's or OmegaConf's message."""
-    # Hydra raises its own exception from OmegaConf's (or, for a config file, while handling it).
-    cause = err if isinstance(err, OmegaConfBaseException) else err.__cause__ or err.__context__
-    refused = schema_error(cause) if isinstance(cause, OmegaConfBaseException) else None
-    return refused or ConfigError(one_line(err))
 
 
 def list_seed(stream: int, dataset: str, i: int) -> tuple[int, int, int]:

@@ -12,7 +12,8 @@ override grammar. `make_env(cfg)` builds the same env from a config already comp
 """
 
 from heural.agent.spec import AgentSpec
-from heural.config import build, checked, compose, plain
+from heural.compose import compose
+from heural.config import build, checked, plain
 from heural.sim.env import WarehouseEnv
 
 ENV_ID = "heural/Warehouse-v0"

@@ -15,7 +15,8 @@ import numpy as np
 import pandas as pd
 
 from heural.files import atomic_write
-from heural.config import Setup, load_group, plain, list_seed
+from heural.compose import load_group
+from heural.config import Setup, plain, list_seed
 from heural.errors import ConfigError
 from heural.planning.validator import validate_episode
 from heural.policies import Policy

@@ -6,7 +6,8 @@ import sys
 import pytest
 
 from heural.agreement import agreement
-from heural.config import build, load_group
+from heural.compose import load_group
+from heural.config import build
 from heural.evaluate import eval_sets
 from heural.policies import make_policy
 from heural.run import run

@@ -6,7 +6,8 @@ deliberate one: update the numbers and say why in the commit.
 
 import pytest
 
-from heural.config import build, load_group, list_seed
+from heural.compose import load_group
+from heural.config import build, list_seed
 from heural.policies.episode import run_episode
 from heural.policies import make_policy
 from heural.sim.datasets import generate

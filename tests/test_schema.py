@@ -11,7 +11,8 @@ from omegaconf import OmegaConf
 from heural.agent.scalars import TensorBoard
 from heural.agent.spec import AgentSpec
 from heural.agent.train import Budget, Trainer
-from heural.config import checked, compose
+from heural.compose import compose
+from heural.config import checked
 from heural.errors import ConfigError
 from heural.rl.config import PPOConfig
 from heural.schema import EvalConfig, Rules, RunConfig

@@ -69,7 +69,8 @@ def run_one(planner: str, fleet: int, tasks_per_robot: int, overrides: list[str]
                 "cpu_seconds": r["cpu_seconds"], "seconds": r["cpu_seconds"], **_peak()}
     from hydra import compose, initialize_config_dir
 
-    from heural.config import CONF_DIR, build, list_seed, load_group
+    from heural.compose import load_group
+    from heural.config import CONF_DIR, build, list_seed
     from heural.policies import make_policy
     from heural.policies.episode import run_episode
     from heural.sim.datasets import generate

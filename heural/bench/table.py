@@ -23,7 +23,8 @@ import numba
 import numpy as np
 from hydra import compose, initialize_config_dir
 
-from heural.config import CONF_DIR, build, load_group, list_seed
+from heural.compose import load_group
+from heural.config import CONF_DIR, build, list_seed
 from heural.evaluate import episode_header
 from heural.policies.episode import run_episode
 from heural.policies import make_policy

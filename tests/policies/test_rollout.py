@@ -11,7 +11,8 @@ import sys
 import numpy as np
 import pytest
 
-from heural.config import build, load_group, plain
+from heural.compose import load_group
+from heural.config import build, plain
 from heural.errors import ConfigError
 from heural.policies import Choice, make_policy
 from heural.policies.rollout import ListTail, Rollout

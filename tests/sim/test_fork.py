@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 import torch
 
-from heural.config import build, load_group, list_seed
+from heural.compose import load_group
+from heural.config import build, list_seed
 from heural.evaluate import episode_header
 from heural.policies import make_policy
 from heural.policies.episode import run_episode

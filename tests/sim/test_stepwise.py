@@ -13,7 +13,8 @@ import numpy as np
 import pytest
 import torch
 
-from heural.config import build, list_seed, load_group
+from heural.compose import load_group
+from heural.config import build, list_seed
 from heural.planning.validator import validate_trace
 from heural.policies import make_policy
 from heural.sim.battery import Battery

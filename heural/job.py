@@ -1,0 +1,133 @@
+"""One run's work: train the policy if it learns, then evaluate it and the baselines on the fixed test sets.
+
+`heural.run` is the command line around it; it imports this module (and with it torch, numba
+and the simulator) only once the command line has passed its check, so that bad input is
+answered without them. `heural.run.run` is this module's `run`.
+"""
+
+import dataclasses
+import logging
+from pathlib import Path
+
+import pandas as pd
+from omegaconf import DictConfig
+
+from heural.agent import dagger, scalars
+from heural.agent.learned import load_agent
+from heural.agent.dagger import DaggerConfig
+from heural.agent.spec import AgentSpec, PairSpec
+from heural.agent.train import Trainer, flat_keys, train
+from heural.compose import load_group
+from heural.config import build, checked, plain, validation_lists
+from heural.errors import ConfigError
+from heural.evaluate import cost_table, episode_path, evaluate
+from heural.policies import make_policy
+from heural.replay import replay
+from heural.schema import RunConfig
+
+# The command's name: run.log tags a run's lines with it.
+log = logging.getLogger("heural.run")
+
+
+def run(cfg: DictConfig, out_dir: Path) -> pd.DataFrame:
+    """Train the policy if it learns, then evaluate it and the baselines on the fixed test sets;
+    returns eval.parquet's rows."""
+    out_dir = Path(out_dir)
+    settings = checked(cfg)
+    learns = isinstance(settings.policy, AgentSpec | PairSpec)
+    check_run_folder(out_dir, settings.resume, trains=learns and not settings.policy.checkpoint)
+    setup = build(cfg)
+    dataset = plain(cfg.dataset)
+    if learns:
+        policies = trained_agent(cfg, settings, setup, out_dir)
+    else:
+        policy = make_policy(setup=setup, dataset=dataset, **settings.policy)
+        policies = {policy.name: policy}
+    record = next(iter(policies))
+    for name in cfg.eval.baselines:
+        if name not in policies:
+            policies[name] = make_policy(setup=setup, dataset=dataset, **load_group("policy", name))
+    frame = evaluate(cfg, setup, policies, out_dir, record_policy=record)
+    recorded = [episode_path(out_dir, r.policy, r.test_dataset, r.list) for r in frame[frame["recorded"]].itertuples()]
+    charging = "on" if setup.params.charging else "off"
+    log.info(f"cost x 10^3, mean over {cfg.eval.lists} lists: {setup.layout.name}, {setup.fleet} robots, "
+             f"LA {setup.params.la}, {setup.n_tasks} tasks, charging {charging}, trained on {cfg.dataset.name}\n"
+             f"{cost_table(frame)}")
+    if (out_dir / "train.csv").is_file():
+        log.info(f"training: {out_dir / 'train.csv'}, checkpoints in {out_dir / 'checkpoints'}")
+    log.info(f"results: {out_dir / 'eval.parquet'}")
+    if recorded:
+        log.info(f"episodes: {out_dir / 'episodes'}")
+        if cfg.eval.rrd:
+            # The first recorded episode (the first test set's first list), ready for `rerun FILE`.
+            replay(recorded[0], out_dir / "episode.rrd")
+            log.info(f"replay: rerun {out_dir / 'episode.rrd'}  (episode {recorded[0].name})")
+    return frame
+
+
+def trained_agent(cfg: DictConfig, settings: RunConfig, setup, out_dir: Path) -> dict:
+    """The agent (ppo or pairnet), greedy and sampled: trained here, or loaded from policy.checkpoint."""
+    spec, trainer = settings.policy, settings.trainer
+    wanted = DaggerConfig if isinstance(spec, PairSpec) else Trainer
+    if not isinstance(trainer, wanted):
+        option = "dagger" if wanted is DaggerConfig else "ppo"
+        raise ConfigError(f"policy={spec.name} trains with trainer={option}: add trainer={option}, "
+                          f"or agent={spec.name} for both")
+    if trainer.episodes == 0 and not spec.checkpoint:
+        raise ConfigError("trainer.episodes=0 evaluates a trained agent: set policy.checkpoint=PATH")
+    path = spec.checkpoint
+    if not path:
+        trained_on = {"fleet": setup.fleet, "tasks": setup.n_tasks, "dataset": cfg.dataset.name,
+                      "charging": settings.charging, "seed": settings.seed, "variant": variant(cfg)}
+        args = (setup, plain(cfg.dataset), spec, trainer, validation_lists(cfg, setup), out_dir, trained_on,
+                plain(cfg))
+        if isinstance(spec, PairSpec):
+            path = dagger.train(*args, resume=settings.resume)
+        else:
+            tensorboard = out_dir / scalars.FOLDER if settings.logger is not None else None
+            path = train(*args, resume=settings.resume, tensorboard=tensorboard)
+    return {spec.name: load_agent(setup, spec, path, greedy=True),
+            f"{spec.name}_sampled": load_agent(setup, spec, path, greedy=False)}
+
+
+# What a run writes into its folder (Hydra's own .hydra/ and run.log aside).
+RESULTS = ("checkpoints", "train.csv", "eval.parquet", "episodes", "episode.rrd", scalars.FOLDER)
+
+
+def check_run_folder(out_dir: Path, resume: bool, trains: bool) -> None:
+    """A folder holding an earlier run's results is never written into silently: only resume=true
+    continues it, and resume=true needs a checkpoint to continue from."""
+    found = [name for name in RESULTS if (out_dir / name).exists()]
+    if not resume:
+        if found:
+            raise ConfigError(f"{out_dir} holds an earlier run ({', '.join(found)}): continue it with resume=true, "
+                              "or write to a fresh folder (leave hydra.run.dir to its default, or give a new one)")
+        return
+    if not trains:
+        raise ConfigError("resume=true continues a training run: it needs a learned policy (ppo, pairnet) "
+                          "and no policy.checkpoint")
+    if not (out_dir / "checkpoints" / "last.pt").is_file():
+        raise ConfigError(f"resume=true: {out_dir} holds no checkpoints/last.pt to continue from; "
+                          "run without resume=true to start a new one")
+
+
+# Settings that say how an agent is run, not how it was trained; left out of its variant.
+RUN_SETTINGS = {"name", "checkpoint", "max_robots", "absent", "seed", "workers"}
+
+
+def variant(cfg) -> str:
+    """"paper" for the paper's agent ("default" for pairnet's shipped settings), else its training
+    settings that differ from the schema's defaults.
+
+    The tables keep the paper's agent apart from ablations (a wider net, a shaped reward, a
+    shorter budget): eval.parquet's `agent` column is this label.
+    """
+    pairs = cfg.policy.name == "pairnet"
+    changed = []
+    schemas = (PairSpec, DaggerConfig) if pairs else (AgentSpec, Trainer)
+    for group, schema in zip(("policy", "trainer"), schemas):
+        defaults = flat_keys(dataclasses.asdict(schema()))
+        actual = flat_keys(plain(cfg[group]))
+        changed += [f"{group}.{k}={actual[k]}" for k in sorted(actual)
+                    if k.rpartition(".")[2] not in RUN_SETTINGS and actual[k] != defaults.get(k)]
+    return ",".join(changed) or ("default" if pairs else "paper")
