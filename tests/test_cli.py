@@ -9,6 +9,7 @@ that run are tiny sweeps on an open 8 x 8 floor, several forms to a sweep.
 import json
 import os
 import re
+import subprocess
 import sys
 
 import pytest
@@ -17,7 +18,7 @@ import yaml
 from heural.cli import compose_run
 from heural.errors import ConfigError
 from heural.run import EXIT_BAD_INPUT, EXIT_STUCK, main
-from tests.commandline import assert_one_line, main_in_process, write_map
+from tests.commandline import assert_one_line, main_in_process, subprocess_env, write_map
 
 # A run of a few tenths of a second: fifo, 6 tasks, 2 robots, no charging, one list per test set.
 TINY = ["policy=fifo", "layout=movingai", "layout.map={d}/open8.map", "tasks=6", "fleet=2", "charging=false", "eval.lists=1",
@@ -45,6 +46,9 @@ def inputs(tmp_path_factory):
         "# @package _global_\nhydra:\n  sweeper:\n    params:\n      seed: 5,6\n")
     (user / "experiment" / "no_seeds.yaml").write_text(
         "# @package _global_\nhydra:\n  sweeper:\n    params:\n      seed: range(0,0)\n")
+    # A sweeper option of one's own that runs the basic sweeper (in batches of one job).
+    (user / "hydra" / "sweeper").mkdir(parents=True)
+    (user / "hydra" / "sweeper" / "one_at_a_time.yaml").write_text("defaults:\n  - basic\nmax_batch_size: 1\n")
     return d
 
 
@@ -80,6 +84,9 @@ SWEEPS = [
     ("user_config_dir_sweeper_params", ["-m", "--config-dir", "{d}/user_conf"],
      ["experiment=two_seeds", "dataset=early", "+eval.test_sets.early={{similar:early,totally_different:uniform}}"],
      [("early", 5, 0.75), ("early", 6, 0.75)]),
+    # A sweeper option of one's own whose target is the basic sweeper: the basic sweeper's reading applies.
+    ("users_basic_sweeper_option", ["-m", "--config-dir", "{d}/user_conf"], ["hydra/sweeper=one_at_a_time", "seed=1,2"],
+     [("gauss", 1, 0.75), ("gauss", 2, 0.75)]),
 ]
 
 
@@ -113,6 +120,11 @@ REFUSED = [
     ("glob_matches_nothing", ["-m", "dataset=glob(nope*)"], "dataset=glob(nope*): expands to no value"),
     ("interval", ["-m", "tasks=interval(1,2)"], "tasks=interval(1,2): the basic sweeper runs a list of jobs and "
                                                   "cannot enumerate interval(...)"),
+    ("interval_on_users_basic_sweeper", ["-m", "--config-dir", "{d}/user_conf", "hydra/sweeper=one_at_a_time",
+                                         "tasks=interval(1,2)"], "tasks=interval(1,2): the basic sweeper runs a list"),
+    # A sweeper heural's check has no rule for (heural/sweepers.py RULES) is refused, not guessed at.
+    ("sweeper_without_a_rule", ["-m", "hydra.sweeper._target_=mine.Sweeper", "seed=0,1"],
+     "hydra.sweeper._target_=mine.Sweeper: heural's check reads the sweeps of the hydra/sweeper options basic only"),
     ("range_step_0", ["-m", "seed=range(0,10,0)"], "seed=range(0,10,0): range() arg 3 must not be zero"),
     ("float_range_step_0", ["-m", "reward.alpha=range(0.5,1.0,0.0)"], "Invalid range values (start:0.5, stop:1, step:0)"),
     ("range_too_long", ["-m", "seed=range(0,100000000)"], "seed=range(0,100000000): more than 10000 values; sweep fewer"),
@@ -242,3 +254,33 @@ def test_a_stuck_job_is_recorded_in_its_job_json_and_the_sweep_goes_on(inputs, t
     assert STUCK.fullmatch(f"error: {status['error']}"), status
     assert not (stuck / "error.txt").exists()
     assert err.splitlines()[-1] == f"error: 1 of 2 jobs failed: {stuck.name}"
+
+
+# ------------------------------------------------------------------------------------------ checked before the work is imported
+# What the run's work brings in (heural.job): the agent, the simulator, and the libraries they are built on.
+HEAVY = ("torch", "numba", "rerun", "pandas", "pyarrow", "scipy", "matplotlib", "tensorboard", "heural.job",
+         "heural.agent", "heural.sim", "heural.policies", "heural.record", "heural.planning", "heural.evaluate")
+PRINT_HEAVY = ("import json, sys; print(json.dumps(sorted(m for m in sys.modules "
+               f"if any(m == h or m.startswith(h + '.') for h in {HEAVY!r}))))")
+
+
+def heavy_modules(code: str, *args: str) -> tuple[subprocess.CompletedProcess, list[str]]:
+    done = subprocess.run([sys.executable, "-c", f"{code}\n{PRINT_HEAVY}", *args], capture_output=True, text=True,
+                          timeout=120, env=subprocess_env())
+    return done, json.loads(done.stdout.splitlines()[-1])
+
+
+@pytest.mark.parametrize("override, fragment", [("fleet=abc", "fleet='abc': allowed an integer >= 1"),
+                                                ("dataset=nope", "dataset='nope' is unknown")])
+def test_a_bad_override_is_answered_before_the_runs_work_is_imported(override, fragment, tmp_path):
+    # The check's process: heural.run's main, as `python -m heural.run OVERRIDE` calls it, then what it imported.
+    probe = ("from heural.run import main\ntry:\n    main()\nexcept SystemExit as exit_:\n    code = exit_.code\n"
+             "import heural.cli; print(code, heural.cli.checked.__module__)")
+    done, imported = heavy_modules(probe, override, f"hydra.run.dir={tmp_path}/run")
+    code, checked_in = done.stdout.splitlines()[-2].split()
+    assert code == "2"
+    assert_one_line(done.stderr, fragment)
+    # Whatever heavy module the check imports comes with the schema and `checked` (their own modules' imports),
+    # none with the check itself: once those are light, this asks for no heavy module at all.
+    _, theirs = heavy_modules(f"import heural.schema, {checked_in}")
+    assert set(imported) <= set(theirs), sorted(set(imported) - set(theirs))
