@@ -122,7 +122,8 @@ def search_path(loader: ConfigLoader, config_name: str, config_dir: str | None, 
         raise ConfigError(f"--config-dir {config_dir}: no such folder")
     given = [line for line in overrides if _is_search_path(line)]
     # Hydra reads the first such override.
-    listed = OverridesParser.create().parse_override(given[0]).value() if given else _primary_search_path(loader, config_name)
+    listed = (OverridesParser.create().parse_override(given[0]).value() if given
+              else _primary_search_path(loader, config_name))
     entries = [f"file://{folder}", *(listed if isinstance(listed, list) else [])]
     quoted = ",".join(_quoted(str(entry)) for entry in entries)
     return [*(line for line in overrides if not _is_search_path(line)), f"hydra.searchpath=[{quoted}]"]
