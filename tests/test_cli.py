@@ -46,6 +46,9 @@ def inputs(tmp_path_factory):
         "# @package _global_\nhydra:\n  sweeper:\n    params:\n      seed: 5,6\n")
     (user / "experiment" / "no_seeds.yaml").write_text(
         "# @package _global_\nhydra:\n  sweeper:\n    params:\n      seed: range(0,0)\n")
+    # A baseline of one's own: the check and each job read it from the user's folder.
+    (user / "policy").mkdir()
+    (user / "policy" / "first_in.yaml").write_text("name: fifo\n")
     # A sweeper option of one's own that runs the basic sweeper (in batches of one job).
     (user / "hydra" / "sweeper").mkdir(parents=True)
     (user / "hydra" / "sweeper" / "one_at_a_time.yaml").write_text("defaults:\n  - basic\nmax_batch_size: 1\n")
@@ -84,9 +87,9 @@ SWEEPS = [
     ("user_config_dir_sweeper_params", ["-m", "--config-dir", "{d}/user_conf"],
      ["experiment=two_seeds", "dataset=early", "+eval.test_sets.early={{similar:early,totally_different:uniform}}"],
      [("early", 5, 0.75), ("early", 6, 0.75)]),
-    # A sweeper option of one's own whose target is the basic sweeper: the basic sweeper's reading applies.
-    ("users_basic_sweeper_option", ["-m", "--config-dir", "{d}/user_conf"], ["hydra/sweeper=one_at_a_time", "seed=1,2"],
-     [("gauss", 1, 0.75), ("gauss", 2, 0.75)]),
+    # A sweeper option of one's own whose target is the basic sweeper; a baseline of one's own.: the basic sweeper's reading applies.
+    ("users_sweeper_and_baseline", ["-m", "--config-dir", "{d}/user_conf"],
+     ["hydra/sweeper=one_at_a_time", "seed=1,2", "eval.baselines=[first_in]"], [("gauss", 1, 0.75), ("gauss", 2, 0.75)]),
 ]
 
 
