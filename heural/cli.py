@@ -49,7 +49,7 @@ from heural.compose import CONF_SEARCH_PATH, CONFIG_NAME, composition_error, hyd
 from heural.config import checked
 from heural.errors import ConfigError
 from heural.output_folder import check_output_folder
-from heural.sweepers import MAX_JOBS, listed, rule_of
+from heural.sweepers import MAX_JOBS, SweepRule, listed, rule_of
 
 
 class Options(argparse.ArgumentParser):
@@ -135,7 +135,7 @@ class _Session:
 
     def parsed(self, lines: list[str]) -> list[Override]:
         """The parsed overrides, every value of every group override (sweeps included) one of the group's options."""
-        parser = OverridesParser.create(config_loader=self.loader)
+        parser = OverridesParser.create()
         overrides = [_parse(parser, line) for line in lines]
         for override in overrides:
             options = self.options(override.key_or_group)
@@ -160,7 +160,7 @@ class _Session:
         HydraConfig.instance().set_config(job)
         checked(job)
 
-    def values(self, rule, override: Override) -> list[str]:
+    def values(self, rule: SweepRule, override: Override) -> list[str]:
         """The values the configured sweeper's `rule` gives the override's key."""
         glob = isinstance(override.value(), Glob)
         return rule.values(override, self.options(override.key_or_group) if glob else [])

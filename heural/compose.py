@@ -90,7 +90,7 @@ def load_group(group: str, name: str) -> dict:
     try:
         return OmegaConf.to_container(source.load_config(path).config, resolve=True, throw_on_missing=True)
     except MissingMandatoryValue as err:
-        raise ConfigError(f"{group}.{err.full_key} is required: set it in {group}/{name}") from None
+        raise ConfigError(f"{group}/{name}: {err.full_key} is required, and has no value there") from None
     except OmegaConfBaseException as err:
         raise ConfigError(f"{group}/{name}: {one_line(err)}") from None
 
