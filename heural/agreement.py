@@ -13,7 +13,8 @@ import numpy as np
 
 from heural.agent.learned import load_agent
 from heural.cli import compose_run
-from heural.config import build, checked, load_group
+from heural.build import build
+from heural.config import load_option
 from heural.errors import exit_code
 from heural.evaluate import eval_sets
 from heural.policies import Policy, make_policy
@@ -52,10 +53,11 @@ def main(argv: list[str]) -> int:
 
     def report():
         cfg = compose_run(overrides)
-        setup = build(cfg)
-        agent = load_agent(setup, checked(cfg).policy, path)
-        rules = {name: make_policy(setup=setup, **load_group("policy", name)) for name in COMPARED}
-        test = eval_sets(cfg, setup)[0]
+        run = build(cfg)
+        setup = run.setup
+        agent = load_agent(setup, run.config.policy, path)
+        rules = {name: make_policy(load_option("policy", name), setup) for name in COMPARED}
+        test = eval_sets(run)[0]
         shares, entropy = agreement(setup, agent, rules, test.lists)
         print(f"{path}, test set {test.name} ({len(test.lists)} lists): the agent's task is the one of")
         for name, share in shares.items():

@@ -1,19 +1,20 @@
-"""The one place a run's config is checked and turned into the objects the simulator needs.
+"""The one place a run's config is checked: the composed config as its schema's objects.
 
-Every value a user can set is checked here: its key and type by the schema (heural.schema)
-as the config is composed, its range by the schema's dataclasses (`checked`), what depends
-on the floor (the fleet, the battery's reach) by `build`, and layouts and datasets by their
-own loaders, which `build` calls. A bad value stops the run with one line naming the key
-and the allowed range (SPEC section 8) before anything is computed.
+Every value a user can set is checked here or below it: its key and type by the schema
+(heural.schema) as the config is composed, its range by the schema's dataclasses (`checked`),
+and what depends on the floor (the fleet, the battery's reach, the cells of docks and
+stations) by heural.build, as it loads the layout. A bad value stops the run with one line
+naming the key and the allowed range before anything is computed. This module imports no
+torch, numba, pandas or simulator, so the command line is checked (heural.cli) before any
+of them is loaded.
 """
 
 import dataclasses
+import types
 import typing
-import zlib
 from importlib import resources
 from pathlib import Path
 
-import numpy as np
 from hydra._internal.config_loader_impl import ConfigLoaderImpl
 from hydra._internal.utils import create_config_search_path
 from hydra.core.global_hydra import GlobalHydra
@@ -23,18 +24,13 @@ from omegaconf import DictConfig, OmegaConf, open_dict
 from omegaconf.errors import (ConfigAttributeError, ConfigKeyError, MissingMandatoryValue, OmegaConfBaseException,
                               ValidationError)
 
-from heural.checks import boolean
-from heural.checks import integer as _int
+from heural.agent.settings import AgentSpec, PairSpec
 from heural.checks import shown
 from heural.errors import ConfigError
+from heural.planning.settings import PLANNERS
+from heural.policies.settings import RULES
 from heural.schema import RUN_SCHEMA, RunConfig
-from heural.sim.battery import Battery
-from heural.sim.datasets import generate
-from heural.sim.datasets import read_config as read_dataset_config
-from heural.sim.distances import UNREACHABLE, DistanceTable
-from heural.sim.layout import Layout, load_layout
-from heural.sim.params import SimParams
-from heural.sim.setup import Setup
+from heural.sim.settings import dataset_from, from_mapping
 
 # The configs are the repository's top-level conf/, installed as the package heural.conf
 # (pyproject.toml maps it), so that Hydra finds them by package from any folder, whether
@@ -44,8 +40,8 @@ CONF_SEARCH_PATH = f"pkg://{CONF_PACKAGE}"
 CONFIG_NAME = "config"
 # The same folder on disk, for Hydra's compose API (initialize_config_dir) in the tests and the bench.
 CONF_DIR = Path(str(resources.files(CONF_PACKAGE)))
-# First entropy word of the validation lists' seeds; the test lists' is eval.test_seed (7357).
-VALIDATION_STREAM = 2
+# The policies' options by name, for an option file of a user's own that names no schema.
+POLICY_OPTIONS = {**RULES, "ppo": AgentSpec, "pairnet": PairSpec}
 
 
 def plain(cfg) -> dict:
@@ -60,74 +56,12 @@ def plain(cfg) -> dict:
     return dict(cfg)
 
 
-# The keys of each planner's config (conf/planner/).
-PLANNER_KEYS = {
-    "astar": {"name", "ring", "slack", "max_expansions", "clear_steps", "max_backoff", "stuck_bound"},
-    "pibt": {"name", "swap", "seed", "stuck_bound"},
-}
-
-
-def planner_from(cfg: dict) -> dict:
-    """The `planner` group as SimParams fields, every value in range."""
-    name = cfg.get("name")
-    if name not in PLANNER_KEYS:
-        raise ConfigError(f"planner.name={name!r}: allowed {', '.join(PLANNER_KEYS)}")
-    known = PLANNER_KEYS[name]
-    if set(cfg) != known:
-        raise ConfigError(f"planner {name}: keys {sorted(set(cfg) ^ known)} unknown or missing; allowed {sorted(known)}")
-    stuck_bound = _int(cfg["stuck_bound"], "planner.stuck_bound", 1)
-    if name == "pibt":
-        return dict(planner=name, stuck_bound=stuck_bound, swap=boolean(cfg["swap"], "planner.swap"),
-                    tie_seed=_int(cfg["seed"], "planner.seed", 0, (1 << 63) - 1))
-    ring = _int(cfg["ring"], "planner.ring", 64, 1 << 16)
-    if ring & (ring - 1):
-        raise ConfigError(f"planner.ring={ring}: allowed a power of two in 64..65536")
-    return dict(planner=name, stuck_bound=stuck_bound, ring=ring,
-                slack=_int(cfg["slack"], "planner.slack", 1, ring // 2),
-                max_expansions=_int(cfg["max_expansions"], "planner.max_expansions", 100),
-                clear_steps=_int(cfg["clear_steps"], "planner.clear_steps", 1),
-                max_backoff=_int(cfg["max_backoff"], "planner.max_backoff", 1))
-
-
-def check_threshold_reaches_docks(layout: Layout, distances: DistanceTable, battery: Battery) -> None:
-    """Refuse a threshold that does not cover the trip from the farthest free cell to its nearest dock."""
-    cells = np.flatnonzero(layout.component)
-    nearest = np.min(np.stack([distances.row(int(k))[cells] for k in layout.docks]), axis=0)
-    if (nearest == UNREACHABLE).any():
-        x, y = layout.grid.xy[cells[np.argmax(nearest)]]
-        raise ConfigError(f"layout {layout.name}: no dock is reachable from ({x}, {y})")
-    worst = int(np.argmax(nearest))
-    need = int(nearest[worst]) * battery.discharge_per_move
-    if need > battery.threshold:
-        x, y = layout.grid.xy[cells[worst]]
-        raise ConfigError(f"battery.threshold={battery.threshold:g} cannot reach a dock: ({x}, {y}) is {nearest[worst]} "
-                          f"moves = {need:g} % from its nearest dock on layout {layout.name}; allowed >= {need:g}")
-
-
-def check_battery_covers_trips(layout: Layout, distances: DistanceTable, battery: Battery) -> None:
-    """Refuse a battery whose full charge may not cover a task and the way to a dock after it.
-
-    A fully charged robot starts any task (Warehouse._next_job); the trip to the origin and
-    on to the destination is at most twice the map's diameter, and the way to the nearest
-    dock after it at most the largest such distance, so that much must fit in charge_to.
-    """
-    cells = np.flatnonzero(layout.component)
-    nearest = np.min(np.stack([distances.row(int(k))[cells] for k in layout.docks]), axis=0)
-    diameter = distances.diameter(cells)
-    need = (2 * diameter + int(nearest.max())) * battery.discharge_per_move
-    if need > battery.charge_to:
-        raise ConfigError(f"battery.discharge_per_move={battery.discharge_per_move:g}: a task on layout {layout.name} "
-                          f"may take {2 * diameter} moves plus {int(nearest.max())} to a dock = {need:g} % SOC, "
-                          f"more than charge_to={battery.charge_to:g}; allowed <= "
-                          f"{battery.charge_to / (2 * diameter + int(nearest.max())):.4g}")
-
-
 def checked(cfg: DictConfig) -> RunConfig:
     """The composed config as its schema's objects (heural.schema), every range and cross-field check run.
 
     OmegaConf checked the keys and types while the config was composed; building the
-    dataclasses runs their `__post_init__` checks. Nodes without a dataclass (dataset, layout,
-    planner, a rule's policy) come back as dicts, for their own loaders to check.
+    dataclasses runs their `__post_init__` checks. An option that extends no schema (a user's
+    own file) gets its dataclass here (`typed`).
     """
     node = cfg.copy()
     if "hydra" in node:
@@ -142,9 +76,43 @@ def checked(cfg: DictConfig) -> RunConfig:
         raise composition_error(err) from None
     if not isinstance(run, RunConfig):
         raise ConfigError(f"the config does not extend heural's schema: its defaults list must start with {RUN_SCHEMA}")
+    run.dataset, run.planner, run.policy = (typed(group, getattr(run, group)) for group in ("dataset", "planner", "policy"))
     for name in run.eval.baselines:
         load_group("policy", name)
     return run
+
+
+def typed(group: str, option):
+    """A `dataset`, `planner` or `policy` option as its dataclass: one composed against its schema is one
+    already; one given as a plain mapping (a file of a user's own that extends no schema) gets the
+    dataclass its `kind` (dataset) or `name` names, every key checked."""
+    if not isinstance(option, dict):
+        return option
+    if group == "dataset":
+        return dataset_from(option)
+    name = option.get("name")
+    kinds = PLANNERS if group == "planner" else POLICY_OPTIONS
+    if name not in kinds:
+        raise ConfigError(f"{group}.name={name!r}: allowed {', '.join(kinds)}")
+    return from_mapping(kinds[name], option, f"{group} {name}", "allowed keys")
+
+
+def load_option(group: str, name: str):
+    """Option `name` of a config group as its dataclass, composed as a run composes its own (test sets name
+    dataset options this way, baselines policy options), from the run's search path (--config-dir too)."""
+    options = group_options(group)
+    if name not in options:
+        raise ConfigError(f"{group}={name!r} is unknown; allowed {', '.join(options)}")
+    try:
+        cfg = _loader().load_configuration(CONFIG_NAME, [f"{group}={name}"], run_mode=RunMode.RUN)
+        option = OmegaConf.to_object(cfg[group])
+    except MissingMandatoryValue as err:
+        raise ConfigError(f"{err.full_key} is required: set {err.full_key}=VALUE on the command line") from None
+    except Exception as err:  # noqa: BLE001 - whatever composing the option raises is its file's fault
+        if isinstance(err, ConfigError):
+            raise
+        raise composition_error(err) from None
+    return typed(group, option)
 
 
 def _check_keys(node: DictConfig, prefix: str = "") -> None:
@@ -198,6 +166,8 @@ def _allowed(kind) -> str:
     args = typing.get_args(kind)
     if type(None) in args:
         return " or ".join(["null", *(_allowed(arg) for arg in args if arg is not type(None))])
+    if args and typing.get_origin(kind) in (typing.Union, types.UnionType):
+        return " or ".join(_allowed(arg) for arg in args)
     origin = typing.get_origin(kind) or kind
     if dataclasses.is_dataclass(origin):
         return f"a mapping of {', '.join(f.name for f in dataclasses.fields(origin))}"
@@ -211,27 +181,6 @@ def one_line(err: Exception) -> str:
     lines = str(err).split("\n\n")[0].splitlines()
     return " ".join(" ".join(line.split()) for line in lines
                     if line.strip() not in ("", "^") and not line.startswith(("See https://", "Error parsing override")))
-
-
-def build(cfg) -> Setup:
-    """Check the run's config and build the layout, its distances and the episode rules."""
-    run = checked(cfg)
-    layout = load_layout(plain(cfg.layout))
-    starts = int(np.count_nonzero(layout.component)) - len(layout.docks)
-    if run.fleet > starts:
-        raise ConfigError(f"fleet={run.fleet}: layout {layout.name} has only {starts} free non-dock cells; "
-                          f"allowed 1..{starts}")
-    read_dataset_config(plain(cfg.dataset), run.tasks)
-    params = SimParams(
-        la=run.la, charging=run.charging,
-        outstanding_per_robot=run.sim.outstanding_per_robot, service_steps=run.sim.service_steps,
-        reward=run.reward, battery=run.battery, **planner_from(plain(cfg.planner)),
-    )
-    distances = DistanceTable(layout.grid)
-    if run.charging:
-        check_threshold_reaches_docks(layout, distances, run.battery)
-        check_battery_covers_trips(layout, distances, run.battery)
-    return Setup(layout, distances, params, run.fleet, run.tasks)
 
 
 def group_options(group: str) -> list[str]:
@@ -281,16 +230,3 @@ def composition_error(err: Exception) -> ConfigError:
     cause = err if isinstance(err, OmegaConfBaseException) else err.__cause__ or err.__context__
     refused = schema_error(cause) if isinstance(cause, OmegaConfBaseException) else None
     return refused or ConfigError(one_line(err))
-
-
-def list_seed(stream: int, dataset: str, i: int) -> tuple[int, int, int]:
-    """The seed of list i of a fixed set (test: stream eval.test_seed; validation: VALIDATION_STREAM) drawn from `dataset`."""
-    return (stream, zlib.crc32(dataset.encode()), i)
-
-
-def validation_lists(cfg, setup: Setup) -> list:
-    """The fixed validation task lists, drawn from the training distribution."""
-    dataset = plain(cfg.dataset)
-    return [generate(dataset, setup.n_tasks, setup.layout, setup.fleet, bool(cfg.charging),
-                     list_seed(VALIDATION_STREAM, dataset["name"], i))
-            for i in range(cfg.trainer.validation_lists)]

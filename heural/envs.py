@@ -11,8 +11,9 @@ each left out takes the config's default, and `overrides` sets any other key in 
 override grammar. `make_env(cfg)` builds the same env from a config already composed.
 """
 
-from heural.agent.spec import AgentSpec
-from heural.config import build, checked, compose, plain
+from heural.agent.settings import AgentSpec
+from heural.build import build
+from heural.config import compose
 from heural.sim.env import WarehouseEnv
 
 ENV_ID = "heural/Warehouse-v0"
@@ -21,9 +22,9 @@ ENV_ID = "heural/Warehouse-v0"
 def make_env(cfg) -> WarehouseEnv:
     """The env of a composed run config: its floor, rules, fleet and task count, its training dataset,
     and the observation of its agent (policy=ppo's settings; for another policy, the agent's defaults)."""
-    setup = build(cfg)
-    spec = checked(cfg).policy
-    return (spec if isinstance(spec, AgentSpec) else AgentSpec()).env(setup, plain(cfg.dataset))
+    run = build(cfg)
+    spec = run.config.policy
+    return (spec if isinstance(spec, AgentSpec) else AgentSpec()).env(run.setup, run.config.dataset)
 
 
 def warehouse(layout: str | None = None, fleet: int | None = None, la: int | None = None,

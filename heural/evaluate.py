@@ -14,8 +14,9 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from heural.build import Run, list_seed
+from heural.config import load_option
 from heural.files import atomic_write
-from heural.config import Setup, load_group, plain, list_seed
 from heural.errors import ConfigError
 from heural.planning.validator import validate_episode
 from heural.policies import Policy
@@ -23,6 +24,7 @@ from heural.policies.episode import run_episode
 from heural.progress import Progress
 from heural.record import EpisodeWriter, Recorder, load_episode
 from heural.sim.datasets import Dataset, generate
+from heural.sim.setup import Setup
 
 log = logging.getLogger(__name__)
 
@@ -36,77 +38,78 @@ class EvalSet:
     lists: list[Dataset]
 
 
-def eval_sets(cfg, setup: Setup) -> list[EvalSet]:
+def eval_sets(run: Run) -> list[EvalSet]:
     """The fixed test sets for the run's training distribution (eval.test_sets).
 
     With `dataset.file` set, the run is evaluated on that task list alone (test set "file").
     """
-    charging = bool(cfg.charging)
-    dataset_cfg = plain(cfg.dataset)
-    if dataset_cfg["file"] is not None:
-        source = Path(dataset_cfg["file"]).stem
-        return [EvalSet("file", source, [generate(dataset_cfg, setup.n_tasks, setup.layout, setup.fleet, charging, 0)])]
-    by_training = plain(cfg.eval.test_sets)
-    trained_on = cfg.dataset.name
-    if trained_on not in by_training:
-        raise ConfigError(f"eval.test_sets has no entry for dataset {trained_on!r}; it has {', '.join(by_training)}")
+    config, setup = run.config, run.setup
+    trained_on = config.dataset
+    if trained_on.file is not None:
+        source = Path(trained_on.file).stem
+        return [EvalSet("file", source, [generate(trained_on, setup.n_tasks, setup.layout, setup.fleet,
+                                                  config.charging, 0)])]
+    by_training = config.eval.test_sets
+    if trained_on.name not in by_training:
+        raise ConfigError(f"eval.test_sets has no entry for dataset {trained_on.name!r}; it has {', '.join(by_training)}")
     sets = []
-    for name, source in by_training[trained_on].items():
-        dataset_cfg = load_group("dataset", source)
-        lists = [generate(dataset_cfg, setup.n_tasks, setup.layout, setup.fleet, charging,
-                          list_seed(cfg.eval.test_seed, source, i)) for i in range(cfg.eval.lists)]
+    for name, source in by_training[trained_on.name].items():
+        dataset = load_option("dataset", source)
+        lists = [generate(dataset, setup.n_tasks, setup.layout, setup.fleet, config.charging,
+                          list_seed(config.eval.test_seed, source, i)) for i in range(config.eval.lists)]
         sets.append(EvalSet(name, source, lists))
     return sets
 
 
-def episode_header(cfg, setup: Setup, policy: str) -> dict:
+def episode_header(run: Run, policy: str) -> dict:
     """The /episode message: the config and the floor, so a recording replays on its own."""
-    grid, layout = setup.layout.grid, setup.layout
+    grid, layout = run.setup.layout.grid, run.setup.layout
     ys, xs = np.nonzero(~grid.passable)
     xy = grid.xy
     stations = None
     if layout.has_stations:
         stations = {"origins": xy[layout.origins].tolist(), "destinations": xy[layout.destinations].tolist()}
-    return dict(config=plain(cfg), seed=int(cfg.seed), policy=policy, layout=layout.name,
+    return dict(config=run.composed, seed=run.config.seed, policy=policy, layout=layout.name,
                 width=grid.width, height=grid.height, obstacles=np.stack([xs, ys], 1).tolist(),
                 docks=xy[layout.docks].tolist(), stations=stations)
 
 
-def evaluate(cfg, setup: Setup, policies: dict[str, Policy], out_dir: Path, record_policy: str) -> pd.DataFrame:
+def evaluate(run: Run, policies: dict[str, Policy], out_dir: Path, record_policy: str) -> pd.DataFrame:
     """Run every policy on every test list; record `record_policy`'s first lists; write eval.parquet."""
     out_dir = Path(out_dir)
     rows = []
-    tests = eval_sets(cfg, setup)
+    tests = eval_sets(run)
     episodes = len(policies) * sum(len(test.lists) for test in tests)
     with Progress(log, "evaluation", episodes, every=len(policies)) as progress:
         for test in tests:
             for i, dataset in enumerate(test.lists):
                 for name, policy in policies.items():
-                    rows.append(_evaluate_one(cfg, setup, policy, name, test, i, dataset, out_dir, record_policy))
+                    rows.append(_evaluate_one(run, policy, name, test, i, dataset, out_dir, record_policy))
                     progress.advance(test_set=f"{test.name} {i}", policy=name)
     frame = pd.DataFrame(rows)
     write_parquet_atomically(frame, out_dir / "eval.parquet")
     return frame
 
 
-def _evaluate_one(cfg, setup: Setup, policy: Policy, name: str, test: EvalSet, i: int, dataset: Dataset,
+def _evaluate_one(run: Run, policy: Policy, name: str, test: EvalSet, i: int, dataset: Dataset,
                   out_dir: Path, record_policy: str) -> dict:
     """eval.parquet's row of one episode: `policy` on list i of `test`, recorded if it is the run's own."""
-    policy.reset(int(cfg.seed))
+    config, setup = run.config, run.setup
+    policy.reset(config.seed)
     path = None
-    if name == record_policy and i < cfg.eval.record:
+    if name == record_policy and i < config.eval.record:
         path = episode_path(out_dir, name, test.source, i)
-        with EpisodeWriter(path, max_bytes=cfg.eval.max_record_mb * 2**20) as rec:
-            rec.episode(**episode_header(cfg, setup, name))
+        with EpisodeWriter(path, max_bytes=config.eval.max_record_mb * 2**20) as rec:
+            rec.episode(**episode_header(run, name))
             summary = run_episode(setup, policy, dataset, Recorder(rec))
-        if cfg.eval.validate:
+        if config.eval.validate:
             check_recording(path, setup)
     else:
         summary = run_episode(setup, policy, dataset)
     # A loaded agent's rows name what it was trained on and how (`agent`: "paper" or its
     # ablation's settings); a rule's, the run itself, and `agent` is empty.
     trained_on = policy.trained_on or {"fleet": setup.fleet, "tasks": setup.n_tasks,
-                                       "dataset": cfg.dataset.name, "seed": int(cfg.seed)}
+                                       "dataset": config.dataset.name, "seed": config.seed}
     return {"policy": name, "train_dataset": trained_on["dataset"], "test_set": test.name,
             "test_dataset": test.source, "list": i, "seed": trained_on["seed"],
             "layout": setup.layout.name, "fleet": setup.fleet, "la": setup.params.la,

@@ -34,11 +34,11 @@ from omegaconf import DictConfig
 
 from heural.agent import dagger, scalars
 from heural.agent.learned import load_agent
-from heural.agent.dagger import DaggerConfig
-from heural.agent.spec import AgentSpec, PairSpec
-from heural.agent.train import Trainer, flat_keys, train
+from heural.agent.settings import AgentSpec, DaggerConfig, PairSpec, Trainer
+from heural.agent.train import flat_keys, train
+from heural.build import Run, build, validation_lists
 from heural.cli import check_command_line
-from heural.config import CONF_SEARCH_PATH, CONFIG_NAME, build, checked, load_group, plain, validation_lists
+from heural.config import CONF_SEARCH_PATH, CONFIG_NAME, load_option
 from heural.errors import ConfigError
 from heural.evaluate import cost_table, episode_path, evaluate
 from heural.policies import make_policy
@@ -57,41 +57,41 @@ def run(cfg: DictConfig, out_dir: Path) -> pd.DataFrame:
     """Train the policy if it learns, then evaluate it and the baselines on the fixed test sets;
     returns eval.parquet's rows."""
     out_dir = Path(out_dir)
-    settings = checked(cfg)
-    learns = isinstance(settings.policy, AgentSpec | PairSpec)
-    check_run_folder(out_dir, settings.resume, trains=learns and not settings.policy.checkpoint)
-    setup = build(cfg)
-    dataset = plain(cfg.dataset)
+    built = build(cfg)
+    config, setup = built.config, built.setup
+    learns = isinstance(config.policy, AgentSpec | PairSpec)
+    check_run_folder(out_dir, config.resume, trains=learns and not config.policy.checkpoint)
     if learns:
-        policies = trained_agent(cfg, settings, setup, out_dir)
+        policies = trained_agent(built, out_dir)
     else:
-        policy = make_policy(setup=setup, dataset=dataset, **settings.policy)
+        policy = make_policy(config.policy, setup, config.dataset)
         policies = {policy.name: policy}
     record = next(iter(policies))
-    for name in cfg.eval.baselines:
+    for name in config.eval.baselines:
         if name not in policies:
-            policies[name] = make_policy(setup=setup, dataset=dataset, **load_group("policy", name))
-    frame = evaluate(cfg, setup, policies, out_dir, record_policy=record)
+            policies[name] = make_policy(load_option("policy", name), setup, config.dataset)
+    frame = evaluate(built, policies, out_dir, record_policy=record)
     recorded = [episode_path(out_dir, r.policy, r.test_dataset, r.list) for r in frame[frame["recorded"]].itertuples()]
     charging = "on" if setup.params.charging else "off"
-    log.info(f"cost x 10^3, mean over {cfg.eval.lists} lists: {setup.layout.name}, {setup.fleet} robots, "
-             f"LA {setup.params.la}, {setup.n_tasks} tasks, charging {charging}, trained on {cfg.dataset.name}\n"
+    log.info(f"cost x 10^3, mean over {config.eval.lists} lists: {setup.layout.name}, {setup.fleet} robots, "
+             f"LA {setup.params.la}, {setup.n_tasks} tasks, charging {charging}, trained on {config.dataset.name}\n"
              f"{cost_table(frame)}")
     if (out_dir / "train.csv").is_file():
         log.info(f"training: {out_dir / 'train.csv'}, checkpoints in {out_dir / 'checkpoints'}")
     log.info(f"results: {out_dir / 'eval.parquet'}")
     if recorded:
         log.info(f"episodes: {out_dir / 'episodes'}")
-        if cfg.eval.rrd:
+        if config.eval.rrd:
             # The first recorded episode (the first test set's first list), ready for `rerun FILE`.
             replay(recorded[0], out_dir / "episode.rrd")
             log.info(f"replay: rerun {out_dir / 'episode.rrd'}  (episode {recorded[0].name})")
     return frame
 
 
-def trained_agent(cfg: DictConfig, settings: RunConfig, setup, out_dir: Path) -> dict:
+def trained_agent(built: Run, out_dir: Path) -> dict:
     """The agent (ppo or pairnet), greedy and sampled: trained here, or loaded from policy.checkpoint."""
-    spec, trainer = settings.policy, settings.trainer
+    config, setup = built.config, built.setup
+    spec, trainer = config.policy, config.trainer
     wanted = DaggerConfig if isinstance(spec, PairSpec) else Trainer
     if not isinstance(trainer, wanted):
         option = "dagger" if wanted is DaggerConfig else "ppo"
@@ -101,15 +101,14 @@ def trained_agent(cfg: DictConfig, settings: RunConfig, setup, out_dir: Path) ->
         raise ConfigError("trainer.episodes=0 evaluates a trained agent: set policy.checkpoint=PATH")
     path = spec.checkpoint
     if not path:
-        trained_on = {"fleet": setup.fleet, "tasks": setup.n_tasks, "dataset": cfg.dataset.name,
-                      "charging": settings.charging, "seed": settings.seed, "variant": variant(cfg)}
-        args = (setup, plain(cfg.dataset), spec, trainer, validation_lists(cfg, setup), out_dir, trained_on,
-                plain(cfg))
+        trained_on = {"fleet": setup.fleet, "tasks": setup.n_tasks, "dataset": config.dataset.name,
+                      "charging": config.charging, "seed": config.seed, "variant": variant(config)}
+        args = (setup, config.dataset, spec, trainer, validation_lists(built), out_dir, trained_on, built.composed)
         if isinstance(spec, PairSpec):
-            path = dagger.train(*args, resume=settings.resume)
+            path = dagger.train(*args, resume=config.resume)
         else:
-            tensorboard = out_dir / scalars.FOLDER if settings.logger is not None else None
-            path = train(*args, resume=settings.resume, tensorboard=tensorboard)
+            tensorboard = out_dir / scalars.FOLDER if config.logger is not None else None
+            path = train(*args, resume=config.resume, tensorboard=tensorboard)
     return {spec.name: load_agent(setup, spec, path, greedy=True),
             f"{spec.name}_sampled": load_agent(setup, spec, path, greedy=False)}
 
@@ -139,22 +138,21 @@ def check_run_folder(out_dir: Path, resume: bool, trains: bool) -> None:
 RUN_SETTINGS = {"name", "checkpoint", "max_robots", "absent", "seed", "workers"}
 
 
-def variant(cfg) -> str:
+def variant(config: RunConfig) -> str:
     """"paper" for the paper's agent ("default" for pairnet's shipped settings), else its training
     settings that differ from the schema's defaults.
 
     The tables keep the paper's agent apart from ablations (a wider net, a shaped reward, a
     shorter budget): eval.parquet's `agent` column is this label.
     """
-    pairs = cfg.policy.name == "pairnet"
     changed = []
-    schemas = (PairSpec, DaggerConfig) if pairs else (AgentSpec, Trainer)
-    for group, schema in zip(("policy", "trainer"), schemas):
-        defaults = flat_keys(dataclasses.asdict(schema()))
-        actual = flat_keys(plain(cfg[group]))
+    for group in ("policy", "trainer"):
+        option = getattr(config, group)
+        defaults = flat_keys(dataclasses.asdict(type(option)()))
+        actual = flat_keys(dataclasses.asdict(option))
         changed += [f"{group}.{k}={actual[k]}" for k in sorted(actual)
                     if k.rpartition(".")[2] not in RUN_SETTINGS and actual[k] != defaults.get(k)]
-    return ",".join(changed) or ("default" if pairs else "paper")
+    return ",".join(changed) or ("default" if isinstance(config.policy, PairSpec) else "paper")
 
 
 @hydra.main(version_base="1.3", config_path=CONF_SEARCH_PATH, config_name=CONFIG_NAME)

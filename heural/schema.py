@@ -6,22 +6,27 @@ refuses an unknown key or a value of the wrong type while the config is composed
 dataclass checks its ranges and cross-field rules itself (`__post_init__`, heural.checks)
 when heural.config turns the composed config into objects (`checked`).
 
-| config node | dataclass | option |
+| config node | dataclass | options |
 |---|---|---|
 | the run's own keys (fleet, la, charging, tasks, seed, resume) | `RunConfig` | conf/config.yaml extends it |
 | `reward` | `heural.sim.reward.RewardParams` | |
 | `sim` | `Rules` | |
+| `dataset` | `heural.sim.settings.GaussDataset`, `UniformDataset`, `GaussModerateDataset` | conf/dataset/ (each extends `schema/dataset/KIND`) |
+| `layout` | `heural.sim.settings.LayoutConfig` | conf/layout/ |
 | `battery` | `heural.sim.battery.Battery` | `battery=default` |
-| `trainer` | `heural.agent.train.Trainer` (PPOConfig, Budget); `heural.agent.dagger.DaggerConfig` | `ppo`; `dagger` |
-| `policy` | `heural.agent.spec.AgentSpec`; `heural.agent.spec.PairSpec` | `ppo`; `pairnet` |
+| `planner` | `heural.planning.settings.AStar`; `Pibt` | `astar`; `pibt` |
+| `trainer` | `heural.agent.settings.Trainer` (PPOConfig, Budget); `DaggerConfig` | `ppo`; `dagger` |
+| `policy` | `heural.agent.settings.AgentSpec`; `PairSpec`; `heural.policies.settings.Rule`; `AgingRule`; `RolloutConfig` | `ppo`; `pairnet`; `fifo`, `lifo`, `bruteforce`, `random`, `greedy_cost`; `bruteforce_aging`; `rollout` (conf/policy/rollout_la_only.yaml extends it) |
 | `eval` | `EvalConfig` | `eval=default` |
-| `logger` | `heural.agent.scalars.TensorBoard` | `logger=tensorboard` (default: none) |
+| `logger` | `heural.agent.settings.TensorBoard` | `logger=tensorboard` (default: none) |
 
-The groups `policy` and `trainer` have options of different dataclasses, so their node is typed
-`Any` here and each option carries its own type. The rule policies' options and the groups
-`dataset`, `layout` and `planner` have options with different keys (conf/<group>/*.yaml): they
-are typed `Any` here and checked by their own loaders. A user's `--config-dir` may add options
-to any group; an option of a typed group (a battery of one's own) is checked against its dataclass.
+The groups `dataset`, `planner`, `policy` and `trainer` have options of different dataclasses, so
+their node is typed `Any` here and each option carries its own type. A user's `--config-dir` may
+add options to any group: one that extends a schema here (a `defaults` list naming it, as the
+shipped option files do) is checked against it as it is composed; one that names none is given
+the dataclass its `kind` (dataset) or `name` (planner, policy) names when the config is checked
+(heural.config.checked). This module imports only the dataclasses, so the check runs before
+torch, numba or the simulator is loaded.
 """
 
 from dataclasses import dataclass, field
@@ -30,17 +35,19 @@ from typing import Any
 from hydra.core.config_store import ConfigStore
 from omegaconf import MISSING
 
-from heural.agent.scalars import TensorBoard
-from heural.agent.dagger import DaggerConfig
-from heural.agent.spec import AgentSpec, PairSpec
-from heural.agent.train import Trainer
+from heural.agent.settings import AgentSpec, DaggerConfig, PairSpec, TensorBoard, Trainer
 from heural.checks import boolean, integer
+from heural.planning.settings import PLANNERS
+from heural.policies.settings import NAMED_RULES, AgingRule, RolloutConfig, Rule
 from heural.sim.battery import Battery
 from heural.sim.params import SimParams
 from heural.sim.reward import RewardParams
+from heural.sim.settings import DATASETS, LayoutConfig
 
 # The name conf/config.yaml's defaults list extends.
 RUN_SCHEMA = "run_schema"
+# The group of the dataset kinds' schemas, which the dataset option files extend (`/schema/dataset/gauss@_here_`).
+DATASET_SCHEMAS = "schema/dataset"
 
 
 @dataclass
@@ -116,7 +123,7 @@ class RunConfig:
     sim: Rules = field(default_factory=Rules)
     # The config groups; conf/config.yaml's defaults list picks their options.
     dataset: Any = MISSING
-    layout: Any = MISSING
+    layout: LayoutConfig = MISSING
     battery: Battery = MISSING
     planner: Any = MISSING
     policy: Any = MISSING
@@ -137,10 +144,18 @@ def register() -> None:
     """Put the schema and the dataclass-backed group options into Hydra's ConfigStore."""
     store = ConfigStore.instance()
     store.store(name=RUN_SCHEMA, node=RunConfig)
+    for kind, schema in DATASETS.items():
+        store.store(group=DATASET_SCHEMAS, name=kind, node=schema)
     store.store(group="battery", name="default", node=Battery)
+    for name, schema in PLANNERS.items():
+        store.store(group="planner", name=name, node=schema)
     store.store(group="trainer", name="ppo", node=Trainer)
     store.store(group="policy", name="ppo", node=AgentSpec)
     store.store(group="policy", name="pairnet", node=PairSpec)
+    for name in NAMED_RULES:
+        store.store(group="policy", name=name, node=Rule(name))
+    store.store(group="policy", name="bruteforce_aging", node=AgingRule)
+    store.store(group="policy", name="rollout", node=RolloutConfig)
     store.store(group="trainer", name="dagger", node=DaggerConfig)
     store.store(group="eval", name="default", node=EvalConfig)
     store.store(group="logger", name="tensorboard", node=TensorBoard)

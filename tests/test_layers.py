@@ -17,7 +17,7 @@ ALLOWED = {
     "errors": set(),
     "checks": {"errors"},
     "files": set(),
-    "planning": set(),
+    "planning": {"errors", "checks"},
     "sim": {"planning", "errors", "checks", "files"},
     "record": {"sim", "errors", "files"},
     "policies": {"sim", "planning", "errors", "checks"},

@@ -1,7 +1,6 @@
 # Any Moving AI benchmark map, by path: python -m heural.run layout=movingai layout.map=PATH
 # Docks are placed automatically (farthest-point on open floor); tasks may use any free cell.
 
-# Layout name, used in run and dataset metadata.
 name: movingai
 # Moving AI .map file (required on the command line): a name in heural/maps/, else a path.
 map: ???
@@ -9,7 +8,3 @@ map: ???
 docks: auto
 # Number of docks placed when docks is auto.
 n_docks: 8
-# Task origins as [x, y]; null: any free non-dock cell of the main connected region.
-origins: null
-# Task destinations as [x, y]; null: any free non-dock cell of the main connected region.
-destinations: null

@@ -2,7 +2,6 @@
 # whose right-end bins are the task origins, 18 truck bays on the right edge as destinations,
 # 9 pallets (4 x 4) in the middle with aisles of 8+ cells, 6 docks along the bottom edge.
 
-# Layout name, used in run and dataset metadata.
 name: sorting64
 # Moving AI .map file: a name in heural/maps/, else a path relative to the current directory.
 map: sorting64.map

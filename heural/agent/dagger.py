@@ -25,7 +25,6 @@ import math
 import multiprocessing
 import os
 import time
-from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -34,13 +33,13 @@ import torch
 from heural.agent import checkpoint
 from heural.agent.imitation import KEYS, Labels, imitation_loss, label_episode, soft_targets
 from heural.agent.learned import Learned
-from heural.agent.spec import PairSpec
+from heural.agent.settings import DaggerConfig, PairSpec
 from heural.agent.train import TrainLog, check_same_run, validate
-from heural.checks import boolean, integer, number
-from heural.errors import ConfigError
-from heural.policies import Policy, make_policy
+from heural.policies import Policy
 from heural.policies.rollout import Rollout
+from heural.policies.settings import Teacher
 from heural.sim.datasets import generate
+from heural.sim.settings import DatasetConfig
 from heural.sim.setup import Setup
 from heural.sim.warehouse import Warehouse
 
@@ -50,67 +49,6 @@ TRAIN_STREAM = 1
 SUMMARY = ("cost", "trto", "ttgt", "penalty", "makespan")
 COLUMNS = ["episode", "iteration", "player", "cost", "trto", "ttgt", "penalty", "makespan", "labels",
            "label_cpu_s", "loss", "agreement", "validation_cost", "wall_s", "cpu_s"]
-
-
-@dataclass
-class DaggerConfig:
-    """The `trainer` config group's option `dagger`, for policy=pairnet: the teacher plays first and
-    labels every decision; then the student plays and the teacher labels what it visits; after
-    each round the network is trained on every label so far. Every value is checked here."""
-
-    # Task lists labelled in all, a fresh training list each (0: evaluate policy.checkpoint).
-    episodes: int = 56
-    # Lists the teacher plays in the first round.
-    teacher_episodes: int = 8
-    # Lists the student plays in each later round.
-    episodes_per_iteration: int = 12
-    # Share of the student's decisions the teacher labels, in (0, 1].
-    label_share: float = 0.5
-    # Temperature of the soft targets softmax(-(score - min) / temperature), in equation 1's cost
-    # units (0: the teacher's argmin as a one-hot target).
-    temperature: float = 0.0
-    # Passes over all labels after each round.
-    epochs: int = 30
-    # Adam's learning rate.
-    lr: float = 3e-3
-    # Labelled decisions per minibatch.
-    minibatch_size: int = 256
-    # Processes labelling episodes side by side; the result does not depend on it.
-    workers: int = 2
-    # Validation-stream task lists the student is scored on after each round.
-    validation_lists: int = 5
-    # The teacher: policy=rollout's keys (conf/policy/rollout.yaml) beside its name.
-    teacher: dict = field(default_factory=lambda: {"base": "bruteforce_aging", "horizon": 20,
-                                                   "information": "arrived", "samples": 1})
-    # From the second round on, the teacher's forks play the current student instead of teacher.base
-    # (expert iteration: each round's teacher is the rollout of the last round's student).
-    expert_iteration: bool = True
-    # Seed of the training lists, the teacher's draws and the minibatch order: the run's seed.
-    seed: int = 0
-
-    def __post_init__(self):
-        integer(self.episodes, "trainer.episodes", 0)
-        integer(self.teacher_episodes, "trainer.teacher_episodes", 1)
-        integer(self.episodes_per_iteration, "trainer.episodes_per_iteration", 1)
-        number(self.label_share, "trainer.label_share", lambda v: 0 < v <= 1, "in (0, 1]")
-        number(self.temperature, "trainer.temperature", lambda v: v >= 0, ">= 0")
-        integer(self.epochs, "trainer.epochs", 1)
-        number(self.lr, "trainer.lr", lambda v: v > 0, "> 0")
-        integer(self.minibatch_size, "trainer.minibatch_size", 1)
-        integer(self.workers, "trainer.workers", 1)
-        integer(self.validation_lists, "trainer.validation_lists", 1)
-        integer(self.seed, "trainer.seed", 0)
-        boolean(self.expert_iteration, "trainer.expert_iteration")
-        if self.episodes and self.episodes < self.teacher_episodes:
-            raise ConfigError(f"trainer.episodes={self.episodes}: allowed 0, or at least "
-                              f"trainer.teacher_episodes={self.teacher_episodes}")
-
-    def iterations(self) -> list[range]:
-        """The episode numbers of each iteration: the teacher's first, then the student's."""
-        bounds = [0, self.teacher_episodes]
-        while bounds[-1] < self.episodes:
-            bounds.append(min(bounds[-1] + self.episodes_per_iteration, self.episodes))
-        return [range(a, b) for a, b in zip(bounds, bounds[1:])]
 
 
 def episode_seed(seed: int, episode: int) -> tuple[int, int, int]:
@@ -149,11 +87,9 @@ def _cpu() -> float:
     return t.user + t.system + t.children_user + t.children_system
 
 
-def make_teacher(setup: Setup, dataset_cfg: dict, keys: dict, base: Policy | None = None) -> Rollout:
+def make_teacher(setup: Setup, dataset_cfg: DatasetConfig, keys: Teacher, base: Policy | None = None) -> Rollout:
     """The rollout of trainer.teacher's keys; with `base`, its forks play that policy instead of teacher.base."""
-    if base is None:
-        return make_policy("rollout", setup=setup, dataset=dataset_cfg, **keys)
-    return make_policy("rollout", setup=setup, dataset=dataset_cfg, **{**keys, "base": base})
+    return Rollout(keys, setup, dataset_cfg, base)
 
 
 def _label_all(jobs: list[tuple], workers: int, done):
@@ -202,7 +138,7 @@ def fit(net, optimizer, labels: Labels, cfg: DaggerConfig, generator: torch.Gene
     return total / n, agreement
 
 
-def train(setup: Setup, dataset_cfg: dict, spec: PairSpec, cfg: DaggerConfig, validation: list, out_dir: Path,
+def train(setup: Setup, dataset_cfg: DatasetConfig, spec: PairSpec, cfg: DaggerConfig, validation: list, out_dir: Path,
           trained_on: dict, config: dict, resume: bool = False) -> Path:
     """Train PairNet by DAgger (module docstring) for `cfg.episodes` labelled lists, or resume; returns best.pt's path.
 

@@ -1,7 +1,6 @@
 """A trained agent behind the same interface as the baselines, and `load_agent`: the HeuRAL-MATE
 network (`ppo`) or PairNet (`pairnet`)."""
 
-import dataclasses
 from pathlib import Path
 
 import numpy as np
@@ -9,7 +8,7 @@ import numpy as np
 from heural.agent import checkpoint
 from heural.agent.network import HeuralNet
 from heural.agent.pairnet import PairNet
-from heural.agent.spec import AgentSpec, PairSpec
+from heural.agent.settings import AgentSpec, PairSpec
 from heural.errors import ConfigError
 from heural.policies.base import Choice, Policy
 from heural.sim.setup import Setup
@@ -64,19 +63,6 @@ def load_agent(setup: Setup, spec: AgentSpec | PairSpec, path: Path | str | None
     return Learned(net, spec, setup.fleet, greedy=greedy, trained_on=state["trained_on"])
 
 
-def _keys_of(spec: type, keys: dict):
-    """The policy group's keys as `spec`; an unknown key is one ConfigError line."""
-    unknown = sorted(set(keys) - {f.name for f in dataclasses.fields(spec)})
-    if unknown:
-        raise ConfigError(f"policy {keys.get('name', spec.name)}: unknown keys {unknown}")
-    return spec(**keys)
-
-
-def from_config(setup: Setup, greedy: bool = True, **keys) -> Learned:
-    """make_policy's entry for `ppo`: the policy group's keys, with policy.checkpoint set."""
-    return load_agent(setup, _keys_of(AgentSpec, keys), greedy=greedy)
-
-
-def pairnet_from_config(setup: Setup, greedy: bool = True, **keys) -> Learned:
-    """make_policy's entry for `pairnet`: the policy group's keys, with policy.checkpoint set."""
-    return load_agent(setup, _keys_of(PairSpec, keys), greedy=greedy)
+def from_config(options: AgentSpec | PairSpec, setup: Setup, greedy: bool = True) -> Learned:
+    """make_policy's entry for `ppo` and `pairnet`: the policy's option, with policy.checkpoint set."""
+    return load_agent(setup, options, greedy=greedy)

@@ -36,18 +36,6 @@ TAGS = {
 }
 
 
-@dataclass
-class TensorBoard:
-    """The `logger` group's option `tensorboard`: event files in the run directory's FOLDER, for
-    `tensorboard --logdir runs`."""
-
-    # Logger name.
-    name: str = "tensorboard"
-
-    def __post_init__(self):
-        one_of(self.name, "logger.name", ("tensorboard",))
-
-
 class Scalars:
     """TensorBoard event files in `folder` of train.csv's rows, starting with `rows` (a resumed run's, which
     replace every event written before)."""

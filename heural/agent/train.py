@@ -20,7 +20,6 @@ import io
 import logging
 import math
 import time
-from dataclasses import dataclass
 from pathlib import Path
 
 import gymnasium as gym
@@ -32,18 +31,15 @@ from heural.agent.learned import Learned
 from heural.agent.network import describe
 from heural.agent.scalars import Scalars
 from heural.agent.shaping import AccruedWaiting
-from heural.agent.spec import AgentSpec
-from heural.checks import integer, one_of
+from heural.agent.settings import AgentSpec, Trainer
 from heural.errors import ConfigError
 from heural.files import atomic_write_bytes
 from heural.policies.episode import run_episode
 from heural.progress import Progress
-from heural.rl.config import PPOConfig
 from heural.rl.ppo import PPOTrainer
+from heural.sim.settings import DatasetConfig
 from heural.sim.setup import Setup
 
-# The reward the agent learns from: equation 1 as the paper has it, or shaped (heural.agent.shaping).
-REWARDS = ("paper", "accrued_waiting")
 # Keys a resumed run may change: how long it trains, and how it is evaluated afterwards.
 RESUMABLE = ("resume", "trainer.episodes", "eval.")
 COLUMNS = ["episode", "update", "return", "cost", "trto", "ttgt", "penalty", "makespan", "policy_loss",
@@ -52,44 +48,12 @@ COLUMNS = ["episode", "update", "return", "cost", "trto", "ttgt", "penalty", "ma
 log = logging.getLogger(__name__)
 
 
-@dataclass
-class Budget:
-    """How long training runs and how it is scored: the trainer group's keys beyond PPOConfig's."""
-
-    # Training episodes of the warehouse env, a fresh task list each: the paper's 300 (0 evaluates
-    # the agent of policy.checkpoint without training, as Tables 4-6 do).
-    episodes: int = 300
-    # Validation-stream task lists the agent is scored on during training: 5, as a test set has.
-    validation_lists: int = 5
-    # Reward learned from: paper (equation 1, charged when a task is chosen) or accrued_waiting
-    # (LA waiting charged as it accrues; same episode return, heural/agent/shaping.py). Tables report equation 1.
-    reward: str = "paper"
-    # Episodes between two validations; the best validated checkpoint is the one evaluated.
-    validate_every: int = 10
-
-    def __post_init__(self):
-        integer(self.episodes, "trainer.episodes", 0)
-        integer(self.validation_lists, "trainer.validation_lists", 1)
-        one_of(self.reward, "trainer.reward", REWARDS)
-        integer(self.validate_every, "trainer.validate_every", 1)
-
-
-@dataclass
-class Trainer(PPOConfig, Budget):
-    """The `trainer` config group's option `ppo`: clipped PPO with GAE (heural/rl/ppo.py, SPEC section 6),
-    PPOConfig's keys and defaults (the paper's values where it gives them, else CleanRL's), and the budget."""
-
-    def __post_init__(self):
-        Budget.__post_init__(self)
-        PPOConfig.__post_init__(self)
-
-
 def validate(policy: Learned, setup: Setup, lists: list) -> float:
     """Mean episode cost (x 10^3) of the greedy agent on the validation lists."""
     return float(np.mean([run_episode(setup, policy, ds)["cost"] for ds in lists]))
 
 
-def make_envs(setup: Setup, dataset_cfg: dict, spec: AgentSpec, n: int, reward: str) -> gym.vector.SyncVectorEnv:
+def make_envs(setup: Setup, dataset_cfg: DatasetConfig, spec: AgentSpec, n: int, reward: str) -> gym.vector.SyncVectorEnv:
     """`n` training envs side by side, with the shaped reward if asked for."""
 
     def make():
@@ -141,7 +105,7 @@ def flat_keys(cfg: dict, prefix: str = "") -> dict:
     return out
 
 
-def train(setup: Setup, dataset_cfg: dict, spec: AgentSpec, trainer_cfg: Trainer, validation: list, out_dir: Path,
+def train(setup: Setup, dataset_cfg: DatasetConfig, spec: AgentSpec, trainer_cfg: Trainer, validation: list, out_dir: Path,
           trained_on: dict, config: dict, resume: bool = False, tensorboard: Path | None = None) -> Path:
     """Train for `trainer_cfg.episodes` episodes (or resume); returns the best checkpoint's path.
 

@@ -69,7 +69,8 @@ def run_one(planner: str, fleet: int, tasks_per_robot: int, overrides: list[str]
                 "cpu_seconds": r["cpu_seconds"], "seconds": r["cpu_seconds"], **_peak()}
     from hydra import compose, initialize_config_dir
 
-    from heural.config import CONF_DIR, build, list_seed, load_group
+    from heural.build import build, list_seed
+    from heural.config import CONF_DIR, load_option
     from heural.policies import make_policy
     from heural.policies.episode import run_episode
     from heural.sim.datasets import generate
@@ -78,15 +79,17 @@ def run_one(planner: str, fleet: int, tasks_per_robot: int, overrides: list[str]
     tasks = tasks_per_robot * fleet
     with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
         cfg = compose("config", overrides=[*BASE, f"planner={planner}", f"fleet={fleet}", f"tasks={tasks}", *overrides])
-    setup = build(cfg)
-    dataset = load_group("dataset", cfg.dataset.name)
-    seed = list_seed(cfg.eval.test_seed, cfg.dataset.name, 0)
-    policy = make_policy(**load_group("policy", "fifo"))
+    run = build(cfg)
+    setup, config = run.setup, run.config
+    dataset = load_option("dataset", config.dataset.name)
+    seed = list_seed(config.eval.test_seed, config.dataset.name, 0)
+    policy = make_policy(load_option("policy", "fifo"))
     try:
-        run_episode(setup, policy, generate(dataset, WARM_UP_TASKS, setup.layout, fleet, cfg.charging, seed))
+        run_episode(setup, policy, generate(dataset, WARM_UP_TASKS, setup.layout, fleet, config.charging, seed))
         docks = DockUse()
         started = time.process_time()
-        summary = run_episode(setup, policy, generate(dataset, tasks, setup.layout, fleet, cfg.charging, seed), docks)
+        summary = run_episode(setup, policy, generate(dataset, tasks, setup.layout, fleet, config.charging, seed),
+                              docks)
     except Stuck as err:
         return {"stuck": str(err), **_peak()}
     span = summary["makespan"]

@@ -17,6 +17,7 @@ from heural.errors import ConfigError
 from heural.planning.pibt import PIBT
 from heural.sim.distances import DistanceTable
 from heural.sim.layout import load_layout
+from heural.sim.settings import LayoutConfig
 
 WARM_UP_STEPS = 50
 
@@ -49,8 +50,7 @@ def lifelong(solver: PIBT, pos: np.ndarray, cells: np.ndarray, steps: int, rng: 
 def measure(map_name: str, fleet: int, steps: int, seed: int) -> dict:
     """One fleet size on `map_name`: the counts of `steps` timed steps and their CPU seconds."""
     # A layout needs a dock; this one is ignored, every cell of the main component being a goal.
-    layout = load_layout({"name": "solver", "map": map_name, "docks": "auto", "n_docks": 1,
-                          "origins": None, "destinations": None})
+    layout = load_layout(LayoutConfig(name="solver", map=map_name, docks="auto", n_docks=1))
     cells = np.flatnonzero(layout.component).astype(np.int32)
     if not 1 <= fleet < len(cells):
         raise ConfigError(f"solver: --fleet {fleet} on {map_name} must be in 1..{len(cells) - 1} "

@@ -23,7 +23,8 @@ import numba
 import numpy as np
 from hydra import compose, initialize_config_dir
 
-from heural.config import CONF_DIR, build, load_group, list_seed
+from heural.build import build, list_seed
+from heural.config import CONF_DIR, load_option
 from heural.evaluate import episode_header
 from heural.policies.episode import run_episode
 from heural.policies import make_policy
@@ -65,10 +66,11 @@ def measure(row: Row, episodes: int) -> dict:
     """Time `episodes` episodes of `row` after one warm-up; this process's peak memory."""
     with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
         cfg = compose("config", overrides=row.overrides())
-    setup = build(cfg)
-    policy = make_policy(**load_group("policy", row.policy))
-    lists = [generate(load_group("dataset", "gauss"), row.tasks, setup.layout, row.fleet, True,
-                      list_seed(cfg.eval.test_seed, "gauss", i)) for i in range(episodes + 1)]
+    run = build(cfg)
+    setup = run.setup
+    policy = make_policy(load_option("policy", row.policy))
+    lists = [generate(load_option("dataset", "gauss"), row.tasks, setup.layout, row.fleet, True,
+                      list_seed(run.config.eval.test_seed, "gauss", i)) for i in range(episodes + 1)]
     per_task, costs = [], []
     with tempfile.TemporaryDirectory() as tmp:
         for i, dataset in enumerate(lists):
@@ -76,7 +78,7 @@ def measure(row: Row, episodes: int) -> dict:
             started = time.perf_counter()
             if row.record:
                 with EpisodeWriter(Path(tmp) / f"{i}.mcap") as rec:
-                    rec.episode(**episode_header(cfg, setup, row.policy))
+                    rec.episode(**episode_header(run, row.policy))
                     summary = run_episode(setup, policy, dataset, Recorder(rec))
             else:
                 summary = run_episode(setup, policy, dataset)

@@ -22,6 +22,7 @@ from numba import njit
 
 from heural.planning.astar import UNREACHABLE, SearchSpace, space_time_astar
 from heural.planning.reservation import ALWAYS, ReservationTable, _reserve
+from heural.planning.settings import AStar
 
 
 class Leg:
@@ -88,18 +89,18 @@ class _Moves:
 
 
 class Planner:
-    """Space-time A* for every leg against a reservation table, and moving robots aside."""
+    """Space-time A* for every leg against a reservation table, and moving robots aside, with the
+    `planner=astar` option's settings."""
 
-    def __init__(self, neighbors: np.ndarray, distances, docks: np.ndarray, *, ring: int = 1024,
-                 slack: int = 64, max_expansions: int = 20_000, clear_steps: int = 2,
+    def __init__(self, neighbors: np.ndarray, distances, docks: np.ndarray, settings: AStar, *,
                  aside_tries: int = 4, push_depth: int = 2):
         n = neighbors.shape[0]
         self.neighbors = neighbors
         self.distances = distances
-        self.ring = ring
-        self.space = SearchSpace(n, ring, max_expansions)
-        self.slack = slack
-        self.clear_steps = clear_steps
+        self.ring = settings.ring
+        self.space = SearchSpace(n, settings.ring, settings.max_expansions)
+        self.slack = settings.slack
+        self.clear_steps = settings.clear_steps
         self.aside_tries = aside_tries
         self.push_depth = push_depth
         self.is_dock = np.zeros(n, dtype=np.bool_)

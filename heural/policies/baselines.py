@@ -10,8 +10,8 @@ to pass the penalty threshold), written as a rule. All of them choose only the t
 
 import numpy as np
 
-from heural.errors import ConfigError
 from heural.policies.base import Choice, Policy
+from heural.policies.settings import AgingRule
 from heural.sim.reward import step_costs
 from heural.sim.view import DecisionView
 
@@ -92,10 +92,8 @@ class BruteforceAging(Policy):
 
     name = "bruteforce_aging"
 
-    def __init__(self, lead: int = 10):
-        if isinstance(lead, bool) or not isinstance(lead, int) or lead < 0:
-            raise ConfigError(f"policy bruteforce_aging: policy.lead={lead!r} is out of range; allowed an integer >= 0")
-        self.lead = lead
+    def __init__(self, options: AgingRule):
+        self.lead = options.lead
 
     def choose(self, view: DecisionView) -> Choice:
         threshold = view.params.reward.t_threshold

@@ -22,10 +22,11 @@ import numpy as np
 
 from heural.errors import ConfigError
 from heural.policies.base import Choice, Policy
-from heural.sim.datasets import draw_tasks, read_config
+from heural.policies.settings import Teacher, rule_options
+from heural.sim.datasets import draw_tasks
 from heural.sim.reward import step_costs
+from heural.sim.settings import DatasetConfig
 from heural.sim.view import DecisionView
-from heural.sim.warehouse import INFORMATION
 
 
 class ListTail:
@@ -39,8 +40,8 @@ class ListTail:
     group's kind and parameters.
     """
 
-    def __init__(self, dataset: dict, layout, n_tasks: int):
-        _, self.kind, self.params, _ = read_config(dataset)
+    def __init__(self, dataset: DatasetConfig, layout, n_tasks: int):
+        self.kind, self.params = dataset.kind, dataset.params()
         self.layout, self.n_tasks = layout, n_tasks
         self.reset(None)
 
@@ -54,42 +55,33 @@ class ListTail:
 
 
 def _make_base(name: str) -> Policy:
-    """The rule a rollout plays, with its own defaults: any registered policy but the learned agent and the rollout."""
+    """The rule a rollout plays, with its own defaults (Teacher.base names one)."""
     # The registry imports this module, so it is looked up when a rollout is built.
-    from heural.policies import RULES, make_policy
+    from heural.policies.registry import make_policy
 
-    rules = [rule for rule in RULES if rule != "rollout"]
-    if name not in rules:
-        raise ConfigError(f"policy rollout: policy.base={name!r} is not a rule; allowed {', '.join(rules)}")
-    return make_policy(name)
+    return make_policy(rule_options(name))
 
 
 class Rollout(Policy):
-    """Forks the episode for each LA task, plays `base` for `horizon` decisions, takes the cheapest (module docstring)."""
+    """Forks the episode for each LA task, plays `base` for `horizon` decisions, takes the cheapest (module docstring).
+
+    Its settings are `options` (`policy=rollout`'s, or DAgger's trainer.teacher); `base`, a Policy,
+    is played in the forks instead of `options.base`: a learned agent, whose rollout teaches it
+    (heural.agent.dagger).
+    """
 
     name = "rollout"
 
-    def __init__(self, setup=None, dataset: dict | None = None, base: str | Policy = "bruteforce_aging",
-                 horizon: int = 20, information: str = "arrived", samples: int = 1):
-        # A Policy object is played as it is: a learned agent, whose rollout teaches it (heural.agent.dagger).
-        self.base = base if isinstance(base, Policy) else _make_base(base)
-        if isinstance(horizon, bool) or not isinstance(horizon, int) or horizon < 0:
-            raise ConfigError(f"policy rollout: policy.horizon={horizon!r} is out of range; allowed an integer >= 0")
-        if information not in INFORMATION:
-            raise ConfigError(f"policy rollout: policy.information={information!r} is unknown; "
-                              f"allowed {', '.join(INFORMATION)}")
-        if isinstance(samples, bool) or not isinstance(samples, int) or samples < 1:
-            raise ConfigError(f"policy rollout: policy.samples={samples!r} is out of range; allowed an integer >= 1")
-        if samples > 1 and information != "la_only":
-            raise ConfigError(f"policy rollout: policy.samples={samples} averages redrawn futures, but "
-                              f"information={information} forks are exact; allowed 1, or information=la_only")
+    def __init__(self, options: Teacher, setup=None, dataset: DatasetConfig | None = None, base: Policy | None = None):
+        self.base = base if base is not None else _make_base(options.base)
+        information = options.information
         self.sampler = None
         if information == "la_only":
             if setup is None or dataset is None:
                 raise ConfigError("policy rollout: information=la_only draws tasks from the run's dataset config "
-                                  "and layout; build it with make_policy(setup=..., dataset=...)")
+                                  "and layout; build it with make_policy(options, setup=..., dataset=...)")
             self.sampler = ListTail(dataset, setup.layout, setup.n_tasks)
-        self.horizon, self.information, self.samples = horizon, information, samples
+        self.horizon, self.information, self.samples = options.horizon, information, options.samples
         # Tables set each information mode beside the others: `rollout` (arrived), `rollout_la_only`, ...
         self.name = "rollout" if information == "arrived" else f"rollout_{information}"
 

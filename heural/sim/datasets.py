@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import json
 import operator
-from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -21,50 +20,15 @@ import numpy as np
 import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
-from omegaconf import DictConfig, OmegaConf
 
 from heural.files import atomic_write
 from heural.errors import ConfigError
 from heural.sim.layout import Layout
+from heural.sim.settings import DatasetConfig, check_arrivals, t_gen_allowed, t_gen_bound
 
 TASK_COLUMNS = ("task_id", "t_gen", "ox", "oy", "dx", "dy")
 ROBOT_COLUMNS = ("robot", "x", "y", "soc")
 METADATA_KEY = b"heural"
-# Each generator's parameters, with the check each must pass and the allowed range it states.
-PARAMS = {
-    "gauss": {"mean": (lambda v: v >= 0, ">= 0"), "std": (lambda v: v > 0, "> 0")},
-    "uniform": {"low": (lambda v: v >= 0, ">= 0"), "high": (lambda v: v > 0, "> low")},
-    "gauss_moderate": {
-        "mean": (lambda v: v >= 0, ">= 0"),
-        "std": (lambda v: v > 0, "> 0"),
-        "shift": (lambda v: 0 <= v < 1, "in [0, 1)"),
-    },
-}
-
-# The latest arrival a list of n tasks may have: T_GEN_BASE + T_GEN_PER_TASK x n seconds, at most T_GEN_MAX.
-T_GEN_BASE, T_GEN_PER_TASK, T_GEN_MAX = 3600, 60, 1 << 24
-# A generator's latest arrival is taken this many standard deviations above its mean (gauss is unbounded).
-T_GEN_SIGMAS = 6
-
-
-def t_gen_bound(n_tasks: int) -> int:
-    """The latest arrival time allowed in a list of `n_tasks` tasks: 3,600 + 60 x n_tasks s, at most 2^24 s.
-
-    The bound keeps an episode's length in proportion to its work. The recorder writes
-    every simulated step, idle or not, so a list whose last task arrives at 2^40 s would
-    record forever. The shipped generators draw arrivals around 600 s (gauss N(600, 50);
-    gauss_moderate's mean at most 780 s) or in [0, 1200) s (uniform), whatever the task
-    count, well inside the hour. The 60 s a task lets a user's own list spread wider, at one
-    task a minute on average (25 x sparser than the paper's 505 tasks in 1,200 s): 10,000
-    tasks over a week. The cap, 2^24 s (194 days), keeps simulated time 128 x inside the
-    int32 steps of the reservation table, with room for the deliveries after the last arrival.
-    """
-    return min(T_GEN_BASE + T_GEN_PER_TASK * n_tasks, T_GEN_MAX)
-
-
-def _t_gen_allowed(n_tasks: int) -> str:
-    return (f"allowed <= {t_gen_bound(n_tasks)} s for {n_tasks} tasks "
-            f"({T_GEN_BASE} + {T_GEN_PER_TASK} s a task, at most 2^{T_GEN_MAX.bit_length() - 1})")
 
 
 @dataclass(eq=False)
@@ -74,51 +38,6 @@ class Dataset:
     tasks: pd.DataFrame
     robots: pd.DataFrame
     meta: dict
-
-
-def read_config(cfg, n_tasks: int | None = None) -> tuple[str, str, dict, str | None]:
-    """(name, kind, params, file) from the `dataset` config group, every key checked.
-
-    With `n_tasks`, the generator's latest arrival must also be within `t_gen_bound(n_tasks)`.
-    """
-    if isinstance(cfg, DictConfig):
-        cfg = OmegaConf.to_container(cfg, resolve=True)
-    if not isinstance(cfg, Mapping):
-        raise ConfigError(f"dataset: the dataset config must be a mapping, got {type(cfg).__name__}")
-    name = cfg.get("name", "?")
-    kind = cfg.get("kind")
-    if kind not in PARAMS:
-        raise ConfigError(f"dataset {name}: dataset.kind={kind!r} is unknown; allowed {', '.join(PARAMS)}")
-    allowed = {"name", "kind", "file", *PARAMS[kind]}
-    unknown, missing = sorted(set(cfg) - allowed), sorted(allowed - set(cfg))
-    if unknown or missing:
-        raise ConfigError(f"dataset {name}: unknown keys {unknown}, missing keys {missing}; kind {kind} takes {', '.join(sorted(allowed))}")
-    params = {}
-    for key, (ok, allowed_range) in PARAMS[kind].items():
-        value = cfg[key]
-        if isinstance(value, bool) or not isinstance(value, int | float) or not np.isfinite(value) or not ok(value):
-            raise ConfigError(f"dataset {name}: dataset.{key}={value!r} is out of range; allowed a number {allowed_range}")
-        params[key] = value
-    if kind == "uniform" and params["high"] <= params["low"]:
-        raise ConfigError(f"dataset {name}: dataset.high={params['high']} must be > dataset.low={params['low']}")
-    file = cfg["file"]
-    if file is not None and not isinstance(file, str):
-        raise ConfigError(f"dataset {name}: dataset.file must be a Parquet path or null, got {file!r}")
-    if n_tasks is not None and file is None and _latest_t_gen(kind, params) > t_gen_bound(n_tasks):
-        what = "dataset.high" if kind == "uniform" else f"dataset.mean + {T_GEN_SIGMAS} x dataset.std"
-        if kind == "gauss_moderate":
-            what = f"(1 + dataset.shift) x ({what})"
-        raise ConfigError(f"dataset {name}: arrivals up to {what} = {_latest_t_gen(kind, params):g} s; "
-                          f"{_t_gen_allowed(n_tasks)}")
-    return name, kind, params, file
-
-
-def _latest_t_gen(kind: str, params: dict) -> float:
-    """The latest arrival a generator draws: uniform's `high`, gauss's mean + T_GEN_SIGMAS std, shifted up for gauss_moderate."""
-    if kind == "uniform":
-        return params["high"]
-    latest = params["mean"] + T_GEN_SIGMAS * params["std"]
-    return latest * (1 + params["shift"]) if kind == "gauss_moderate" else latest
 
 
 def _seed_entropy(seed):
@@ -165,17 +84,18 @@ def draw_tasks(kind: str, params: dict, n: int, layout: Layout,
     return t_gen[order], origin[order], destination[order], factors
 
 
-def generate(cfg, n_tasks: int, layout: Layout, fleet: int, charging: bool, seed) -> Dataset:
-    """Draw a dataset from the `dataset` config group, or load `dataset.file` when it is set.
+def generate(cfg: DatasetConfig, n_tasks: int, layout: Layout, fleet: int, charging: bool, seed) -> Dataset:
+    """Draw a dataset from a `dataset` option (heural.sim.settings), or load its `file` when it is set.
 
     Tasks come from `draw_tasks`; robots start on distinct free non-dock cells of the main
     component with SOC U[50, 100] % (0.1 steps) when charging, 100 % otherwise.
     """
     if isinstance(n_tasks, bool) or not isinstance(n_tasks, int) or n_tasks < 1:
         raise ConfigError(f"tasks={n_tasks!r}: the number of tasks must be an integer >= 1")
-    name, kind, params, file = read_config(cfg, n_tasks)
-    if file is not None:
-        return _load_matching(file, layout, n_tasks, fleet, charging)
+    check_arrivals(cfg, n_tasks)
+    if cfg.file is not None:
+        return _load_matching(cfg.file, layout, n_tasks, fleet, charging)
+    name, kind, params = cfg.name, cfg.kind, cfg.params()
     starts = np.flatnonzero(layout.component)
     starts = starts[~np.isin(starts, layout.docks)]
     if isinstance(fleet, bool) or not isinstance(fleet, int) or not 1 <= fleet <= starts.size:
@@ -314,7 +234,7 @@ def validate(ds: Dataset, layout: Layout, *, source: str) -> None:
     if t_gen.min() < 0 or (np.diff(t_gen) < 0).any():
         raise ConfigError(f"{source}: t_gen must be >= 0 and sorted ascending (rows ordered by t_gen, then task_id)")
     if t_gen[-1] > t_gen_bound(n):
-        raise ConfigError(f"{source}: task {task_id[-1]} arrives at t_gen={t_gen[-1]} s; {_t_gen_allowed(n)}")
+        raise ConfigError(f"{source}: task {task_id[-1]} arrives at t_gen={t_gen[-1]} s; {t_gen_allowed(n)}")
     ox, oy, dx, dy = (tasks[column].to_numpy() for column in ("ox", "oy", "dx", "dy"))
     origin = _cells(layout, ox, oy, lambda k: f"task {task_id[k]} origin", source)
     destination = _cells(layout, dx, dy, lambda k: f"task {task_id[k]} destination", source)

@@ -7,7 +7,8 @@ from gymnasium import spaces
 
 from heural.errors import ConfigError
 from heural.sim.datasets import generate
-from heural.sim.observation import ABSENT_MODES, observation_space, observe
+from heural.sim.observation import observation_space, observe
+from heural.sim.settings import ABSENT_MODES, DatasetConfig
 from heural.sim.setup import Setup
 from heural.sim.view import WarehouseView
 from heural.sim.warehouse import Warehouse
@@ -55,7 +56,7 @@ class WarehouseEnv(gym.Env):
 
     Terminated when every task has been delivered, after the last decision; the final
     observation repeats the last decision's. Never truncated: a robot stuck past
-    `params.stuck_bound` raises `heural.sim.traffic.Stuck` instead.
+    `params.planner.stuck_bound` raises `heural.sim.traffic.Stuck` instead.
 
     ## Info
 
@@ -88,7 +89,7 @@ class WarehouseEnv(gym.Env):
 
     * `setup`: the run's floor, distances, rules (`SimParams`: K, charging, reward constants,
       battery), fleet size and tasks per episode (`heural.sim.setup.Setup`).
-    * `dataset_cfg`: the `dataset` config group the task lists are drawn from.
+    * `dataset_cfg`: the `dataset` option the task lists are drawn from (heural.sim.settings).
     * `max_robots`: robot rows of the observation (default `fleet`), so one network can
       run any fleet up to it.
     * `time_scale`: seconds per unit of the time features.
@@ -100,7 +101,7 @@ class WarehouseEnv(gym.Env):
 
     metadata = {"render_modes": []}
 
-    def __init__(self, setup: Setup, dataset_cfg: dict, *, max_robots: int | None = None,
+    def __init__(self, setup: Setup, dataset_cfg: DatasetConfig, *, max_robots: int | None = None,
                  time_scale: float = 100.0, absent: str = "mask", heuristic: bool = False):
         params, fleet = setup.params, setup.fleet
         max_robots = fleet if max_robots is None else max_robots

@@ -1,29 +1,26 @@
 """A layout: a Moving AI map plus the charging docks and task stations on it (SPEC section 2).
 
-The `layout` config group (conf/layout/*.yaml) names the map, the docks (a list of [x, y] or
-`auto`) and the stations (`origins`, `destinations`: lists of [x, y], or null for any free
-non-dock cell). Moving AI maps can hold enclosed pockets, so docks, stations and (in
+A `layout` option (heural.sim.settings.LayoutConfig, conf/layout/*.yaml) names the map, the
+docks (a list of [x, y] or `auto`) and the stations (`origins`, `destinations`: lists of
+[x, y], or null for any free non-dock cell). Moving AI maps can hold enclosed pockets, so docks, stations and (in
 datasets) robots are restricted to the largest connected component of free cells; the grid
 itself stays as the map says.
 """
 
 from __future__ import annotations
 
-from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 
 import numba
 import numpy as np
-from omegaconf import DictConfig, OmegaConf
 
 from heural.errors import ConfigError
 from heural.sim.distances import bfs_row
 from heural.sim.grid import Grid, load_map
+from heural.sim.settings import LayoutConfig
 
 MAPS_DIR = Path(__file__).parent.parent / "maps"
-KEYS = ("name", "map", "docks", "n_docks", "origins", "destinations")
-REQUIRED_KEYS = ("name", "map", "docks", "origins", "destinations")
 
 
 @dataclass(frozen=True, eq=False)
@@ -138,39 +135,27 @@ def _cells(grid: Grid, value, key: str, where: str, component: np.ndarray) -> np
     return np.array(cells, dtype=np.int32)
 
 
-def load_layout(cfg) -> Layout:
-    """Build a Layout from the `layout` config group (a dict or an omegaconf DictConfig)."""
-    if isinstance(cfg, DictConfig):
-        cfg = OmegaConf.to_container(cfg, resolve=True, throw_on_missing=False)
-    if not isinstance(cfg, Mapping):
-        raise ConfigError(f"layout: the layout config must be a mapping with keys {', '.join(KEYS)}, got {type(cfg).__name__}")
-    where = f"layout {cfg.get('name', '?')}"
-    unknown = sorted(set(cfg) - set(KEYS))
-    missing = [key for key in REQUIRED_KEYS if key not in cfg]
-    if unknown or missing:
-        raise ConfigError(f"{where}: unknown keys {unknown}, missing keys {missing}; allowed keys {', '.join(KEYS)}")
-    if not isinstance(cfg["name"], str) or not cfg["name"]:
-        raise ConfigError(f"layout: layout.name must be a non-empty string, got {cfg['name']!r}")
-
-    grid = load_map(_resolve_map(cfg["map"], where))
+def load_layout(cfg: LayoutConfig) -> Layout:
+    """Build a Layout from a `layout` option (heural.sim.settings), its cells checked on the map."""
+    where = f"layout {cfg.name}"
+    grid = load_map(_resolve_map(cfg.map, where))
     component = largest_component(grid)
     component.flags.writeable = False
 
     stations = {}
     for key in ("origins", "destinations"):
-        stations[key] = None if cfg[key] is None else _cells(grid, cfg[key], key, where, component)
+        cells = getattr(cfg, key)
+        stations[key] = None if cells is None else _cells(grid, cells, key, where, component)
     station_cells = np.zeros(grid.n_free, dtype=bool)
     for cells in stations.values():
         if cells is not None:
             station_cells[cells] = True
 
-    n_docks = cfg.get("n_docks")
-    if cfg["docks"] == "auto":
-        if not isinstance(n_docks, int) or isinstance(n_docks, bool) or n_docks < 1:
-            raise ConfigError(f"{where}: layout.n_docks must be an integer >= 1 with docks: auto, got {n_docks!r}")
+    n_docks = cfg.n_docks
+    if cfg.docks == "auto":
         docks = auto_docks(grid, component & ~station_cells, n_docks, where)
     else:
-        docks = _cells(grid, cfg["docks"], "docks", where, component)
+        docks = _cells(grid, cfg.docks, "docks", where, component)
         if n_docks is not None and n_docks != docks.size:
             raise ConfigError(f"{where}: n_docks={n_docks} but {docks.size} docks are listed; drop n_docks or make them agree")
         clash = docks[station_cells[docks]]
@@ -188,4 +173,4 @@ def load_layout(cfg) -> Layout:
     for array in (docks, origins, destinations):
         array.flags.writeable = False
     has_stations = stations["origins"] is not None or stations["destinations"] is not None
-    return Layout(cfg["name"], grid, docks, origins, destinations, has_stations, component)
+    return Layout(cfg.name, grid, docks, origins, destinations, has_stations, component)

@@ -21,12 +21,12 @@ pair a task with its nearest robot itself; these are the figures bruteforce deci
 import numpy as np
 from gymnasium import spaces
 
+from heural.sim.settings import ABSENT_MODES
 from heural.sim.view import DecisionView
 
 # The wait feature of an absent robot in "wait" mode, in time_scale units: 1e4 x 100 s by
 # default, far beyond any episode's makespan, so such a robot is never the one to wait for.
 ABSENT_WAIT = 1e4
-ABSENT_MODES = ("mask", "wait")
 TASK_FEATURES = 6
 # Task features added by `heuristic=True`: select_robot's start wait, delivery time and TRTO.
 HEURISTIC_FEATURES = 3

@@ -2,6 +2,7 @@
 
 from dataclasses import dataclass, field
 
+from heural.planning.settings import AStar, Pibt
 from heural.sim.battery import Battery
 from heural.sim.reward import RewardParams
 
@@ -10,8 +11,8 @@ from heural.sim.reward import RewardParams
 class SimParams:
     """The look-ahead, charging, decision cap, service time, equation 1, the battery and the planner.
 
-    `planner` names the planner (heural.sim.setup.MOTIONS): `ring` to `max_backoff` are space-time
-    A*'s, `swap` and `tie_seed` PIBT's (conf/planner/); `stuck_bound` is both's.
+    `planner` is the `planner` group's option (heural.planning.settings): its `name` picks the part
+    that moves the robots (heural.sim.setup.MOTIONS).
     """
 
     la: int = 5
@@ -20,12 +21,4 @@ class SimParams:
     service_steps: int = 0
     reward: RewardParams = field(default_factory=RewardParams)
     battery: Battery = field(default_factory=Battery)
-    ring: int = 1024
-    slack: int = 64
-    max_expansions: int = 20_000
-    clear_steps: int = 2
-    max_backoff: int = 8
-    stuck_bound: int = 2000
-    planner: str = "astar"
-    swap: bool = True
-    tie_seed: int = 0
+    planner: AStar | Pibt = field(default_factory=AStar)

@@ -15,7 +15,7 @@ from heural.sim.params import SimParams
 from heural.sim.stepwise import Stepwise
 from heural.sim.traffic import Traffic
 
-# The planners behind `params.planner` (conf/planner/): the part that moves the robots with each
+# The planners behind `params.planner.name` (heural.planning.settings): the part that moves the robots with each
 # (a heural.sim.motion.Motion). A step-wise planner's solver is built by `Setup.solver`.
 MOTIONS = {"astar": Traffic, "pibt": Stepwise}
 
@@ -37,19 +37,17 @@ class Setup:
 
     @property
     def motion(self) -> type:
-        """The class that moves the robots of an episode, by `params.planner`."""
-        return MOTIONS[self.params.planner]
+        """The class that moves the robots of an episode, by `params.planner.name`."""
+        return MOTIONS[self.params.planner.name]
 
     @cached_property
     def planner(self) -> Planner:
-        p = self.params
-        return Planner(self.layout.grid.neighbors, self.distances, self.layout.docks, ring=p.ring, slack=p.slack,
-                       max_expansions=p.max_expansions, clear_steps=p.clear_steps)
+        return Planner(self.layout.grid.neighbors, self.distances, self.layout.docks, self.params.planner)
 
     @cached_property
     def solver(self) -> Solver:
         """The step-wise solver on this map, with no robots yet: each episode forks it and resets the fork."""
-        return PIBT(self.layout.grid.neighbors, self.distances, swap=self.params.swap)
+        return PIBT(self.layout.grid.neighbors, self.distances, swap=self.params.planner.swap)
 
     @cached_property
     def longest_trip(self) -> int:

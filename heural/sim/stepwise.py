@@ -62,12 +62,12 @@ class Stepwise:
     def __init__(self, setup: Setup, fleet: Fleet, ledger: Ledger, schedule: Schedule, metrics: EpisodeMetrics):
         p = setup.params
         self.setup, self.distances, self.xy = setup, setup.distances, setup.layout.grid.xy
-        self.stuck_bound, self.service_steps = p.stuck_bound, p.service_steps
+        self.stuck_bound, self.service_steps = p.planner.stuck_bound, p.service_steps
         self.battery, self.charging = p.battery, p.charging
         self.fleet, self.ledger, self.schedule, self.metrics = fleet, ledger, schedule, metrics
         self.observer = NULL
         self.solver = setup.solver.fork()
-        self.solver.reset(fleet.cell, p.tie_seed)
+        self.solver.reset(fleet.cell, p.planner.seed)
         for name in _ROBOT_ARRAYS:
             setattr(self, name, np.full(fleet.n, NONE, dtype=np.int64))
         self.owner = np.full(setup.layout.grid.n_free, NONE, dtype=np.int64)

@@ -54,7 +54,8 @@ class Traffic:
     def __init__(self, setup: Setup, fleet: Fleet, ledger: Ledger, schedule: Schedule, metrics: EpisodeMetrics):
         p = setup.params
         self.setup, self.planner, self.xy = setup, setup.planner, setup.layout.grid.xy
-        self.max_backoff, self.stuck_bound, self.service_steps = p.max_backoff, p.stuck_bound, p.service_steps
+        self.max_backoff, self.stuck_bound = p.planner.max_backoff, p.planner.stuck_bound
+        self.service_steps = p.service_steps
         self.fleet, self.ledger, self.schedule, self.metrics = fleet, ledger, schedule, metrics
         self.observer = NULL
         self.table = self.planner.new_table()

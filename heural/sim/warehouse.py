@@ -31,12 +31,10 @@ from heural.sim.metrics import EpisodeMetrics
 from heural.sim.observer import NULL, Observer
 from heural.sim.reward import StepCost, step_cost
 from heural.sim.schedule import Schedule
+from heural.sim.settings import INFORMATION
 from heural.sim.setup import Setup
 from heural.sim.tasks import Tasks
 from heural.sim.view import Robots, WarehouseView
-
-# What a fork knows of the tasks to come (see Warehouse.fork).
-INFORMATION = ("full", "arrived", "la_only")
 
 
 class Decision(NamedTuple):
@@ -65,7 +63,7 @@ class Warehouse:
         p, g, n = self.params, self.grid, self.n
         robots = dataset.robots
         self.tasks = Tasks.of(dataset, g, self.distances)
-        self.fleet = fleet = Fleet(n, p.ring + p.service_steps)
+        self.fleet = fleet = Fleet(n, p.planner.leg_width + p.service_steps)
         fleet.cell[:] = g.cell_of[robots["y"].to_numpy(), robots["x"].to_numpy()]
         fleet.soc[:] = robots["soc"].to_numpy(np.float64) if p.charging else 100.0
         self.ledger = Ledger(self.setup.dispatcher, fleet.cell, fleet.soc)
@@ -330,7 +328,7 @@ class Warehouse:
     def load_state_dict(self, state: dict) -> None:
         """Continue the episode `state_dict` saved, on this warehouse's setup, unwatched."""
         self.tasks = Tasks.from_state(state["tasks"])
-        self.fleet = Fleet(self.n, self.params.ring + self.params.service_steps)
+        self.fleet = Fleet(self.n, self.params.planner.leg_width + self.params.service_steps)
         self.fleet.load_state_dict(state["fleet"])
         self.ledger = Ledger(self.setup.dispatcher, self.fleet.cell, self.fleet.soc)
         self.ledger.load_state_dict(state["ledger"])
