@@ -123,7 +123,8 @@ def _check_keys(node: DictConfig, prefix: str = "") -> None:
         extra = next((key for key in node if key not in names), None)
         if extra is not None:
             raise _unknown_key(f"{prefix}{extra}", kind)
-        gone = next((name for name in names if name not in node), None)
+        # keys(), not `in`: a key whose value is still ??? (a map to be given) is there, and reported as required.
+        gone = next((name for name in names if name not in node.keys()), None)
         if gone is not None:
             raise ConfigError(f"{prefix}{gone} was deleted; the run needs every key of its schema: set "
                               f"{prefix}{gone}=VALUE instead")

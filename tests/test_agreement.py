@@ -6,7 +6,8 @@ import sys
 import pytest
 
 from heural.agreement import agreement
-from heural.config import build, load_group
+from heural.build import build
+from heural.config import load_option
 from heural.evaluate import eval_sets
 from heural.policies import make_policy
 from heural.run import run
@@ -15,7 +16,7 @@ from heural.run import run
 def test_a_rule_agrees_with_itself_on_every_decision(compose_cfg):
     cfg = compose_cfg()
     setup = build(cfg)
-    fifo, bruteforce = (make_policy(**load_group("policy", name)) for name in ("fifo", "bruteforce"))
+    fifo, bruteforce = (make_policy(load_option("policy", name)) for name in ("fifo", "bruteforce"))
     shares, entropy = agreement(setup, bruteforce, {"fifo": fifo, "bruteforce": bruteforce}, eval_sets(cfg, setup)[0].lists)
     assert shares["bruteforce"] == 1.0 and 0 < shares["fifo"] < 1
     assert entropy == 0.0  # rules give no probabilities

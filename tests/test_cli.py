@@ -148,7 +148,7 @@ REFUSED = [
     ("users_option_unknown_key", ["--config-dir", "{d}/user_conf", "battery=typo"],
      "battery.discharge_per_mov: battery has no key 'discharge_per_mov'; it has discharge_per_move"),
     # Only the second job fails to compose: uniform has no std.
-    ("key_missing_in_one_job", ["-m", "dataset=gauss,uniform", "dataset.std=5"], "Could not override 'dataset.std'"),
+    ("key_missing_in_one_job", ["-m", "dataset=gauss,uniform", "dataset.std=5"], "dataset.std: dataset has no key 'std'"),
     ("delete_missing_group", ["-m", "~nothing", "seed=0,1"], "nothing"),
     ("group_under_package", ["-m", "dataset@train=gauss"], "Could not override 'dataset@train'"),
     ("sweeper_params_empty", ["-m", "--config-dir", "{d}/user_conf", "experiment=no_seeds"],

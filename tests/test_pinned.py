@@ -6,7 +6,8 @@ deliberate one: update the numbers and say why in the commit.
 
 import pytest
 
-from heural.config import build, load_group, list_seed
+from heural.build import build, list_seed
+from heural.config import load_option
 from heural.policies.episode import run_episode
 from heural.policies import make_policy
 from heural.sim.datasets import generate
@@ -26,8 +27,8 @@ PINNED = {
 def test_pinned_cost_on_the_first_similar_list(compose_cfg, policy, charging):
     cfg = compose_cfg(f"charging={str(charging).lower()}", "tasks=505", "fleet=10")
     setup = build(cfg)
-    dataset = generate(load_group("dataset", "gauss"), 505, setup.layout, 10, charging,
+    dataset = generate(load_option("dataset", "gauss"), 505, setup.layout, 10, charging,
                        list_seed(cfg.eval.test_seed, "gauss", 0))
-    summary = run_episode(setup, make_policy(**load_group("policy", policy)), dataset)
+    summary = run_episode(setup, make_policy(load_option("policy", policy)), dataset)
     assert summary["delivered"] == 505
     assert summary["cost"] == PINNED[policy, charging]

@@ -16,11 +16,12 @@ import pytest
 import rerun.chunk
 import yaml
 
-from heural.config import CONF_DIR
+from heural.config import CONF_DIR, load_option
 from heural.record import load_episode
 from heural.run import main, run
 from heural.sim.datasets import Dataset, generate, save_parquet
 from heural.sim.layout import load_layout
+from heural.sim.settings import layout_from
 from tests.commandline import assert_one_line, main_in_process, subprocess_env, write_map
 
 # The figures of eval.parquet a table needs (SPEC section 7), beyond the run's own keys.
@@ -60,8 +61,8 @@ def files(tmp_path_factory):
     (d / "binary.map").write_bytes(b"\xff\xfe\x00\x01")
 
     layout_cfg = yaml.safe_load((CONF_DIR / "layout" / "movingai.yaml").read_text())
-    layout = load_layout({**layout_cfg, "map": str(d / "pocket.map")})
-    dataset_cfg = yaml.safe_load((CONF_DIR / "dataset" / "gauss.yaml").read_text())
+    layout = load_layout(layout_from({**layout_cfg, "map": str(d / "pocket.map")}))
+    dataset_cfg = load_option("dataset", "gauss")
     ds = generate(dataset_cfg, 10, layout, 2, True, 0)
     save_parquet(ds, d / "good.parquet")
     for name, (x, y) in {"blocked": (8, 0), "pocket": (9, 0), "outside": (10, 2), "negative": (-1, 0)}.items():
@@ -226,7 +227,7 @@ BAD_INPUTS = [
     ("unknown_planner", ["planner=nope"], "planner='nope' is unknown; allowed astar, pibt"),
     ("ring_not_power_of_two", ["planner.ring=1000"], "planner.ring=1000: allowed a power of two in 64..65536"),
     ("astar_key_under_pibt", ["planner=pibt", "planner.ring=2048"], "planner.ring"),
-    ("planner_key_added", ["+planner.window=4"], "planner astar: keys ['window'] unknown or missing"),
+    ("planner_key_added", ["+planner.window=4"], "planner.window: planner has no key 'window'; it has name, ring"),
     ("pibt_swap_maybe", ["planner=pibt", "planner.swap=maybe"], "planner.swap='maybe': allowed true or false"),
     ("pibt_stuck_bound_0", ["planner=pibt", "planner.stuck_bound=0"], "planner.stuck_bound=0: allowed an integer >= 1"),
     ("pibt_seed_negative", ["planner=pibt", "planner.seed=-1"], "planner.seed=-1: allowed an integer 0..9223372036854775807"),

@@ -8,9 +8,7 @@ refusals is in tests/test_cli.py (REFUSED) and tests/test_run.py (BAD_INPUTS).
 import pytest
 from omegaconf import OmegaConf
 
-from heural.agent.scalars import TensorBoard
-from heural.agent.spec import AgentSpec
-from heural.agent.train import Budget, Trainer
+from heural.agent.settings import AgentSpec, Budget, TensorBoard, Trainer
 from heural.config import checked, compose
 from heural.errors import ConfigError
 from heural.rl.config import PPOConfig
@@ -18,6 +16,9 @@ from heural.schema import EvalConfig, Rules, RunConfig
 from heural.sim.battery import Battery
 from heural.sim.params import SimParams
 from heural.sim.reward import RewardParams
+from heural.planning.settings import Pibt
+from heural.policies.settings import AgingRule, RolloutConfig, Rule
+from heural.sim.settings import LayoutConfig, UniformDataset
 
 
 def test_the_default_config_is_the_dataclasses_defaults():
@@ -43,11 +44,17 @@ def test_the_trainer_group_is_ppos_hyperparameters_and_the_budget_side_by_side()
         0.99, 3e-4, 0.001, 0.0002, 32)
 
 
-def test_options_with_keys_of_their_own_come_back_as_dicts():
-    run = checked(compose(["policy=bruteforce_aging", "logger=tensorboard"]))
-    assert run.policy == {"name": "bruteforce_aging", "lead": 10}
+def test_every_option_comes_back_as_its_dataclass():
+    run = checked(compose(["policy=bruteforce_aging", "logger=tensorboard", "planner=pibt", "dataset=uniform"]))
+    assert run.policy == AgingRule(lead=10)
     assert run.logger == TensorBoard()
-    assert isinstance(run.dataset, dict) and isinstance(run.layout, dict) and isinstance(run.planner, dict)
+    assert run.planner == Pibt()
+    assert run.dataset == UniformDataset(name="uniform", low=0, high=1200)
+    assert run.layout == LayoutConfig(name="open64", map="open64.map", docks=[
+        [0, 16], [0, 47], [63, 16], [63, 47], [16, 0], [47, 0], [16, 63], [47, 63]])
+    assert checked(compose(["policy=rollout_la_only"])).policy == RolloutConfig(horizon=5, information="la_only",
+                                                                                  samples=4)
+    assert checked(compose(["policy=fifo"])).policy == Rule("fifo")
 
 
 def test_experiments_set_typed_keys():

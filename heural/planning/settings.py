@@ -14,7 +14,7 @@ from heural.errors import ConfigError
 STUCK_BOUND = 2000
 
 
-@dataclass(frozen=True)
+@dataclass
 class AStar:
     """Space-time A* per leg against a reservation table (heural.planning.planner): the paper's set-ups,
     the default."""
@@ -51,7 +51,7 @@ class AStar:
         return self.ring
 
 
-@dataclass(frozen=True)
+@dataclass
 class Pibt:
     """PIBT, every robot one step at a time (heural.planning.pibt, heural.sim.stepwise): fleets of hundreds.
     python -m heural.run planner=pibt layout=movingai layout.map=warehouse-10-20-10-2-1.map fleet=800 ..."""

@@ -87,9 +87,10 @@ class RolloutConfig(Teacher):
         super().__post_init__()
 
 
-def rule_options(name: str) -> Rule | AgingRule:
-    """The option of rule `name` with its own defaults: what a rollout plays in its forks."""
-    return AgingRule() if name == "bruteforce_aging" else Rule(name)
+def rule_options(name: str, **keys) -> Rule | AgingRule | RolloutConfig:
+    """The option of rule `name` with `keys` set and its own defaults for the rest (what a rollout plays in
+    its forks: a rule with its defaults)."""
+    return RULES[name](name=name, **keys)
 
 
 # The rules' options by name, for an option file of a user's own that names its rule without its schema.

@@ -12,7 +12,8 @@ from heural.agent import checkpoint, dagger
 from heural.agent.learned import Learned, load_agent
 from heural.agent.spec import AgentSpec, PairSpec
 from heural.agent.train import Trainer, validate
-from heural.config import CONF_DIR, build, checked, validation_lists
+from heural.build import build, validation_lists
+from heural.config import CONF_DIR, checked
 from heural.run import main, run
 
 TINY = ("policy=pairnet", "trainer=dagger", "trainer.episodes=3", "trainer.teacher_episodes=1",

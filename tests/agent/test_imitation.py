@@ -10,6 +10,7 @@ import torch
 from heural.agent.imitation import imitation_loss, label_episode, soft_targets
 from heural.policies import make_policy
 from heural.sim.params import SimParams
+from heural.policies.settings import rule_options
 
 # An episode on the tiny floor: 3 robots, charging, arrivals over 40 steps (as in the rollout tests).
 TASKS = [(0, 1, 1, 6, 3), (0, 7, 0, 2, 4), (1, 3, 2, 3, 0), (2, 5, 4, 0, 1), (4, 2, 3, 7, 3), (5, 6, 1, 1, 0),
@@ -50,7 +51,7 @@ def play(wh, policy, teacher) -> list:
 
 def test_the_teacher_playing_labels_its_own_episode_with_its_scores(tiny_warehouse):
     params = SimParams(la=3, charging=True)
-    teacher = make_policy("rollout", base="bruteforce", horizon=3)
+    teacher = make_policy(rule_options("rollout", base="bruteforce", horizon=3))
     labels, summary = label_episode(tiny_warehouse(params, TASKS, ROBOTS), teacher, None, 100.0, 1.0, seed=0)
     wh = tiny_warehouse(params, TASKS, ROBOTS)
     scored = play(wh, teacher, teacher)
@@ -64,7 +65,7 @@ def test_the_teacher_playing_labels_its_own_episode_with_its_scores(tiny_warehou
 
 def test_a_student_plays_its_own_episode_and_a_share_of_its_decisions_is_labelled(tiny_warehouse):
     params = SimParams(la=3, charging=True)
-    teacher, student = make_policy("rollout", base="bruteforce", horizon=3), make_policy("fifo")
+    teacher, student = make_policy(rule_options("rollout", base="bruteforce", horizon=3)), make_policy(rule_options("fifo"))
     every, _ = label_episode(tiny_warehouse(params, TASKS, ROBOTS), teacher, student, 100.0, 1.0, seed=0)
     some, summary = label_episode(tiny_warehouse(params, TASKS, ROBOTS), teacher, student, 100.0, 0.5, seed=0)
     wh = tiny_warehouse(params, TASKS, ROBOTS)

@@ -20,6 +20,8 @@ from heural.sim.layout import load_layout
 from heural.sim.observation import ABSENT_WAIT
 from heural.sim.params import SimParams
 from heural.sim.setup import Setup
+from heural.sim.settings import layout_from
+from heural.config import load_option
 
 CONF = Path(__file__).resolve().parents[2] / "conf"
 
@@ -185,9 +187,9 @@ def test_obs_to_tensors_keeps_the_batch_and_casts_to_float32():
 @pytest.mark.filterwarnings("ignore:.*maximum value is infinity")
 def test_runs_on_the_env_in_both_absent_modes_and_a_vector_env():
     """Masked padding reproduces the unpadded fleet's outputs on real observations; the wait trick does not."""
-    layout = load_layout(yaml.safe_load((CONF / "layout" / "open64.yaml").read_text()))
+    layout = load_layout(layout_from(yaml.safe_load((CONF / "layout" / "open64.yaml").read_text())))
     distances = DistanceTable(layout.grid)
-    gauss = yaml.safe_load((CONF / "dataset" / "gauss.yaml").read_text())
+    gauss = load_option("dataset", "gauss")
 
     def make(**kwargs):
         return WarehouseEnv(Setup(layout, distances, SimParams(la=5, charging=True), 4, 20), gauss, **kwargs)

@@ -3,18 +3,19 @@
 import numpy as np
 import yaml
 
-from heural.config import CONF_DIR
+from heural.config import CONF_DIR, load_option
 from heural.agent.shaping import AccruedWaiting
 from heural.sim.distances import DistanceTable
 from heural.sim.env import WarehouseEnv
 from heural.sim.layout import load_layout
 from heural.sim.params import SimParams
 from heural.sim.setup import Setup
+from heural.sim.settings import layout_from
 
 
 def env(shaped: bool, charging: bool):
-    layout = load_layout(yaml.safe_load((CONF_DIR / "layout" / "open64.yaml").read_text()))
-    dataset = yaml.safe_load((CONF_DIR / "dataset" / "gauss.yaml").read_text())
+    layout = load_layout(layout_from(yaml.safe_load((CONF_DIR / "layout" / "open64.yaml").read_text())))
+    dataset = load_option("dataset", "gauss")
     base = WarehouseEnv(Setup(layout, DistanceTable(layout.grid), SimParams(charging=charging), 4, 60), dataset)
     return AccruedWaiting(base) if shaped else base
 

@@ -10,7 +10,8 @@ from heural.agent import checkpoint
 from heural.agent.learned import Learned
 from heural.agent.scalars import FOLDER, TAGS, Scalars
 from heural.agent.train import COLUMNS, train, validate
-from heural.config import build, checked, validation_lists
+from heural.build import build, validation_lists
+from heural.config import checked
 from heural.run import main, run
 
 def make_net(cfg):

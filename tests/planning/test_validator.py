@@ -20,6 +20,8 @@ from heural.sim.layout import load_layout
 from heural.sim.params import SimParams
 from heural.sim.setup import Setup
 from heural.sim.warehouse import Warehouse
+from heural.sim.settings import layout_from
+from heural.config import load_option
 
 CONF = Path(__file__).resolve().parents[2] / "conf"
 
@@ -140,10 +142,10 @@ def test_each_violation_of_a_mixed_trace_is_reported():
 @pytest.fixture(scope="module")
 def recorded(tmp_path_factory):
     """A short recorded episode on open64 with charging: (record, passable, n_tasks)."""
-    layout = load_layout(yaml.safe_load((CONF / "layout" / "open64.yaml").read_text()))
+    layout = load_layout(layout_from(yaml.safe_load((CONF / "layout" / "open64.yaml").read_text())))
     distances = DistanceTable(layout.grid)
     n_tasks, fleet = 12, 3
-    dataset = generate(yaml.safe_load((CONF / "dataset" / "uniform.yaml").read_text()), n_tasks, layout, fleet, True, 5)
+    dataset = generate(load_option("dataset", "uniform"), n_tasks, layout, fleet, True, 5)
     path = tmp_path_factory.mktemp("episode") / "episode.mcap"
     grid = layout.grid
     ys, xs = np.nonzero(~grid.passable)

@@ -11,7 +11,8 @@ import sys
 import numpy as np
 import pytest
 
-from heural.config import build, load_group, plain
+from heural.build import build
+from heural.config import load_option, plain
 from heural.errors import ConfigError
 from heural.policies import Choice, make_policy
 from heural.policies.rollout import ListTail, Rollout
@@ -19,6 +20,7 @@ from heural.run import main, run
 from heural.sim.datasets import draw_tasks
 from heural.sim.params import SimParams
 from heural.sim.reward import RewardParams
+from heural.policies.settings import rule_options
 
 # Three tasks at t = 0 for one robot at (2, 0): (t_gen, ox, oy, dx, dy).
 A, B, C = (0, 1, 0, 0, 0), (0, 3, 0, 1, 1), (0, 7, 4, 6, 4)
@@ -67,7 +69,7 @@ def test_scores_are_the_forks_equation_1_cost_plus_the_terminal_charge(tiny_ware
                                                                         expected):
     view = first_view(tiny_warehouse, [A, B, C], t_threshold)
     np.testing.assert_array_equal(view.estimates.completion[:, 0], [2, 4, 10])
-    rollout = make_policy("rollout", base="bruteforce", horizon=horizon)
+    rollout = make_policy(rule_options("rollout", base="bruteforce", horizon=horizon))
     assert rollout.scores(view).tolist() == expected
     assert rollout.choose(view).slot == int(np.argmin(expected))
 
@@ -79,20 +81,20 @@ def test_the_rollout_takes_a_later_task_than_its_base_and_the_episode_is_cheaper
     next to A's origin."""
     params = SimParams(la=2, charging=False)
     view = first_view(tiny_warehouse, [A, B], la=2)
-    assert make_policy("bruteforce_aging").choose(view).slot == 0
-    rollout = make_policy("rollout")
+    assert make_policy(rule_options("bruteforce_aging")).choose(view).slot == 0
+    rollout = make_policy(rule_options("rollout"))
     assert rollout.scores(view).tolist() == [5.5, 5.0] and rollout.choose(view).slot == 1
     costs = {}
     for name in ("bruteforce_aging", "rollout"):
         wh = tiny_warehouse(params, [A, B], [(2, 0)])
-        play(wh, make_policy(name))
+        play(wh, make_policy(rule_options(name)))
         costs[name] = wh.summary()["cost"]
     assert costs == {"bruteforce_aging": 5.5e-3, "rollout": 5.0e-3}
 
 
 def test_ties_go_to_the_lower_slot(tiny_warehouse):
     view = first_view(tiny_warehouse, [A, B, C])
-    assert make_policy("rollout", horizon=0).choose(view).slot == 0
+    assert make_policy(rule_options("rollout", horizon=0)).choose(view).slot == 0
 
 
 @pytest.mark.parametrize("information", ["full", "arrived", "la_only"])
@@ -100,8 +102,7 @@ def test_the_rollout_leaves_the_real_episode_as_its_choices_alone_would(tiny_war
     params = SimParams(la=3, charging=True)
     wh = tiny_warehouse(params, TASKS, ROBOTS)
     samples = 2 if information == "la_only" else 1
-    rollout = make_policy("rollout", setup=wh.setup, dataset=UNIFORM, information=information, samples=samples,
-                          horizon=4)
+    rollout = make_policy(rule_options("rollout", information=information, samples=samples, horizon=4), wh.setup, UNIFORM)
     rollout.reset(0)
     slots = play(wh, rollout)
     assert len(slots) == len(TASKS)
@@ -142,21 +143,21 @@ def test_copies_of_slot_0_are_scored_once_as_slot_0(tiny_warehouse):
     view = first_view(tiny_warehouse, [A, B])
     assert (view.slots.tolist(), view.la_size) == ([0, 1, 0], 2)
     view, forks = counting(view)
-    scores = make_policy("rollout", base="bruteforce").scores(view)
+    scores = make_policy(rule_options("rollout", base="bruteforce")).scores(view)
     assert scores.tolist() == [5.5, 5.0, 5.5] and len(forks) == 2
 
 
 def test_a_lone_task_is_taken_without_a_fork(tiny_warehouse):
     view, forks = counting(first_view(tiny_warehouse, [A]))
     assert view.slots.tolist() == [0, 0, 0]
-    assert make_policy("rollout").choose(view).slot == 0 and forks == []
+    assert make_policy(rule_options("rollout")).choose(view).slot == 0 and forks == []
 
 
 def test_la_only_forks_of_every_slot_share_each_draw(tiny_warehouse):
     wh = tiny_warehouse(SimParams(la=3, charging=False), [A, B, C, (30, 0, 0, 7, 4), (35, 4, 2, 0, 3)], [(2, 0)])
     assert wh.next_decision()
     view, forks = counting(wh.view())
-    rollout = make_policy("rollout", setup=wh.setup, dataset=UNIFORM, information="la_only", samples=4)
+    rollout = make_policy(rule_options("rollout", information="la_only", samples=4), wh.setup, UNIFORM)
     rollout.reset(1)
     rollout.scores(view)
     assert len(forks) == 3 * 4
@@ -191,8 +192,7 @@ def test_the_same_seed_gives_the_same_episode(tiny_warehouse):
     runs = []
     for seed in (3, 3):
         wh = tiny_warehouse(params, TASKS, ROBOTS)
-        rollout = make_policy("rollout", setup=wh.setup, dataset=UNIFORM, information="la_only", samples=2,
-                              base="random", horizon=3)
+        rollout = make_policy(rule_options("rollout", information="la_only", samples=2, base="random", horizon=3), wh.setup, UNIFORM)
         rollout.reset(seed)
         runs.append((play(wh, rollout), wh.summary()))
     assert runs[0] == runs[1]
@@ -214,7 +214,7 @@ def test_the_same_seed_gives_the_same_episode(tiny_warehouse):
 ])
 def test_bad_keys_are_one_clear_config_error(keys, message):
     with pytest.raises(ConfigError) as err:
-        make_policy("rollout", **keys)
+        make_policy(rule_options("rollout", **keys))
     assert message in str(err.value)
 
 
@@ -247,5 +247,5 @@ def test_each_information_mode_has_its_own_name_in_the_tables():
 def test_the_la_only_reference_is_a_baseline_by_its_own_name(compose_cfg):
     # eval.baselines=[rollout_la_only] loads conf/policy/rollout_la_only.yaml: the setting chosen on validation.
     cfg = compose_cfg()
-    policy = make_policy(**load_group("policy", "rollout_la_only"), setup=build(cfg), dataset=plain(cfg.dataset))
+    policy = make_policy(load_option("policy", "rollout_la_only"), setup=build(cfg), dataset=plain(cfg.dataset))
     assert (policy.name, policy.information, policy.horizon, policy.samples) == ("rollout_la_only", "la_only", 5, 4)

@@ -13,24 +13,26 @@ import yaml
 from heural.errors import ConfigError
 from heural.sim.datasets import Dataset, generate, load_parquet, read_config, save_parquet, t_gen_bound
 from heural.sim.layout import load_layout
+from heural.sim.settings import layout_from
+from heural.config import load_option
 
 CONF = Path(__file__).resolve().parents[2] / "conf"
 
 
 def dataset_cfg(name, **changes):
-    cfg = yaml.safe_load((CONF / "dataset" / f"{name}.yaml").read_text())
+    cfg = load_option("dataset", name)
     cfg.update(changes)
     return cfg
 
 
 @pytest.fixture(scope="module")
 def sorting():
-    return load_layout(yaml.safe_load((CONF / "layout" / "sorting64.yaml").read_text()))
+    return load_layout(layout_from(yaml.safe_load((CONF / "layout" / "sorting64.yaml").read_text())))
 
 
 @pytest.fixture(scope="module")
 def open64():
-    return load_layout(yaml.safe_load((CONF / "layout" / "open64.yaml").read_text()))
+    return load_layout(layout_from(yaml.safe_load((CONF / "layout" / "open64.yaml").read_text())))
 
 
 def assert_same(a: Dataset, b: Dataset):

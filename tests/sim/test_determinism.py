@@ -12,6 +12,9 @@ from heural.sim.layout import load_layout
 from heural.sim.params import SimParams
 from heural.sim.setup import Setup
 from heural.sim.warehouse import Warehouse
+from heural.policies.settings import rule_options
+from heural.sim.settings import layout_from
+from heural.config import load_option
 
 CONF = Path(__file__).resolve().parents[2] / "conf"
 FLEET, TASKS = 10, 60
@@ -19,16 +22,16 @@ FLEET, TASKS = 10, 60
 
 @pytest.fixture(scope="module", params=["open64", "sorting64"])
 def world(request):
-    layout = load_layout(yaml.safe_load((CONF / "layout" / f"{request.param}.yaml").read_text()))
+    layout = load_layout(layout_from(yaml.safe_load((CONF / "layout" / f"{request.param}.yaml").read_text())))
     return layout, DistanceTable(layout.grid)
 
 
 def episode(world, policy_name: str, charging: bool, seed: int) -> dict:
     layout, distances = world
-    dataset = generate(yaml.safe_load((CONF / "dataset" / "gauss.yaml").read_text()), TASKS, layout, FLEET, charging, seed)
+    dataset = generate(load_option("dataset", "gauss"), TASKS, layout, FLEET, charging, seed)
     wh = Warehouse(Setup(layout, distances, SimParams(la=5, charging=charging), FLEET, TASKS))
     wh.reset(dataset)
-    policy = make_policy(policy_name)
+    policy = make_policy(rule_options(policy_name))
     policy.reset(seed)
     while wh.next_decision():
         view = wh.view()
@@ -51,7 +54,7 @@ def test_another_seed_another_episode(world):
 
 def test_pinned_fifo_cost_open64():
     """Regression figures: fifo on open64, gauss seed 0, 60 tasks, 10 robots, no charging, K = 5."""
-    layout = load_layout(yaml.safe_load((CONF / "layout" / "open64.yaml").read_text()))
+    layout = load_layout(layout_from(yaml.safe_load((CONF / "layout" / "open64.yaml").read_text())))
     summary = episode((layout, DistanceTable(layout.grid)), "fifo", False, seed=0)
     assert (summary["cost"], summary["trto"], summary["ttgt"], summary["penalty"]) == (3.23125, 1.609, 2.163, 0.0)
     assert (summary["makespan"], summary["moves"], summary["delivered"]) == (1029, 4162, 60)

@@ -13,6 +13,8 @@ from heural.sim.layout import load_layout
 from heural.sim.observation import ABSENT_WAIT
 from heural.sim.params import SimParams
 from heural.sim.setup import Setup
+from heural.sim.settings import layout_from
+from heural.config import load_option
 
 CONF = Path(__file__).resolve().parents[2] / "conf"
 K, FLEET, TASKS = 5, 4, 30
@@ -20,13 +22,13 @@ K, FLEET, TASKS = 5, 4, 30
 
 @pytest.fixture(scope="module")
 def world():
-    layout = load_layout(yaml.safe_load((CONF / "layout" / "open64.yaml").read_text()))
+    layout = load_layout(layout_from(yaml.safe_load((CONF / "layout" / "open64.yaml").read_text())))
     return layout, DistanceTable(layout.grid)
 
 
 @pytest.fixture(scope="module")
 def gauss():
-    return yaml.safe_load((CONF / "dataset" / "gauss.yaml").read_text())
+    return load_option("dataset", "gauss")
 
 
 def make_env(world, gauss, charging=True, **kwargs):

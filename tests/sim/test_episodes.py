@@ -14,7 +14,8 @@ import pytest
 from hydra import compose, initialize_config_dir
 
 import heural.config
-from heural.config import build, plain
+from heural.build import build
+from heural.config import plain
 from heural.evaluate import episode_header
 from heural.policies.episode import run_episode
 from heural.planning.validator import validate_episode

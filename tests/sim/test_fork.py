@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 import torch
 
-from heural.config import build, load_group, list_seed
+from heural.build import build, list_seed
+from heural.config import load_option
 from heural.evaluate import episode_header
 from heural.policies import make_policy
 from heural.policies.episode import run_episode
@@ -15,6 +16,7 @@ from heural.record import EpisodeWriter, Recorder, read_messages
 from heural.sim.datasets import generate
 from heural.sim.observer import Observer
 from heural.sim.warehouse import Warehouse
+from heural.policies.settings import rule_options
 
 
 @pytest.fixture(scope="module")
@@ -22,12 +24,12 @@ def default(request):
     """The default setup (open64, 10 robots, LA 5, 505 tasks, charging) and its first similar test list."""
     from hydra import compose, initialize_config_dir
 
-    from heural.config import CONF_DIR
+    from heural.config import CONF_DIR, load_option
 
     with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
         cfg = compose("config", overrides=[])
     setup = build(cfg)
-    dataset = generate(load_group("dataset", "gauss"), 505, setup.layout, 10, True, list_seed(7357, "gauss", 0))
+    dataset = generate(load_option("dataset", "gauss"), 505, setup.layout, 10, True, list_seed(7357, "gauss", 0))
     return cfg, setup, dataset
 
 
@@ -40,7 +42,7 @@ def play(wh: Warehouse, policy, until: int | None = None) -> None:
 
 
 def aging():
-    return make_policy(**load_group("policy", "bruteforce_aging"))
+    return make_policy(load_option("policy", "bruteforce_aging"))
 
 
 def record(path, cfg, setup, dataset, fork_at: int | None = None) -> dict:
@@ -80,7 +82,7 @@ def test_what_a_fork_does_leaves_the_original_untouched(default):
     assert wh.next_decision()
     for policy in ("random", "fifo"):
         fork = wh.fork()
-        play(fork, make_policy(policy, seed=1) if policy == "random" else make_policy(policy))
+        play(fork, make_policy(rule_options(policy, seed=1)) if policy == "random" else make_policy(rule_options(policy)))
         assert fork.summary()["delivered"] == 505
     play(wh, aging())
     summary = wh.summary()
@@ -163,7 +165,7 @@ class Legal(Observer):
 def test_the_fleet_fields_stay_legal_at_every_step(compose_cfg, layout, fleet):
     cfg = compose_cfg(f"layout={layout}", f"fleet={fleet}", "tasks=200")
     setup = build(cfg)
-    dataset = generate(load_group("dataset", "gauss"), 200, setup.layout, fleet, True, 4)
+    dataset = generate(load_option("dataset", "gauss"), 200, setup.layout, fleet, True, 4)
     legal = Legal()
     summary = run_episode(setup, aging(), dataset, legal)
     assert summary["delivered"] == 200 and legal.checks > 400

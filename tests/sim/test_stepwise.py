@@ -13,7 +13,8 @@ import numpy as np
 import pytest
 import torch
 
-from heural.config import build, list_seed, load_group
+from heural.build import build, list_seed
+from heural.config import load_option
 from heural.planning.validator import validate_trace
 from heural.policies import make_policy
 from heural.sim.battery import Battery
@@ -27,6 +28,7 @@ from heural.sim.observer import Observer
 from heural.sim.params import SimParams
 from heural.sim.warehouse import Warehouse
 from tests.conftest import warehouse_on
+from heural.policies.settings import rule_options
 
 SEEDS = range(3)
 
@@ -168,13 +170,13 @@ def warehouse_map():
     similar test list, and the whole episode under fifo, traced."""
     from hydra import compose, initialize_config_dir
 
-    from heural.config import CONF_DIR
+    from heural.config import CONF_DIR, load_option
 
     with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
         cfg = compose("config", overrides=["planner=pibt", "layout=movingai", "layout.map=warehouse-10-20-10-2-1.map",
                                            "battery.discharge_per_move=0.1", "fleet=60", "tasks=400"])
     setup = build(cfg)
-    dataset = generate(load_group("dataset", "gauss"), 400, setup.layout, 60, True, list_seed(7357, "gauss", 0))
+    dataset = generate(load_option("dataset", "gauss"), 400, setup.layout, 60, True, list_seed(7357, "gauss", 0))
     whole = Trace()
     wh = Warehouse(setup)
     wh.reset(dataset, whole)
@@ -204,7 +206,7 @@ def test_what_a_pibt_fork_does_leaves_the_original_untouched(warehouse_map):
     play(wh, 150)
     assert wh.next_decision()
     fork = wh.fork()
-    policy = make_policy("random", seed=1)
+    policy = make_policy(rule_options("random", seed=1))
     while fork.next_decision():
         fork.decide(policy.choose(fork.view()).slot)
     assert fork.summary()["delivered"] == 400
