@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 from heural.planning.astar import SearchSpace, space_time_astar
+from heural.planning.settings import AStar
 from heural.planning.planner import Planner
 from heural.planning.reservation import ALWAYS, ReservationTable
 from heural.planning.validator import validate_trace
@@ -343,7 +344,7 @@ def test_never_plans_to_park_on_a_cell_another_robot_holds_even_later():
 
 def test_planner_names_the_holder_that_cannot_move():
     w = World(OPEN5)
-    planner = Planner(w.grid.neighbors, w.distances, np.array([], dtype=np.int32), ring=RING)
+    planner = Planner(w.grid.neighbors, w.distances, np.array([], dtype=np.int32), AStar(ring=RING))
     goal = w.c(4, 4)
     table = planner.new_table()
     table.hold(0, w.c(0, 0), 0)
@@ -359,7 +360,7 @@ def _random_scene(rows: list[str], seed: int, others: int) -> tuple[World, np.ra
     """A world whose table holds `others` robots' plans between random cells, planned in turn."""
     w = World(rows)
     rng = np.random.default_rng(seed)
-    planner = Planner(w.grid.neighbors, w.distances, np.array([], dtype=np.int32), ring=RING)
+    planner = Planner(w.grid.neighbors, w.distances, np.array([], dtype=np.int32), AStar(ring=RING))
     cells = np.arange(w.grid.n_free)
     for k in range(1, others + 1):
         start, goal = (int(c) for c in rng.choice(cells, size=2, replace=False))

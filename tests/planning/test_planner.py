@@ -6,6 +6,7 @@ robots over time; every failed case must leave the reservation table exactly as 
 
 import numpy as np
 
+from heural.planning.settings import AStar
 from heural.planning.planner import Leg, Planner
 from heural.planning.reservation import ReservationTable
 from heural.planning.validator import validate_trace
@@ -22,7 +23,7 @@ class Scene:
         self.grid = Grid.from_passable(np.array([[c != "#" for c in row] for row in rows]))
         self.distances = DistanceTable(self.grid)
         docks = np.array([self.c(*xy) for xy in docks], dtype=np.int32) if docks else NO_DOCKS
-        self.planner = Planner(self.grid.neighbors, self.distances, docks, ring=256)
+        self.planner = Planner(self.grid.neighbors, self.distances, docks, AStar(ring=256))
         self.n = max(robots) + 1
         self.cell = {j: self.c(*xy) for j, xy in robots.items()}
         self.table = self.planner.new_table()

@@ -4,13 +4,13 @@ The tiny floor is 8 x 5 (x 0..7, y 0..4) with no obstacles, so d is the Manhatta
 and a lone robot's legs take exactly d steps.
 """
 
-from pathlib import Path
 import numpy as np
 import pytest
-import yaml
 
+from heural.config import load_option, typed
 from heural.errors import ConfigError
 from heural.policies import POLICIES, RULES, Choice, Policy, make_policy
+from heural.policies.settings import AgingRule, rule_options
 from heural.sim.dispatch import Estimates
 from heural.sim.grid import Grid
 from heural.sim.params import SimParams
@@ -19,7 +19,11 @@ from heural.sim.view import Robots, WarehouseView
 from heural.sim.warehouse import Warehouse
 
 
-CONF = Path(__file__).resolve().parents[2] / "conf" / "policy"
+
+
+def rule(name, **keys):
+    """Rule `name` built from its option, `keys` set and its defaults for the rest."""
+    return make_policy(rule_options(name, **keys))
 
 
 def first_view_three_tasks(tiny_warehouse):
@@ -72,7 +76,7 @@ def aged_view(tiny_warehouse, t_threshold=6):
 @pytest.mark.parametrize("name, slot", [("fifo", 0), ("lifo", 2), ("bruteforce", 2), ("greedy_cost", 1),
                                         ("bruteforce_aging", 2)])
 def test_choice_at_t0(tiny_warehouse, name, slot):
-    assert make_policy(name).choose(first_view_three_tasks(tiny_warehouse)) == Choice(slot)
+    assert rule(name).choose(first_view_three_tasks(tiny_warehouse)) == Choice(slot)
 
 
 @pytest.mark.parametrize("name, kwargs, slot", [
@@ -88,12 +92,12 @@ def test_choice_at_t0(tiny_warehouse, name, slot):
     ("bruteforce_aging", {}, 1),
 ])
 def test_choice_with_aged_tasks(tiny_warehouse, name, kwargs, slot):
-    assert make_policy(name, **kwargs).choose(aged_view(tiny_warehouse)).slot == slot
+    assert rule(name, **kwargs).choose(aged_view(tiny_warehouse)).slot == slot
 
 
 def test_aging_counts_a_task_exactly_at_the_threshold_as_due(tiny_warehouse):
     # t_threshold 5: task 2's age 5 is at it, not past it (no penalty yet), so it is still due.
-    assert make_policy("bruteforce_aging", lead=0).choose(aged_view(tiny_warehouse, t_threshold=5)).slot == 1
+    assert rule("bruteforce_aging", lead=0).choose(aged_view(tiny_warehouse, t_threshold=5)).slot == 1
 
 
 def hand_view(completion, t=0, t_stamp=None, trto=None, t_exec=None, la_size=None, params=SimParams()):
@@ -114,35 +118,35 @@ def hand_view(completion, t=0, t_stamp=None, trto=None, t_exec=None, la_size=Non
 
 
 def test_bruteforce_ties_go_to_the_lower_slot_then_the_lower_robot():
-    assert make_policy("bruteforce").choose(hand_view([[9, 4], [4, 9]])).slot == 0
-    assert make_policy("bruteforce").choose(hand_view([[9, 5], [4, 4], [4, 9]])).slot == 1
+    assert rule("bruteforce").choose(hand_view([[9, 4], [4, 9]])).slot == 0
+    assert rule("bruteforce").choose(hand_view([[9, 5], [4, 4], [4, 9]])).slot == 1
 
 
 def test_greedy_cost_uses_select_robots_robot_and_ties_to_the_lower_slot():
     # Slot 0: select_robot picks robot 1 (completion 5), whose TRTO is 7, though robot 0's is 0.
     # Slots 1 and 2 go to robot 0 with TRTO 4 each: the tie goes to slot 1.
     view = hand_view([[6, 5], [5, 9], [5, 9]], trto=[[0, 7], [4, 0], [4, 0]])
-    assert make_policy("greedy_cost").choose(view).slot == 1
+    assert rule("greedy_cost").choose(view).slot == 1
 
 
 def test_greedy_cost_charges_the_penalty_and_the_wait():
     # t = 80: slot 0 waited 80 > 75 (cost 0 + 0.75*80 + 25 = 85), slot 1 waited 10 (cost 60 + 0.75*10 = 67.5).
     view = hand_view([[1], [1]], t=80, t_stamp=[0, 70], trto=[[0], [60]], t_exec=[[80], [80]])
-    assert make_policy("greedy_cost").choose(view).slot == 1
+    assert rule("greedy_cost").choose(view).slot == 1
 
 
 def test_aging_ties_go_to_the_lower_slot():
     view = hand_view([[9], [9], [1]], t=70, t_stamp=[5, 5, 69])
-    assert make_policy("bruteforce_aging").choose(view).slot == 0
+    assert rule("bruteforce_aging").choose(view).slot == 0
 
 
 def test_lifo_takes_the_newest_real_task_not_a_copy():
-    assert make_policy("lifo").choose(hand_view(np.zeros((5, 1)), la_size=2)).slot == 1
+    assert rule("lifo").choose(hand_view(np.zeros((5, 1)), la_size=2)).slot == 1
 
 
 def test_random_is_uniform_and_seeded():
     view = hand_view(np.zeros((5, 2)))
-    policy = make_policy("random")
+    policy = rule("random")
     policy.reset(7)
     first = [policy.choose(view).slot for _ in range(200)]
     policy.reset(7)
@@ -177,7 +181,7 @@ ROBOTS = [(2, 2, 31.0), (5, 2, 32.0), (7, 4, 33.0)]
 @pytest.mark.parametrize("name", RULES)
 @pytest.mark.parametrize("charging", [True, False])
 def test_every_policy_delivers_every_task(tiny_warehouse, name, charging):
-    policy = make_policy(name)
+    policy = rule(name)
     policy.reset(0)
     summary = drive(tiny_warehouse(SimParams(la=3, charging=charging), TASKS, ROBOTS), policy)
     assert summary["delivered"] == summary["decisions"] == len(TASKS)
@@ -192,25 +196,25 @@ def test_greedy_cost_matches_the_step_cost_of_select_robots_robot_at_every_decis
                             view.t, reward).total for i in range(len(view.slots))]
         assert choice.slot == int(np.argmin(totals))
 
-    drive(tiny_warehouse(SimParams(la=3, charging=True), TASKS, ROBOTS), make_policy("greedy_cost"), check)
+    drive(tiny_warehouse(SimParams(la=3, charging=True), TASKS, ROBOTS), rule("greedy_cost"), check)
 
 
-def test_make_policy_refuses_unknown_names_and_keys():
-    with pytest.raises(ConfigError, match=r"^policy='ppo2' is unknown; allowed fifo, lifo, bruteforce, random, greedy_cost, bruteforce_aging, rollout, ppo, pairnet$"):
-        make_policy("ppo2")
-    with pytest.raises(ConfigError, match=r"^policy fifo: unknown keys \['lead'\]; allowed none$"):
-        make_policy("fifo", lead=3)
+def test_an_option_of_a_users_own_is_refused_for_an_unknown_name_or_key():
+    with pytest.raises(ConfigError, match=r"^policy.name='ppo2': allowed fifo, lifo, bruteforce, random, greedy_cost, "
+                                          r"bruteforce_aging, rollout, ppo, pairnet$"):
+        typed("policy", {"name": "ppo2"})
+    with pytest.raises(ConfigError, match=r"^policy fifo: unknown keys \['lead'\], missing keys \[\]; allowed keys name$"):
+        typed("policy", {"name": "fifo", "lead": 3})
+    assert typed("policy", {"name": "bruteforce_aging", "lead": 3}) == AgingRule(lead=3)
     with pytest.raises(ConfigError, match=r"policy.lead=-1 is out of range; allowed an integer >= 0"):
-        make_policy("bruteforce_aging", lead=-1)
+        AgingRule(lead=-1)
+    with pytest.raises(ConfigError, match=r"^policy='ppo2' is unknown; allowed"):
+        load_option("policy", "ppo2")
 
 
 @pytest.mark.parametrize("name", RULES)
-def test_config_group_builds_each_policy_and_comments_every_key(name):
-    path = CONF / f"{name}.yaml"
-    cfg = yaml.safe_load(path.read_text())
-    policy = make_policy(**cfg)
+def test_each_rule_is_an_option_of_the_policy_group_that_builds_it(name):
+    option = load_option("policy", name)
+    assert option == rule_options(name)
+    policy = make_policy(option)
     assert isinstance(policy, POLICIES[name]) and policy.name == name
-    lines = path.read_text().splitlines()
-    for k, line in enumerate(lines):
-        if line and not line.startswith("#"):
-            assert lines[k - 1].startswith("# "), f"{path.name}: key line {line!r} has no comment above it"

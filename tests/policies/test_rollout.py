@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from heural.build import build
-from heural.config import load_option, plain
+from heural.config import load_option, typed
 from heural.errors import ConfigError
 from heural.policies import Choice, make_policy
 from heural.policies.rollout import ListTail, Rollout
@@ -20,12 +20,13 @@ from heural.run import main, run
 from heural.sim.datasets import draw_tasks
 from heural.sim.params import SimParams
 from heural.sim.reward import RewardParams
-from heural.policies.settings import rule_options
+from heural.policies.settings import Teacher, rule_options
+from heural.sim.settings import UniformDataset
 
 # Three tasks at t = 0 for one robot at (2, 0): (t_gen, ox, oy, dx, dy).
 A, B, C = (0, 1, 0, 0, 0), (0, 3, 0, 1, 1), (0, 7, 4, 6, 4)
 # The la_only sampler's distribution on the tiny floor.
-UNIFORM = {"name": "tiny", "kind": "uniform", "low": 0, "high": 40, "file": None}
+UNIFORM = UniformDataset(name="tiny", low=0, high=40)
 # A longer episode on the tiny floor: 3 robots, charging, arrivals over 40 steps.
 TASKS = [(0, 1, 1, 6, 3), (0, 7, 0, 2, 4), (1, 3, 2, 3, 0), (2, 5, 4, 0, 1), (4, 2, 3, 7, 3), (5, 6, 1, 1, 0),
          (9, 0, 2, 5, 2), (12, 4, 4, 4, 0), (15, 7, 2, 1, 3), (18, 2, 0, 6, 4), (30, 1, 3, 7, 1), (31, 5, 0, 0, 0),
@@ -210,11 +211,12 @@ def test_the_same_seed_gives_the_same_episode(tiny_warehouse):
     ({"samples": 4}, "policy.samples=4 averages redrawn futures, but information=arrived forks are exact; "
                      "allowed 1, or information=la_only"),
     ({"information": "la_only"}, "information=la_only draws tasks from the run's dataset config and layout"),
-    ({"depth": 3}, "policy rollout: unknown keys ['depth']; allowed base, horizon, information, samples"),
+    ({"depth": 3}, "policy rollout: unknown keys ['depth'], missing keys []; allowed keys base, horizon, information, "
+                   "name, samples"),
 ])
 def test_bad_keys_are_one_clear_config_error(keys, message):
     with pytest.raises(ConfigError) as err:
-        make_policy(rule_options("rollout", **keys))
+        make_policy(typed("policy", {"name": "rollout", **keys}))
     assert message in str(err.value)
 
 
@@ -241,11 +243,11 @@ def test_recorded_rollout_episodes_pass_the_validator(compose_cfg, tmp_path, pol
 
 
 def test_each_information_mode_has_its_own_name_in_the_tables():
-    assert [Rollout(information=mode).name for mode in ("arrived", "full")] == ["rollout", "rollout_full"]
+    assert [Rollout(Teacher(information=mode)).name for mode in ("arrived", "full")] == ["rollout", "rollout_full"]
 
 
 def test_the_la_only_reference_is_a_baseline_by_its_own_name(compose_cfg):
     # eval.baselines=[rollout_la_only] loads conf/policy/rollout_la_only.yaml: the setting chosen on validation.
-    cfg = compose_cfg()
-    policy = make_policy(load_option("policy", "rollout_la_only"), setup=build(cfg), dataset=plain(cfg.dataset))
+    built = build(compose_cfg())
+    policy = make_policy(load_option("policy", "rollout_la_only"), built.setup, built.config.dataset)
     assert (policy.name, policy.information, policy.horizon, policy.samples) == ("rollout_la_only", "la_only", 5, 4)

@@ -1,5 +1,6 @@
 """Datasets: determinism, the three arrival generators, the Parquet round trip and every bad file."""
 
+import dataclasses
 import re
 from pathlib import Path
 
@@ -11,18 +12,18 @@ import pytest
 import yaml
 
 from heural.errors import ConfigError
-from heural.sim.datasets import Dataset, generate, load_parquet, read_config, save_parquet, t_gen_bound
+from heural.sim.datasets import Dataset, generate, load_parquet, save_parquet, t_gen_bound
 from heural.sim.layout import load_layout
-from heural.sim.settings import layout_from
+from heural.sim.settings import (GaussDataset, GaussModerateDataset, UniformDataset, check_arrivals, dataset_from,
+                                 layout_from)
 from heural.config import load_option
 
 CONF = Path(__file__).resolve().parents[2] / "conf"
 
 
 def dataset_cfg(name, **changes):
-    cfg = load_option("dataset", name)
-    cfg.update(changes)
-    return cfg
+    """The shipped option `name` with `changes`, built from a plain mapping as a user's own file is."""
+    return dataset_from({**dataclasses.asdict(load_option("dataset", name)), **changes})
 
 
 @pytest.fixture(scope="module")
@@ -119,6 +120,15 @@ def test_bad_generator_input(sorting, cfg_changes, args, message):
         generate(dataset_cfg("gauss", **cfg_changes), kwargs["n_tasks"], sorting, kwargs["fleet"], True, kwargs["seed"])
 
 
+def test_each_kind_has_its_own_keys_and_the_shipped_options_only_their_own_values():
+    assert load_option("dataset", "gauss") == GaussDataset(name="gauss", mean=600, std=50)
+    assert load_option("dataset", "uniform") == UniformDataset(name="uniform", low=0, high=1200)
+    assert load_option("dataset", "gauss_moderate") == GaussModerateDataset(name="gauss_moderate", mean=600, std=50,
+                                                                            shift=0.3)
+    with pytest.raises(ConfigError, match=r"^dataset gauss: dataset.kind='uniform' is unknown; allowed gauss"):
+        GaussDataset(name="gauss", kind="uniform", mean=600, std=50)
+
+
 def test_arrivals_are_bounded_by_an_hour_plus_a_minute_a_task_at_most_2_to_the_24():
     assert [t_gen_bound(n) for n in (1, 40, 505, 1005, 279_560, 279_561, 10**9)] == [
         3660, 6000, 33900, 63900, 16_777_200, 1 << 24, 1 << 24]
@@ -126,18 +136,19 @@ def test_arrivals_are_bounded_by_an_hour_plus_a_minute_a_task_at_most_2_to_the_2
 
 @pytest.mark.parametrize("name", ["gauss", "uniform", "gauss_moderate"])
 def test_every_shipped_generator_arrives_well_inside_the_bound_of_a_single_task(name):
-    assert read_config(dataset_cfg(name), 1)[0] == name
+    check_arrivals(dataset_cfg(name), 1)
     latest = {"gauss": 600 + 6 * 50, "uniform": 1200, "gauss_moderate": 1.3 * (600 + 6 * 50)}[name]
     assert latest <= t_gen_bound(1) / 2
 
 
 def test_uniform_and_shifted_generators_are_bounded_by_their_latest_arrival():
     with pytest.raises(ConfigError, match=r"dataset uniform: arrivals up to dataset.high = 4000 s; allowed <= 3660 s"):
-        read_config(dataset_cfg("uniform", high=4000), 1)
+        check_arrivals(dataset_cfg("uniform", high=4000), 1)
     with pytest.raises(ConfigError, match=re.escape("arrivals up to (1 + dataset.shift) x (dataset.mean + 6 x dataset.std)"
                                                     " = 3800 s; allowed <= 3660 s")):
-        read_config(dataset_cfg("gauss_moderate", mean=1700, shift=0.9), 1)
-    assert read_config(dataset_cfg("uniform", high=3660), 1)[2] == {"low": 0, "high": 3660}
+        check_arrivals(dataset_cfg("gauss_moderate", mean=1700, shift=0.9), 1)
+    check_arrivals(dataset_cfg("uniform", high=3660), 1)
+    assert dataset_cfg("uniform", high=3660).params() == {"low": 0, "high": 3660}
 
 
 def test_a_file_may_end_on_the_bound_but_not_after_it(tmp_path, open64):

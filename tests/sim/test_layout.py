@@ -5,20 +5,22 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
-from omegaconf import OmegaConf
 
+from heural.config import load_option
 from heural.errors import ConfigError
 from heural.sim.distances import UNREACHABLE, DistanceTable
 from heural.sim.layout import MAPS_DIR, load_layout
+from heural.sim.settings import LayoutConfig, layout_from
 
 CONF = Path(__file__).resolve().parents[2] / "conf" / "layout"
 WAREHOUSE = MAPS_DIR / "warehouse-10-20-10-2-1.map"
 
 
 def config(name, **changes):
+    """The shipped option file `name` with `changes`, built from a plain mapping (a benchmark's, a test's)."""
     cfg = yaml.safe_load((CONF / f"{name}.yaml").read_text())
     cfg.update(changes)
-    return cfg
+    return layout_from(cfg)
 
 
 def cells(layout, indices):
@@ -52,8 +54,7 @@ def test_sorting64_stations_docks_and_connectivity():
 
 
 def test_warehouse_loads_with_deterministic_auto_docks_on_open_floor():
-    cfg = {"name": "movingai", "map": "warehouse-10-20-10-2-1.map", "docks": "auto", "n_docks": 8,
-           "origins": None, "destinations": None}
+    cfg = LayoutConfig(name="movingai", map="warehouse-10-20-10-2-1.map", docks="auto", n_docks=8)
     layout = load_layout(cfg)
     grid = layout.grid
     assert (grid.width, grid.height, grid.n_free) == (161, 63, 5699)
@@ -67,14 +68,18 @@ def test_warehouse_loads_with_deterministic_auto_docks_on_open_floor():
     assert layout.origins.size == 5699 - 8 and not layout.has_stations
 
 
-def test_hydra_config_objects_load_like_dicts():
-    layout = load_layout(OmegaConf.load(CONF / "sorting64.yaml"))
-    np.testing.assert_array_equal(layout.origins, load_layout(config("sorting64")).origins)
+def test_the_shipped_options_are_layout_configs_with_only_their_own_values():
+    assert load_option("layout", "sorting64") == config("sorting64")
+    assert load_option("layout", "open64") == LayoutConfig(name="open64", map="open64.map", docks=[
+        [0, 16], [0, 47], [63, 16], [63, 47], [16, 0], [47, 0], [16, 63], [47, 63]])
+    assert (config("open64").n_docks, config("open64").origins, config("open64").destinations) == (None, None, None)
 
 
-def test_movingai_yaml_requires_a_map():
+def test_movingai_requires_a_map():
+    with pytest.raises(ConfigError, match=r"^layout.map is required: set layout.map=VALUE on the command line$"):
+        load_option("layout", "movingai")
     with pytest.raises(ConfigError, match=r"layout movingai: set layout.map=PATH"):
-        load_layout(OmegaConf.load(CONF / "movingai.yaml"))
+        load_layout(config("movingai"))
 
 
 def test_pockets_are_left_out_and_relative_map_paths_resolve(tmp_path, monkeypatch):

@@ -25,6 +25,7 @@ from heural.sim.grid import Grid
 from heural.sim.layout import Layout
 from heural.sim.motion import Stuck
 from heural.sim.observer import Observer
+from heural.planning.settings import Pibt
 from heural.sim.params import SimParams
 from heural.sim.warehouse import Warehouse
 from tests.conftest import warehouse_on
@@ -34,7 +35,7 @@ SEEDS = range(3)
 
 
 def pibt(seed: int = 0, **params) -> SimParams:
-    return SimParams(planner="pibt", tie_seed=seed, **params)
+    return SimParams(planner=Pibt(seed=seed), **params)
 
 
 def play(wh: Warehouse, until: int | None = None) -> dict:
