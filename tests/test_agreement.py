@@ -15,9 +15,10 @@ from heural.run import run
 
 def test_a_rule_agrees_with_itself_on_every_decision(compose_cfg):
     cfg = compose_cfg()
-    setup = build(cfg)
+    built = build(cfg)
     fifo, bruteforce = (make_policy(load_option("policy", name)) for name in ("fifo", "bruteforce"))
-    shares, entropy = agreement(setup, bruteforce, {"fifo": fifo, "bruteforce": bruteforce}, eval_sets(cfg, setup)[0].lists)
+    shares, entropy = agreement(built.setup, bruteforce, {"fifo": fifo, "bruteforce": bruteforce},
+                                eval_sets(built)[0].lists)
     assert shares["bruteforce"] == 1.0 and 0 < shares["fifo"] < 1
     assert entropy == 0.0  # rules give no probabilities
 

@@ -26,7 +26,7 @@ PINNED = {
 @pytest.mark.parametrize("policy, charging", list(PINNED))
 def test_pinned_cost_on_the_first_similar_list(compose_cfg, policy, charging):
     cfg = compose_cfg(f"charging={str(charging).lower()}", "tasks=505", "fleet=10")
-    setup = build(cfg)
+    setup = build(cfg).setup
     dataset = generate(load_option("dataset", "gauss"), 505, setup.layout, 10, charging,
                        list_seed(cfg.eval.test_seed, "gauss", 0))
     summary = run_episode(setup, make_policy(load_option("policy", policy)), dataset)

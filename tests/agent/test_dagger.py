@@ -10,8 +10,8 @@ from hydra import compose, initialize_config_dir
 
 from heural.agent import checkpoint, dagger
 from heural.agent.learned import Learned, load_agent
-from heural.agent.spec import AgentSpec, PairSpec
-from heural.agent.train import Trainer, validate
+from heural.agent.settings import AgentSpec, DaggerConfig, PairSpec, Trainer
+from heural.agent.train import validate
 from heural.build import build, validation_lists
 from heural.config import CONF_DIR, checked
 from heural.run import main, run
@@ -41,9 +41,9 @@ def same_weights(a: dict, b: dict) -> bool:
 
 
 def test_the_rounds_are_the_teachers_then_the_students():
-    cfg = dagger.DaggerConfig(episodes=30, teacher_episodes=8, episodes_per_iteration=10)
+    cfg = DaggerConfig(episodes=30, teacher_episodes=8, episodes_per_iteration=10)
     assert cfg.iterations() == [range(0, 8), range(8, 18), range(18, 28), range(28, 30)]
-    assert dagger.DaggerConfig(episodes=8, teacher_episodes=8).iterations() == [range(0, 8)]
+    assert DaggerConfig(episodes=8, teacher_episodes=8).iterations() == [range(0, 8)]
 
 
 def test_training_writes_train_csv_checkpoints_and_evaluates_the_agent(compose_cfg, tmp_path):
@@ -95,7 +95,7 @@ def composed(*overrides: str):
 
 def test_agent_pairnet_picks_the_policy_and_its_trainer_beside_an_experiment():
     settings = checked(composed("experiment=table1_gauss", "agent=pairnet"))
-    assert isinstance(settings.policy, PairSpec) and isinstance(settings.trainer, dagger.DaggerConfig)
+    assert isinstance(settings.policy, PairSpec) and isinstance(settings.trainer, DaggerConfig)
     assert (settings.fleet, settings.tasks, settings.trainer.episodes) == (10, 505, 56)
     paper = checked(composed("experiment=table1_gauss"))
     assert isinstance(paper.policy, AgentSpec) and isinstance(paper.trainer, Trainer)
@@ -112,21 +112,21 @@ def test_a_checkpoint_is_evaluated_on_another_fleet_and_task_count(compose_cfg, 
     assert not (tmp_path / "eval" / "train.csv").exists()
     # The same decisions as the agent loaded by hand.
     cfg = compose_cfg("policy=pairnet", f"policy.checkpoint={best}")
-    setup = build(cfg)
-    loaded = load_agent(setup, checked(cfg).policy, best)
+    built = build(cfg)
+    loaded = load_agent(built.setup, built.config.policy, best)
     assert isinstance(loaded, Learned) and loaded.trained_on["tasks"] == 40
 
 
 def test_a_short_training_lowers_the_validation_cost_below_the_untrained_agents(compose_cfg, tmp_path):
     cfg = compose_cfg(*TINY, "trainer.episodes=4", "trainer.teacher_episodes=2", "trainer.validation_lists=2",
                       "trainer.epochs=20", "trainer.teacher.horizon=10")
-    setup = build(cfg)
-    lists = validation_lists(cfg, setup)
-    settings = checked(cfg)
+    built = build(cfg)
+    setup, settings = built.setup, built.config
+    lists = validation_lists(built)
     spec = settings.policy
     torch.manual_seed(cfg.trainer.seed)  # the initial weights dagger.train starts from
     untrained = validate(Learned(spec.net(cfg.charging), spec, setup.fleet, greedy=True), setup, lists)
-    path = dagger.train(setup, dict(cfg.dataset), spec, settings.trainer, lists, tmp_path, trained_on={},
+    path = dagger.train(setup, settings.dataset, spec, settings.trainer, lists, tmp_path, trained_on={},
                         config={})
     best = checkpoint.load(path, spec.net(cfg.charging))["best"]
     # Seeded, so these are the same figures on every run (untrained 4.33, best 3.62 here).

@@ -132,13 +132,13 @@ def test_a_bad_checkpoint_gives_one_line_and_exit_2(case, compose_cfg, tmp_path,
 def test_a_short_seeded_training_lowers_the_validation_cost_below_the_untrained_agents(compose_cfg, tmp_path):
     cfg = compose_cfg("policy=ppo", "tasks=60", "trainer.episodes=30", "trainer.num_steps=64", "trainer.num_envs=2",
                       "trainer.validation_lists=2", "trainer.validate_every=5")
-    setup = build(cfg)
+    built = build(cfg)
+    setup, settings = built.setup, built.config
     torch.manual_seed(cfg.trainer.seed)  # the initial weights train() starts from
-    lists = validation_lists(cfg, setup)
-    settings = checked(cfg)
+    lists = validation_lists(built)
     spec = settings.policy
     untrained = validate(Learned(spec.net(cfg.charging), spec, setup.fleet, greedy=True), setup, lists)
-    path = train(setup, dict(cfg.dataset), spec, settings.trainer, lists, tmp_path, trained_on={}, config={})
+    path = train(setup, settings.dataset, spec, settings.trainer, lists, tmp_path, trained_on={}, config={})
     best = checkpoint.load(path, make_net(cfg))["best"]
     validations = [float(r["validation_cost"]) for r in rows(tmp_path / "train.csv") if r["validation_cost"]]
     assert len(validations) == 6

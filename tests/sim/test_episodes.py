@@ -15,7 +15,7 @@ from hydra import compose, initialize_config_dir
 
 import heural.config
 from heural.build import build
-from heural.config import plain
+from heural.config import checked
 from heural.evaluate import episode_header
 from heural.policies.episode import run_episode
 from heural.planning.validator import validate_episode
@@ -39,25 +39,27 @@ def config(*overrides: str):
         return compose(config_name="config", overrides=["policy=fifo", *overrides])
 
 
-def dataset_of(cfg, setup, seed=None):
-    return generate(plain(cfg.dataset), setup.n_tasks, setup.layout, setup.fleet, setup.params.charging,
-                    int(cfg.seed) if seed is None else seed)
+def dataset_of(built, seed=None):
+    setup = built.setup
+    return generate(built.config.dataset, setup.n_tasks, setup.layout, setup.fleet, setup.params.charging,
+                    built.config.seed if seed is None else seed)
 
 
-def policy_of(cfg):
-    policy = make_policy(**plain(cfg.policy))
-    policy.reset(int(cfg.seed))
+def policy_of(built):
+    policy = make_policy(built.config.policy, built.setup, built.config.dataset)
+    policy.reset(built.config.seed)
     return policy
 
 
 def record_and_validate(tmp_path: Path, *overrides: str) -> dict:
     """Run the configured episode with a recorder, reload the file, validate it; return the summary."""
     cfg = config(*overrides)
-    setup = build(cfg)
+    built = build(cfg)
+    setup = built.setup
     path = tmp_path / "episode.mcap"
     with EpisodeWriter(path) as rec:
-        rec.episode(**episode_header(cfg, setup, cfg.policy.name))
-        summary = run_episode(setup, policy_of(cfg), dataset_of(cfg, setup), Recorder(rec))
+        rec.episode(**episode_header(built, built.config.policy.name))
+        summary = run_episode(setup, policy_of(built), dataset_of(built), Recorder(rec))
     record = load_episode(path)
     assert record.complete
     errors = validate_episode(record, setup.layout.grid.passable, setup.n_tasks)
@@ -71,8 +73,9 @@ def record_and_validate(tmp_path: Path, *overrides: str) -> dict:
 
 def run_dense(cfg) -> dict:
     """A whole episode without recording; Stuck or an undelivered task fails the test."""
-    setup = build(cfg)
-    summary = run_episode(setup, policy_of(cfg), dataset_of(cfg, setup))
+    built = build(cfg)
+    setup = built.setup
+    summary = run_episode(setup, policy_of(built), dataset_of(built))
     assert summary["delivered"] == setup.n_tasks
     return summary
 
@@ -204,27 +207,29 @@ def test_same_seed_same_summary_bit_for_bit(layout):
 def test_same_seed_same_recording(tmp_path):
     """Two recordings of the same episode hold the same trace, task events and plans."""
     cfg = config("layout=sorting64", "fleet=10", "tasks=40", "seed=4")
-    setup = build(cfg)
+    built = build(cfg)
+    setup = built.setup
     records = []
     for name in ("a.mcap", "b.mcap"):
         with EpisodeWriter(tmp_path / name) as rec:
-            rec.episode(**episode_header(cfg, setup, cfg.policy.name))
-            run_episode(setup, policy_of(cfg), dataset_of(cfg, setup), Recorder(rec))
+            rec.episode(**episode_header(built, built.config.policy.name))
+            run_episode(setup, policy_of(built), dataset_of(built), Recorder(rec))
         records.append(load_episode(tmp_path / name))
     a, b = records
     assert a.robots == b.robots and a.tasks == b.tasks and a.plans == b.plans and a.decisions == b.decisions
 
 
 def test_warehouse_reset_twice_on_one_object_repeats_the_episode():
-    layout = load_layout(plain(config("layout=open64").layout))
+    layout = load_layout(checked(config("layout=open64")).layout)
     cfg = config("layout=open64", "fleet=20", "tasks=120", "seed=5")
-    setup = build(cfg)
-    dataset = dataset_of(cfg, setup)
+    built = build(cfg)
+    setup = built.setup
+    dataset = dataset_of(built)
     wh = Warehouse(setup)
     summaries = []
     for _ in range(2):
         wh.reset(dataset)
-        policy = policy_of(cfg)
+        policy = policy_of(built)
         while wh.next_decision():
             view = wh.view()
             wh.decide(policy.choose(view).slot, view)

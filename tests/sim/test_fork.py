@@ -11,6 +11,7 @@ from heural.build import build, list_seed
 from heural.config import load_option
 from heural.evaluate import episode_header
 from heural.policies import make_policy
+from heural.policies.baselines import Random
 from heural.policies.episode import run_episode
 from heural.record import EpisodeWriter, Recorder, read_messages
 from heural.sim.datasets import generate
@@ -28,9 +29,10 @@ def default(request):
 
     with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
         cfg = compose("config", overrides=[])
-    setup = build(cfg)
+    built = build(cfg)
+    setup = built.setup
     dataset = generate(load_option("dataset", "gauss"), 505, setup.layout, 10, True, list_seed(7357, "gauss", 0))
-    return cfg, setup, dataset
+    return built, setup, dataset
 
 
 def play(wh: Warehouse, policy, until: int | None = None) -> None:
@@ -45,11 +47,11 @@ def aging():
     return make_policy(load_option("policy", "bruteforce_aging"))
 
 
-def record(path, cfg, setup, dataset, fork_at: int | None = None) -> dict:
+def record(path, built, setup, dataset, fork_at: int | None = None) -> dict:
     """The episode of bruteforce_aging recorded to `path`; with `fork_at`, the original is dropped at
     that decision and its fork plays on, watched by the same recorder."""
     with EpisodeWriter(path) as writer:
-        writer.episode(**episode_header(cfg, setup, "bruteforce_aging"))
+        writer.episode(**episode_header(built, "bruteforce_aging"))
         wh = Warehouse(setup)
         recorder = Recorder(writer)
         wh.reset(dataset, recorder)
@@ -82,7 +84,7 @@ def test_what_a_fork_does_leaves_the_original_untouched(default):
     assert wh.next_decision()
     for policy in ("random", "fifo"):
         fork = wh.fork()
-        play(fork, make_policy(rule_options(policy, seed=1)) if policy == "random" else make_policy(rule_options(policy)))
+        play(fork, Random(1) if policy == "random" else make_policy(rule_options(policy)))
         assert fork.summary()["delivered"] == 505
     play(wh, aging())
     summary = wh.summary()
@@ -164,7 +166,7 @@ class Legal(Observer):
 @pytest.mark.parametrize("layout, fleet", [("open64", 30), ("sorting64", 30)])
 def test_the_fleet_fields_stay_legal_at_every_step(compose_cfg, layout, fleet):
     cfg = compose_cfg(f"layout={layout}", f"fleet={fleet}", "tasks=200")
-    setup = build(cfg)
+    setup = build(cfg).setup
     dataset = generate(load_option("dataset", "gauss"), 200, setup.layout, fleet, True, 4)
     legal = Legal()
     summary = run_episode(setup, aging(), dataset, legal)

@@ -16,7 +16,7 @@ import torch
 from heural.build import build, list_seed
 from heural.config import load_option
 from heural.planning.validator import validate_trace
-from heural.policies import make_policy
+from heural.policies.baselines import Random
 from heural.sim.battery import Battery
 from heural.sim.datasets import generate
 from heural.sim.distances import DistanceTable
@@ -29,7 +29,6 @@ from heural.planning.settings import Pibt
 from heural.sim.params import SimParams
 from heural.sim.warehouse import Warehouse
 from tests.conftest import warehouse_on
-from heural.policies.settings import rule_options
 
 SEEDS = range(3)
 
@@ -176,7 +175,7 @@ def warehouse_map():
     with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
         cfg = compose("config", overrides=["planner=pibt", "layout=movingai", "layout.map=warehouse-10-20-10-2-1.map",
                                            "battery.discharge_per_move=0.1", "fleet=60", "tasks=400"])
-    setup = build(cfg)
+    setup = build(cfg).setup
     dataset = generate(load_option("dataset", "gauss"), 400, setup.layout, 60, True, list_seed(7357, "gauss", 0))
     whole = Trace()
     wh = Warehouse(setup)
@@ -207,7 +206,7 @@ def test_what_a_pibt_fork_does_leaves_the_original_untouched(warehouse_map):
     play(wh, 150)
     assert wh.next_decision()
     fork = wh.fork()
-    policy = make_policy(rule_options("random", seed=1))
+    policy = Random(1)
     while fork.next_decision():
         fork.decide(policy.choose(fork.view()).slot)
     assert fork.summary()["delivered"] == 400
