@@ -7,6 +7,7 @@ of warehouses. A new import against an arrow fails here, not in a review.
 """
 
 import ast
+import re
 from pathlib import Path
 
 import pytest
@@ -75,3 +76,32 @@ def test_every_folder_says_what_it_is_for():
 def test_no_module_outgrows_one_job():
     long = {str(p.relative_to(PACKAGE)): n for p in modules() if (n := len(p.read_text().splitlines())) > MAX_LINES}
     assert not long, f"modules over {MAX_LINES} lines: {long}"
+
+
+# The simulator and the path planning take typed options (heural.sim.settings, heural.planning.settings):
+# the config library stays above them, in heural.config and heural.build.
+CONFIG_LIBRARIES = ("omegaconf", "hydra")
+
+
+@pytest.mark.parametrize("path", [p for p in modules() if layer(p) in ("sim", "planning")],
+                         ids=lambda p: str(p.relative_to(PACKAGE)))
+def test_the_simulator_and_the_planning_import_no_config_library(path):
+    found = set()
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.ImportFrom) and node.module:
+            found.add(node.module.split(".")[0])
+        elif isinstance(node, ast.Import):
+            found |= {alias.name.split(".")[0] for alias in node.names}
+    assert not found & set(CONFIG_LIBRARIES), f"{path.relative_to(PACKAGE)} imports {sorted(found & set(CONFIG_LIBRARIES))}"
+
+
+# The modules that hold the composed config itself: the command line, the check, the step to typed
+# objects and the entry point. Below them, only typed objects.
+COMPOSED_CONFIG = {"cli.py", "config.py", "build.py", "run.py", "sweep.py"}
+
+
+@pytest.mark.parametrize("path", [p for p in modules() if p.name not in COMPOSED_CONFIG or p.parent != PACKAGE],
+                         ids=lambda p: str(p.relative_to(PACKAGE)))
+def test_no_module_below_the_run_takes_the_composed_config(path):
+    source = path.read_text()
+    assert not re.search(r"\bDictConfig\b|\bplain\(", source), path.relative_to(PACKAGE)

@@ -15,13 +15,19 @@ import pyarrow.parquet as pq
 import pytest
 import rerun.chunk
 import yaml
+from omegaconf import DictConfig
 
+from heural.build import Run
 from heural.config import CONF_DIR, load_option
+from heural.planning.settings import AStar
+from heural.policies.settings import RolloutConfig
+from heural.schema import RunConfig
+from heural.sim.setup import Setup
 from heural.record import load_episode
 from heural.run import main, run
 from heural.sim.datasets import Dataset, generate, save_parquet
 from heural.sim.layout import load_layout
-from heural.sim.settings import layout_from
+from heural.sim.settings import GaussDataset, layout_from
 from tests.commandline import assert_one_line, main_in_process, subprocess_env, write_map
 
 # The figures of eval.parquet a table needs (SPEC section 7), beyond the run's own keys.
@@ -100,6 +106,33 @@ def test_run_writes_one_row_per_policy_test_set_and_list(compose_cfg, tmp_path):
     assert saved["charging"].all() and (saved["charging_visits"] > 0).any()
     # Only the run's own policy is recorded, on the first `eval.record` lists.
     assert (saved["recorded"] == ((saved["policy"] == "bruteforce") & (saved["list"] == 0))).all()
+
+
+def test_below_run_only_typed_objects_go_down_and_the_config_is_checked_once(compose_cfg, tmp_path, monkeypatch):
+    import heural.build
+    import heural.run
+
+    seen, checks = {}, []
+    real_evaluate, real_checked = heural.run.evaluate, heural.build.checked
+
+    def spy_evaluate(*args, **kwargs):
+        seen["args"] = args
+        return real_evaluate(*args, **kwargs)
+
+    monkeypatch.setattr(heural.run, "evaluate", spy_evaluate)
+    monkeypatch.setattr(heural.build, "checked", lambda cfg: checks.append(cfg) or real_checked(cfg))
+    run(compose_cfg("policy=rollout_la_only", "policy.samples=1", "policy.horizon=1", "tasks=20",
+                    "eval.baselines=[fifo, bruteforce_aging]"), tmp_path)
+    built, policies = seen["args"][:2]
+    assert len(checks) == 1
+    assert isinstance(built, Run) and isinstance(built.config, RunConfig) and isinstance(built.setup, Setup)
+    assert built.config.policy == RolloutConfig(horizon=1, information="la_only", samples=1)
+    assert built.config.dataset == GaussDataset(name="gauss", mean=600, std=50)
+    assert built.setup.params.planner == AStar()
+    assert built.composed["policy"] == {"base": "bruteforce_aging", "horizon": 1, "information": "la_only",
+                                        "samples": 1, "name": "rollout"}
+    assert list(policies) == ["rollout_la_only", "fifo", "bruteforce_aging"]
+    assert not any(isinstance(arg, DictConfig) for arg in seen["args"])
 
 
 def test_run_records_the_first_list_of_each_test_set_to_mcap(compose_cfg, tmp_path):

@@ -5,20 +5,28 @@ own (`__post_init__`), run by heural.config.checked. The command line's side of 
 refusals is in tests/test_cli.py (REFUSED) and tests/test_run.py (BAD_INPUTS).
 """
 
+import dataclasses
+import inspect
+import subprocess
+import sys
+
 import pytest
 from omegaconf import OmegaConf
 
-from heural.agent.settings import AgentSpec, Budget, TensorBoard, Trainer
-from heural.config import checked, compose
+from heural.agent.settings import AgentSpec, Budget, DaggerConfig, TensorBoard, Trainer
+from heural.config import CONF_DIR, checked, compose
 from heural.errors import ConfigError
 from heural.rl.config import PPOConfig
 from heural.schema import EvalConfig, Rules, RunConfig
 from heural.sim.battery import Battery
 from heural.sim.params import SimParams
 from heural.sim.reward import RewardParams
-from heural.planning.settings import Pibt
-from heural.policies.settings import AgingRule, RolloutConfig, Rule
-from heural.sim.settings import LayoutConfig, UniformDataset
+from heural.planning.planner import Planner
+from heural.planning.settings import AStar, Pibt
+from heural.policies.baselines import BruteforceAging
+from heural.policies.rollout import Rollout
+from heural.policies.settings import AgingRule, RolloutConfig, Rule, Teacher
+from heural.sim.settings import GaussDataset, GaussModerateDataset, LayoutConfig, UniformDataset
 
 
 def test_the_default_config_is_the_dataclasses_defaults():
@@ -123,3 +131,50 @@ def test_keys_added_or_taken_away_are_refused():
     del cfg.reward.alpha
     with pytest.raises(ConfigError, match=r"^reward\.alpha was deleted; the run needs every key of its schema"):
         checked(cfg)
+
+
+def test_each_option_without_values_of_its_own_is_its_dataclass_defaults_and_no_yaml():
+    assert checked(compose([])).planner == AStar()
+    assert checked(compose(["planner=pibt"])).planner == Pibt()
+    for name in ("fifo", "lifo", "bruteforce", "random", "greedy_cost"):
+        assert checked(compose([f"policy={name}"])).policy == Rule(name)
+    assert checked(compose(["policy=bruteforce_aging"])).policy == AgingRule()
+    assert checked(compose(["policy=rollout"])).policy == RolloutConfig()
+    # The options that are their dataclass are ConfigStore entries only; the YAML files left hold their own values.
+    assert not (CONF_DIR / "planner").exists()
+    assert sorted(p.name for p in (CONF_DIR / "policy").iterdir()) == ["rollout_la_only.yaml"]
+
+
+def test_the_settings_that_used_to_be_written_twice_are_taken_from_the_options():
+    # No constructor default of its own: the planner, the rollout and bruteforce_aging take their option.
+    for parameter in (inspect.signature(Planner).parameters["settings"],
+                      inspect.signature(Rollout).parameters["options"],
+                      inspect.signature(BruteforceAging).parameters["options"]):
+        assert parameter.default is inspect.Parameter.empty, parameter
+    assert DaggerConfig().teacher == Teacher() == Teacher(**{k: getattr(RolloutConfig(), k) for k in
+                                                             ("base", "horizon", "information", "samples")})
+    assert SimParams().planner == AStar()
+    assert (AStar().stuck_bound, Pibt().stuck_bound, AStar().ring, AStar().slack) == (2000, 2000, 1024, 64)
+    assert (AgingRule().lead, RolloutConfig().horizon, RolloutConfig().base) == (10, 20, "bruteforce_aging")
+
+
+# The option dataclasses whose keys a user sets: each key has a comment above it, as conf/*.yaml had.
+COMMENTED = [GaussDataset, UniformDataset, GaussModerateDataset, LayoutConfig, AStar, Pibt, Rule, AgingRule, Teacher,
+             RolloutConfig]
+
+
+@pytest.mark.parametrize("kind", COMMENTED, ids=lambda kind: kind.__name__)
+def test_every_key_of_an_option_dataclass_says_what_it_is(kind):
+    lines = inspect.getsource(kind).splitlines()
+    for name in (f.name for f in dataclasses.fields(kind) if f.name in kind.__annotations__):
+        k = next(i for i, line in enumerate(lines) if line.startswith(f"    {name}: "))
+        assert lines[k - 1].strip().startswith("# "), f"{kind.__name__}.{name} has no comment above it"
+
+
+@pytest.mark.parametrize("module", ["heural.schema", "heural.config"])
+def test_the_schema_and_the_check_load_no_torch_numba_pandas_or_simulator(module):
+    code = (f"import sys; import {module}; "
+            "print(sorted(m for m in ('torch', 'numba', 'pandas', 'heural.sim.warehouse', 'heural.agent.train') "
+            "if m in sys.modules))")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120, check=True)
+    assert done.stdout.strip() == "[]"

@@ -51,7 +51,7 @@ class Battery:
 
     The paper's battery (SPEC section 3), the `battery` config group's option `default`; it
     applies when the run's `charging` is true. Whether the threshold reaches a dock and a full
-    charge covers a task depends on the layout: heural.config checks those.
+    charge covers a task depends on the layout: heural.build checks those.
     """
 
     # SOC percentage points a robot loses per move; nothing while it waits. Calibrated to the

@@ -209,7 +209,7 @@ class Warehouse:
         the way of the tasks it is given next (docs/choices.md, "Battery calibration").
 
         A fully charged robot starts the task whatever it needs: charging cannot help, and
-        config.check_battery_covers_trips guarantees that it still reaches a dock afterwards.
+        heural.build.check_battery_covers_trips guarantees that it still reaches a dock afterwards.
         """
         f, p = self.fleet, self.params
         bat = p.battery

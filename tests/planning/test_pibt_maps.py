@@ -4,20 +4,20 @@ by the independent validator."""
 
 import numpy as np
 import pytest
-from omegaconf import OmegaConf
 
 from heural.bench.solver import lifelong
-from heural.config import CONF_DIR
+from heural.config import load_option
 from heural.planning.pibt import PIBT
 from heural.planning.validator import validate_trace
 from heural.sim.distances import UNREACHABLE, DistanceTable
 from heural.sim.grid import Grid
 from heural.sim.layout import load_layout
+from heural.sim.settings import LayoutConfig
 
 SEEDS = range(5)
-LAYOUTS = {name: load_layout(OmegaConf.load(CONF_DIR / "layout" / f"{name}.yaml")) for name in ("open64", "sorting64")}
-LAYOUTS["warehouse"] = load_layout({"name": "warehouse", "map": "warehouse-10-20-10-2-1.map", "docks": "auto",
-                                    "n_docks": 8, "origins": None, "destinations": None})
+LAYOUTS = {name: load_layout(load_option("layout", name)) for name in ("open64", "sorting64")}
+LAYOUTS["warehouse"] = load_layout(LayoutConfig(name="warehouse", map="warehouse-10-20-10-2-1.map", docks="auto",
+                                                n_docks=8))
 DISTANCES = {name: DistanceTable(layout.grid) for name, layout in LAYOUTS.items()}
 
 

@@ -28,7 +28,7 @@ from heural.sim.traffic import Stuck
 from heural.sim.warehouse import Warehouse
 
 # The Moving AI warehouse map (shipped in heural/maps); at 0.2 % a move a full charge may not cover
-# a task across its 161 columns (heural.config.check_battery_covers_trips), so charging runs use 0.1 %.
+# a task across its 161 columns (heural.build.check_battery_covers_trips), so charging runs use 0.1 %.
 WAREHOUSE = ("layout=movingai", "layout.map=warehouse-10-20-10-2-1.map", "battery.discharge_per_move=0.1")
 
 
