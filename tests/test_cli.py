@@ -41,6 +41,15 @@ def inputs(tmp_path_factory):
     # A battery of one's own is checked against the schema's Battery.
     (user / "battery" / "typo.yaml").write_text("discharge_per_mov: 0.1\n")
     (user / "dataset" / "early.yaml").write_text("name: early\nkind: gauss\nmean: 100\nstd: 10\nfile: null\n")
+    # Options of one's own: one that names no schema gets the dataclass its name names, one that extends
+    # a schema takes its defaults; a key the dataclass lacks is refused in both.
+    (user / "policy").mkdir()
+    (user / "planner").mkdir()
+    (user / "policy" / "aging5.yaml").write_text("name: bruteforce_aging\nlead: 5\n")
+    (user / "policy" / "leed.yaml").write_text("name: bruteforce_aging\nleed: 5\n")
+    (user / "planner" / "careful.yaml").write_text("defaults:\n  - astar\n  - _self_\n\nmax_expansions: 500\n")
+    (user / "dataset" / "sdt.yaml").write_text("defaults:\n  - /schema/dataset/gauss@_here_\n\n"
+                                               "name: sdt\nmean: 100\nsdt: 10\n")
     (user / "experiment" / "two_seeds.yaml").write_text(
         "# @package _global_\nhydra:\n  sweeper:\n    params:\n      seed: 5,6\n")
     (user / "experiment" / "no_seeds.yaml").write_text(
@@ -80,6 +89,10 @@ SWEEPS = [
     ("user_config_dir_sweeper_params", ["-m", "--config-dir", "{d}/user_conf"],
      ["experiment=two_seeds", "dataset=early", "+eval.test_sets.early={{similar:early,totally_different:uniform}}"],
      [("early", 5, 0.75), ("early", 6, 0.75)]),
+    # A user's own policy (no schema) as the run's policy and a baseline, and planner (extending astar's).
+    ("user_options_typed_or_not", ["-m", "--config-dir", "{d}/user_conf"],
+     ["policy=aging5", "planner=careful", "eval.baselines=[aging5,fifo]", "seed=0,1"],
+     [("gauss", 0, 0.75), ("gauss", 1, 0.75)]),
 ]
 
 
@@ -147,6 +160,10 @@ REFUSED = [
     ("out_of_range_in_a_sweep", ["-m", "la=1,0"], "la=0: allowed an integer >= 1"),
     ("users_option_unknown_key", ["--config-dir", "{d}/user_conf", "battery=typo"],
      "battery.discharge_per_mov: battery has no key 'discharge_per_mov'; it has discharge_per_move"),
+    ("users_policy_unknown_key", ["--config-dir", "{d}/user_conf", "policy=leed"],
+     "policy bruteforce_aging: unknown keys ['leed'], missing keys []; allowed keys lead, name"),
+    ("users_dataset_unknown_key", ["--config-dir", "{d}/user_conf", "dataset=sdt"],
+     "dataset.sdt: dataset has no key 'sdt'; it has name, kind, mean, std, file"),
     # Only the second job fails to compose: uniform has no std.
     ("key_missing_in_one_job", ["-m", "dataset=gauss,uniform", "dataset.std=5"], "dataset.std: dataset has no key 'std'"),
     ("delete_missing_group", ["-m", "~nothing", "seed=0,1"], "nothing"),
