@@ -2,26 +2,27 @@
 # One run trains the policy if it learns, evaluates it and the baselines on the fixed test
 # sets, records episodes to MCAP and writes eval.parquet into its run directory under runs/.
 #
-# The run's own keys (fleet, la, charging, tasks, seed, resume, reward.*, sim.*) and the
-# battery, trainer, policy=ppo, eval and logger=tensorboard options are dataclasses: their
-# keys, types, defaults and ranges are in heural/schema.py and the files it names.
+# The run's own keys (fleet, la, charging, tasks, seed, resume, reward.*, sim.*) and every
+# group's options are dataclasses: their keys, types, defaults and ranges are in
+# heural/schema.py and the files it names; an option file holds only its own values.
 # `python -m heural.run --cfg job` prints the whole composed config.
 
 defaults:
   # The schema of the run's keys and nodes (heural/schema.py RunConfig): unknown keys and wrong types are refused.
   - run_schema
-  # Arrival distribution of the training task lists: gauss | uniform | gauss_moderate.
+  # Arrival distribution of the training task lists (heural/sim/settings.py): gauss | uniform | gauss_moderate.
   - dataset: gauss
-  # Warehouse floor (map, docks, stations): open64 | sorting64 | movingai (layout.map=PATH).
+  # Warehouse floor (map, docks, stations; heural/sim/settings.py LayoutConfig): open64 | sorting64 | movingai (layout.map=PATH).
   - layout: open64
   # Battery model (heural/sim/battery.py Battery); it applies when charging is true.
   - battery: default
-  # How robots move: astar (space-time A* per leg, the paper's set-ups) | pibt (every robot a step at a time, large fleets).
+  # How robots move (heural/planning/settings.py): astar (space-time A* per leg, the paper's set-ups) | pibt (every robot a step at a time, large fleets).
   - planner: astar
-  # Task-selection policy: ppo (the paper's agent, heural/agent/spec.py AgentSpec: trained, then
-  # evaluated beside the baselines) | fifo | lifo | bruteforce | random | greedy_cost | bruteforce_aging | rollout.
+  # Task-selection policy: ppo (the paper's agent, heural/agent/settings.py AgentSpec: trained, then
+  # evaluated beside the baselines) | fifo | lifo | bruteforce | random | greedy_cost | bruteforce_aging | rollout
+  # (heural/policies/settings.py).
   - policy: ppo
-  # PPO's hyperparameters and the training budget (heural/agent/train.py Trainer), used when the policy learns.
+  # PPO's hyperparameters and the training budget (heural/agent/settings.py Trainer), used when the policy learns.
   - trainer: ppo
   # Test sets, the baselines run beside the policy, and what is recorded (heural/schema.py EvalConfig).
   - eval: default

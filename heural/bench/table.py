@@ -34,7 +34,7 @@ from heural.sim.datasets import generate
 # The paper's Table 1, charging: seconds per task.
 PAPER_S_PER_TASK = {"fifo": 0.15, "bruteforce": 0.88}
 # The Moving AI warehouse map; at 0.2 % a move a full charge may not cover a task across its
-# 161 columns (heural.config.check_battery_covers_trips), so its rows discharge 0.1 % a move.
+# 161 columns (heural.build.check_battery_covers_trips), so its rows discharge 0.1 % a move.
 WAREHOUSE = ["layout=movingai", "layout.map=warehouse-10-20-10-2-1.map", "battery.discharge_per_move=0.1"]
 
 
