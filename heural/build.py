@@ -11,7 +11,7 @@ import zlib
 from dataclasses import dataclass
 
 import numpy as np
-from omegaconf import DictConfig
+from omegaconf import DictConfig, OmegaConf
 
 from heural.config import checked, plain
 from heural.errors import ConfigError
@@ -57,7 +57,10 @@ def build(cfg: DictConfig) -> Run:
     if config.charging:
         check_threshold_reaches_docks(layout, distances, config.battery)
         check_battery_covers_trips(layout, distances, config.battery)
-    return Run(config, Setup(layout, distances, params, config.fleet, config.tasks), plain(cfg))
+    # A config composed with Hydra's own node (heural.cli's) keeps the run's keys only: the rest
+    # resolves only inside a running Hydra.
+    composed = plain(OmegaConf.masked_copy(cfg, [key for key in cfg if key != "hydra"]))
+    return Run(config, Setup(layout, distances, params, config.fleet, config.tasks), composed)
 
 
 def check_threshold_reaches_docks(layout: Layout, distances: DistanceTable, battery: Battery) -> None:

@@ -63,7 +63,7 @@ def test_make_vec_steps_several_envs_and_autoresets():
 def test_the_keywords_and_overrides_reach_the_config():
     env = gymnasium.make("heural/Warehouse-v0", fleet=3, la=2, charging=False, tasks=5, dataset="uniform",
                          overrides=["policy.max_robots=6", "reward.alpha=0.5"]).unwrapped
-    assert (env.warehouse.n, env.max_robots, env.n_tasks, env.dataset_cfg["name"]) == (3, 6, 5, "uniform")
+    assert (env.warehouse.n, env.max_robots, env.n_tasks, env.dataset_cfg.name) == (3, 6, 5, "uniform")
     assert env.warehouse.params.la == 2 and not env.warehouse.params.charging
     assert env.warehouse.params.reward.alpha == 0.5
     assert env.observation_space["robots"].shape == (6, 3)
