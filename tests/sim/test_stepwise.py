@@ -33,8 +33,8 @@ from tests.conftest import warehouse_on
 SEEDS = range(3)
 
 
-def pibt(seed: int = 0, **params) -> SimParams:
-    return SimParams(planner=Pibt(seed=seed), **params)
+def pibt(seed: int = Pibt.seed, swap: bool = Pibt.swap, stuck_bound: int = Pibt.stuck_bound, **params) -> SimParams:
+    return SimParams(planner=Pibt(seed=seed, swap=swap, stuck_bound=stuck_bound), **params)
 
 
 def play(wh: Warehouse, until: int | None = None) -> dict:
