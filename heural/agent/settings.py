@@ -28,10 +28,10 @@ if TYPE_CHECKING:
 
 # The task rows of the observation: the paper's 6 features, or those and select_robot's estimates.
 TASK_FEATURE_SETS = ("paper", "heuristic")
-
-
 # The reward the agent learns from: equation 1 as the paper has it, or shaped (heural.agent.shaping).
 REWARDS = ("paper", "accrued_waiting")
+
+
 @dataclass
 class Budget:
     """How long training runs and how it is scored: the trainer group's keys beyond PPOConfig's."""
