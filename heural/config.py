@@ -123,14 +123,22 @@ def _check_keys(node: DictConfig, prefix: str = "") -> None:
         extra = next((key for key in node if key not in names), None)
         if extra is not None:
             raise _unknown_key(f"{prefix}{extra}", kind)
-        # keys(), not `in`: a key whose value is still ??? (a map to be given) is there, and reported as required.
-        gone = next((name for name in names if name not in node.keys()), None)
+        # A value still ??? (layout.map, to be given) is there and reported as required; a group or node
+        # left ??? was taken away (~policy).
+        hints = typing.get_type_hints(kind)
+        gone = next((name for name in names if name not in node and not (name in node.keys() and _leaf(hints[name]))),
+                    None)
         if gone is not None:
             raise ConfigError(f"{prefix}{gone} was deleted; the run needs every key of its schema: set "
                               f"{prefix}{gone}=VALUE instead")
     for key in node:
         if not OmegaConf.is_missing(node, key) and isinstance(node[key], DictConfig):
             _check_keys(node[key], f"{prefix}{key}.")
+
+
+def _leaf(kind) -> bool:
+    """Whether a field of this type holds a value (a string, a number, ...), not a config node or group."""
+    return kind is not typing.Any and not dataclasses.is_dataclass(kind)
 
 
 def _unknown_key(full_key: str, kind) -> ConfigError:
