@@ -10,6 +10,7 @@ plugins (`file://`, `pkg://`, `structured://`) for the folders of a run's search
 import dataclasses
 import os
 import re
+import types
 import typing
 from contextlib import contextmanager
 
@@ -70,6 +71,22 @@ def compose(overrides: list[str]) -> DictConfig:
         try:
             return hydra_compose(CONFIG_NAME, overrides)
         except Exception as err:  # noqa: BLE001 - whatever composing the caller's overrides raises is their input's fault
+            raise composition_error(err) from None
+
+
+def compose_option(group: str, name: str) -> DictConfig:
+    """Option `name` of a config group, composed as a run composes its own (its defaults list and schema
+    applied), from the run's search path: within a job, the job's own config folders (--config-dir,
+    hydra.searchpath) come in beside the packaged ones."""
+    folders = [f"{s.scheme()}://{s.path}" for s in _sources()
+               if s.scheme() in ("file", "pkg") and f"{s.scheme()}://{s.path}" not in (CONF_SEARCH_PATH, "pkg://hydra.conf")]
+    overrides = [f"{group}={name}"]
+    if folders:
+        overrides.append(f"hydra.searchpath=[{','.join(_quoted(folder) for folder in folders)}]")
+    with hydra_on():
+        try:
+            return hydra_compose(CONFIG_NAME, overrides)[group]
+        except Exception as err:  # noqa: BLE001 - whatever composing the option raises is its file's fault
             raise composition_error(err) from None
 
 
@@ -189,6 +206,8 @@ def _allowed(kind) -> str:
     args = typing.get_args(kind)
     if type(None) in args:
         return " or ".join(["null", *(_allowed(arg) for arg in args if arg is not type(None))])
+    if args and typing.get_origin(kind) in (typing.Union, types.UnionType):
+        return " or ".join(_allowed(arg) for arg in args)
     origin = typing.get_origin(kind) or kind
     if dataclasses.is_dataclass(origin):
         return f"a mapping of {', '.join(f.name for f in dataclasses.fields(origin))}"

@@ -15,12 +15,19 @@ import pyarrow.parquet as pq
 import pytest
 import rerun.chunk
 import yaml
+from omegaconf import DictConfig
 
-from heural.config import CONF_DIR
+from heural.build import Run
+from heural.config import CONF_DIR, load_option
+from heural.planning.settings import AStar
+from heural.policies.settings import RolloutConfig
+from heural.schema import RunConfig
+from heural.sim.setup import Setup
 from heural.record import load_episode
 from heural.run import main, run
 from heural.sim.datasets import Dataset, generate, save_parquet
 from heural.sim.layout import load_layout
+from heural.sim.settings import GaussDataset, layout_from
 from tests.commandline import assert_one_line, main_in_process, subprocess_env, write_map
 
 # The figures of eval.parquet a table needs (docs/model.md, The evaluation protocol), beyond the run's own keys.
@@ -60,8 +67,8 @@ def files(tmp_path_factory):
     (d / "binary.map").write_bytes(b"\xff\xfe\x00\x01")
 
     layout_cfg = yaml.safe_load((CONF_DIR / "layout" / "movingai.yaml").read_text())
-    layout = load_layout({**layout_cfg, "map": str(d / "pocket.map")})
-    dataset_cfg = yaml.safe_load((CONF_DIR / "dataset" / "gauss.yaml").read_text())
+    layout = load_layout(layout_from({**layout_cfg, "map": str(d / "pocket.map")}))
+    dataset_cfg = load_option("dataset", "gauss")
     ds = generate(dataset_cfg, 10, layout, 2, True, 0)
     save_parquet(ds, d / "good.parquet")
     for name, (x, y) in {"blocked": (8, 0), "pocket": (9, 0), "outside": (10, 2), "negative": (-1, 0)}.items():
@@ -99,6 +106,33 @@ def test_run_writes_one_row_per_policy_test_set_and_list(compose_cfg, tmp_path):
     assert saved["charging"].all() and (saved["charging_visits"] > 0).any()
     # Only the run's own policy is recorded, on the first `eval.record` lists.
     assert (saved["recorded"] == ((saved["policy"] == "bruteforce") & (saved["list"] == 0))).all()
+
+
+def test_below_run_only_typed_objects_go_down_and_the_config_is_checked_once(compose_cfg, tmp_path, monkeypatch):
+    import heural.build
+    import heural.job
+
+    seen, checks = {}, []
+    real_evaluate, real_checked = heural.job.evaluate, heural.build.checked
+
+    def spy_evaluate(*args, **kwargs):
+        seen["args"] = args
+        return real_evaluate(*args, **kwargs)
+
+    monkeypatch.setattr(heural.job, "evaluate", spy_evaluate)
+    monkeypatch.setattr(heural.build, "checked", lambda cfg: checks.append(cfg) or real_checked(cfg))
+    run(compose_cfg("policy=rollout_la_only", "policy.samples=1", "policy.horizon=1", "tasks=20",
+                    "eval.baselines=[fifo, bruteforce_aging]"), tmp_path)
+    built, policies = seen["args"][:2]
+    assert len(checks) == 1
+    assert isinstance(built, Run) and isinstance(built.config, RunConfig) and isinstance(built.setup, Setup)
+    assert built.config.policy == RolloutConfig(horizon=1, information="la_only", samples=1)
+    assert built.config.dataset == GaussDataset(name="gauss", mean=600, std=50)
+    assert built.setup.params.planner == AStar()
+    assert built.composed["policy"] == {"base": "bruteforce_aging", "horizon": 1, "information": "la_only",
+                                        "samples": 1, "name": "rollout"}
+    assert list(policies) == ["rollout_la_only", "fifo", "bruteforce_aging"]
+    assert not any(isinstance(arg, DictConfig) for arg in seen["args"])
 
 
 def test_run_records_the_first_list_of_each_test_set_to_mcap(compose_cfg, tmp_path):
@@ -226,7 +260,7 @@ BAD_INPUTS = [
     ("unknown_planner", ["planner=nope"], "planner='nope' is unknown; allowed astar, pibt"),
     ("ring_not_power_of_two", ["planner.ring=1000"], "planner.ring=1000: allowed a power of two in 64..65536"),
     ("astar_key_under_pibt", ["planner=pibt", "planner.ring=2048"], "planner.ring"),
-    ("planner_key_added", ["+planner.window=4"], "planner astar: keys ['window'] unknown or missing"),
+    ("planner_key_added", ["+planner.window=4"], "planner.window: planner has no key 'window'; it has name, ring"),
     ("pibt_swap_maybe", ["planner=pibt", "planner.swap=maybe"], "planner.swap='maybe': allowed true or false"),
     ("pibt_stuck_bound_0", ["planner=pibt", "planner.stuck_bound=0"], "planner.stuck_bound=0: allowed an integer >= 1"),
     ("pibt_seed_negative", ["planner=pibt", "planner.seed=-1"], "planner.seed=-1: allowed an integer 0..9223372036854775807"),

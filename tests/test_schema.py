@@ -5,20 +5,29 @@ own (`__post_init__`), run by heural.config.checked. The command line's side of 
 refusals is in tests/test_cli.py (REFUSED) and tests/test_run.py (BAD_INPUTS).
 """
 
+import dataclasses
+import inspect
+import subprocess
+import sys
+
 import pytest
 from omegaconf import OmegaConf
 
-from heural.agent.scalars import TensorBoard
-from heural.agent.spec import AgentSpec
-from heural.agent.train import Budget, Trainer
+from heural.agent.settings import AgentSpec, Budget, DaggerConfig, TensorBoard, Trainer
 from heural.compose import compose
-from heural.config import checked
+from heural.config import CONF_DIR, checked
 from heural.errors import ConfigError
 from heural.rl.config import PPOConfig
 from heural.schema import EvalConfig, Rules, RunConfig
 from heural.sim.battery import Battery
 from heural.sim.params import SimParams
 from heural.sim.reward import RewardParams
+from heural.planning.planner import Planner
+from heural.planning.settings import AStar, Pibt
+from heural.policies.baselines import BruteforceAging
+from heural.policies.rollout import Rollout
+from heural.policies.settings import AgingRule, RolloutConfig, Rule, Teacher
+from heural.sim.settings import GaussDataset, GaussModerateDataset, LayoutConfig, UniformDataset
 
 
 def test_the_default_config_is_the_dataclasses_defaults():
@@ -44,11 +53,17 @@ def test_the_trainer_group_is_ppos_hyperparameters_and_the_budget_side_by_side()
         0.99, 3e-4, 0.001, 0.0002, 32)
 
 
-def test_options_with_keys_of_their_own_come_back_as_dicts():
-    run = checked(compose(["policy=bruteforce_aging", "logger=tensorboard"]))
-    assert run.policy == {"name": "bruteforce_aging", "lead": 10}
+def test_every_option_comes_back_as_its_dataclass():
+    run = checked(compose(["policy=bruteforce_aging", "logger=tensorboard", "planner=pibt", "dataset=uniform"]))
+    assert run.policy == AgingRule(lead=10)
     assert run.logger == TensorBoard()
-    assert isinstance(run.dataset, dict) and isinstance(run.layout, dict) and isinstance(run.planner, dict)
+    assert run.planner == Pibt()
+    assert run.dataset == UniformDataset(name="uniform", low=0, high=1200)
+    assert run.layout == LayoutConfig(name="open64", map="open64.map", docks=[
+        [0, 16], [0, 47], [63, 16], [63, 47], [16, 0], [47, 0], [16, 63], [47, 63]])
+    assert checked(compose(["policy=rollout_la_only"])).policy == RolloutConfig(horizon=5, information="la_only",
+                                                                                  samples=4)
+    assert checked(compose(["policy=fifo"])).policy == Rule("fifo")
 
 
 def test_experiments_set_typed_keys():
@@ -117,3 +132,50 @@ def test_keys_added_or_taken_away_are_refused():
     del cfg.reward.alpha
     with pytest.raises(ConfigError, match=r"^reward\.alpha was deleted; the run needs every key of its schema"):
         checked(cfg)
+
+
+def test_each_option_without_values_of_its_own_is_its_dataclass_defaults_and_no_yaml():
+    assert checked(compose([])).planner == AStar()
+    assert checked(compose(["planner=pibt"])).planner == Pibt()
+    for name in ("fifo", "lifo", "bruteforce", "random", "greedy_cost"):
+        assert checked(compose([f"policy={name}"])).policy == Rule(name)
+    assert checked(compose(["policy=bruteforce_aging"])).policy == AgingRule()
+    assert checked(compose(["policy=rollout"])).policy == RolloutConfig()
+    # The options that are their dataclass are ConfigStore entries only; the YAML files left hold their own values.
+    assert not (CONF_DIR / "planner").exists()
+    assert sorted(p.name for p in (CONF_DIR / "policy").iterdir()) == ["rollout_la_only.yaml"]
+
+
+def test_the_settings_that_used_to_be_written_twice_are_taken_from_the_options():
+    # No constructor default of its own: the planner, the rollout and bruteforce_aging take their option.
+    for parameter in (inspect.signature(Planner).parameters["settings"],
+                      inspect.signature(Rollout).parameters["options"],
+                      inspect.signature(BruteforceAging).parameters["options"]):
+        assert parameter.default is inspect.Parameter.empty, parameter
+    assert DaggerConfig().teacher == Teacher() == Teacher(**{k: getattr(RolloutConfig(), k) for k in
+                                                             ("base", "horizon", "information", "samples")})
+    assert SimParams().planner == AStar()
+    assert (AStar().stuck_bound, Pibt().stuck_bound, AStar().ring, AStar().slack) == (2000, 2000, 1024, 64)
+    assert (AgingRule().lead, RolloutConfig().horizon, RolloutConfig().base) == (10, 20, "bruteforce_aging")
+
+
+# The option dataclasses whose keys a user sets: each key has a comment above it, as conf/*.yaml had.
+COMMENTED = [GaussDataset, UniformDataset, GaussModerateDataset, LayoutConfig, AStar, Pibt, Rule, AgingRule, Teacher,
+             RolloutConfig]
+
+
+@pytest.mark.parametrize("kind", COMMENTED, ids=lambda kind: kind.__name__)
+def test_every_key_of_an_option_dataclass_says_what_it_is(kind):
+    lines = inspect.getsource(kind).splitlines()
+    for name in (f.name for f in dataclasses.fields(kind) if f.name in kind.__annotations__):
+        k = next(i for i, line in enumerate(lines) if line.startswith(f"    {name}: "))
+        assert lines[k - 1].strip().startswith("# "), f"{kind.__name__}.{name} has no comment above it"
+
+
+@pytest.mark.parametrize("module", ["heural.schema", "heural.config"])
+def test_the_schema_and_the_check_load_no_torch_numba_pandas_or_simulator(module):
+    code = (f"import sys; import {module}; "
+            "print(sorted(m for m in ('torch', 'numba', 'pandas', 'heural.sim.warehouse', 'heural.agent.train') "
+            "if m in sys.modules))")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120, check=True)
+    assert done.stdout.strip() == "[]"

@@ -43,7 +43,7 @@ class HeuralNet(nn.Module):
     Biases are kept on every layer (the paper's equations leave them out, as is usual).
     """
 
-    def __init__(self, robot_features: int, hidden: int = 16, head: int = 8, heuristic: bool = False):
+    def __init__(self, robot_features: int, hidden: int, head: int, heuristic: bool):
         super().__init__()
         if robot_features not in (3, 4):
             raise ValueError(f"robot_features={robot_features}: 3 without charging, 4 with it")

@@ -152,7 +152,7 @@ _BLOCKS = ("pair_encoder", "robot_attention", "slot_encoder", "slot_head", "valu
 class PairNet(nn.Module):
     """Logits over the K LA slots and a state value from `observe_pairs` (module docstring); widths `hidden`, `head`."""
 
-    def __init__(self, hidden: int = 32, head: int = 16):
+    def __init__(self, hidden: int, head: int):
         super().__init__()
         self.hidden, self.head = hidden, head
         self.pair_encoder = _mlp(PAIR_FEATURES + SLOT_FEATURES, hidden, hidden)

@@ -15,61 +15,25 @@ It knows nothing of Hydra: `heural.run` turns the composed config into a Trainin
 
 import logging
 import time
-from dataclasses import dataclass
 from pathlib import Path
 
 import gymnasium as gym
 
 from heural.agent.network import describe
 from heural.agent.shaping import AccruedWaiting
-from heural.agent.spec import AgentSpec
+from heural.agent.settings import AgentSpec, Trainer
 from heural.agent.training import TrainingJob, TrainingRun
-from heural.checks import integer, one_of
-from heural.rl.config import PPOConfig
 from heural.rl.ppo import PPOTrainer
+from heural.sim.settings import DatasetConfig
 from heural.sim.setup import Setup
 
-# The reward the agent learns from: equation 1 as the paper has it, or shaped (heural.agent.shaping).
-REWARDS = ("paper", "accrued_waiting")
 COLUMNS = ["episode", "update", "return", "cost", "trto", "ttgt", "penalty", "makespan", "policy_loss",
            "value_loss", "entropy", "approx_kl", "clipfrac", "explained_variance", "steps_per_s", "wall_s",
            "validation_cost"]
 log = logging.getLogger(__name__)
 
 
-@dataclass
-class Budget:
-    """How long training runs and how it is scored: the trainer group's keys beyond PPOConfig's."""
-
-    # Training episodes of the warehouse env, a fresh task list each: the paper's 300 (0 evaluates
-    # the agent of policy.checkpoint without training, as Tables 4-6 do).
-    episodes: int = 300
-    # Validation-stream task lists the agent is scored on during training: 5, as a test set has.
-    validation_lists: int = 5
-    # Reward learned from: paper (equation 1, charged when a task is chosen) or accrued_waiting
-    # (LA waiting charged as it accrues; same episode return, heural/agent/shaping.py). Tables report equation 1.
-    reward: str = "paper"
-    # Episodes between two validations; the best validated checkpoint is the one evaluated.
-    validate_every: int = 10
-
-    def __post_init__(self):
-        integer(self.episodes, "trainer.episodes", 0)
-        integer(self.validation_lists, "trainer.validation_lists", 1)
-        one_of(self.reward, "trainer.reward", REWARDS)
-        integer(self.validate_every, "trainer.validate_every", 1)
-
-
-@dataclass
-class Trainer(PPOConfig, Budget):
-    """The `trainer` config group's option `ppo`: clipped PPO with GAE (heural/rl/ppo.py, docs/model.md, The agent),
-    PPOConfig's keys and defaults (the paper's values where it gives them, else CleanRL's), and the budget."""
-
-    def __post_init__(self):
-        Budget.__post_init__(self)
-        PPOConfig.__post_init__(self)
-
-
-def make_envs(setup: Setup, dataset_cfg: dict, spec: AgentSpec, n: int, reward: str) -> gym.vector.SyncVectorEnv:
+def make_envs(setup: Setup, dataset_cfg: DatasetConfig, spec: AgentSpec, n: int, reward: str) -> gym.vector.SyncVectorEnv:
     """`n` training envs side by side, with the shaped reward if asked for."""
 
     def make():

@@ -36,12 +36,13 @@ import torch
 from heural.agent import checkpoint
 from heural.agent.learned import Learned
 from heural.agent.scalars import Scalars
-from heural.agent.spec import AgentSpec, PairSpec
+from heural.agent.settings import AgentSpec, PairSpec
 from heural.errors import ConfigError
 from heural.files import atomic_write_bytes
 from heural.policies.base import TrainedOn
 from heural.policies.episode import run_episode
 from heural.progress import Progress
+from heural.sim.settings import DatasetConfig
 from heural.sim.setup import Setup
 
 # Keys a resumed run may change: how long it trains, and how it is evaluated afterwards.
@@ -54,8 +55,8 @@ class TrainingJob:
     """What a learner trains for, whichever it is: heural.run fills it from the composed config."""
 
     setup: Setup
-    # The dataset group's keys: how the training lists are drawn.
-    dataset: dict
+    # The dataset option: how the training lists are drawn.
+    dataset: DatasetConfig
     # The validation task lists, from a seed stream that neither training nor the test sets use.
     validation: list
     # The run folder: train.csv and checkpoints/ go there.

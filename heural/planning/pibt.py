@@ -59,7 +59,7 @@ class PIBT:
     gives d(cell, goal). With `swap` off there is no LaCAM* swap (the paper's PIBT).
     """
 
-    def __init__(self, neighbors: np.ndarray, distances: GoalDistances, *, swap: bool = True):
+    def __init__(self, neighbors: np.ndarray, distances: GoalDistances, *, swap: bool):
         self.neighbors = neighbors
         self.distances = distances
         self.swap = swap

@@ -43,7 +43,7 @@ def _acquire(ring: int, n_cells: int) -> tuple[np.ndarray, np.ndarray]:
 class ReservationTable:
     """Vertex entries per (step, cell), holds of parked robots, and each cell's last reservation."""
 
-    def __init__(self, n_cells: int, ring: int = 1024):
+    def __init__(self, n_cells: int, ring: int):
         if ring & (ring - 1):
             raise ValueError(f"ring must be a power of two, got {ring}")
         self.ring = ring

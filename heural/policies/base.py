@@ -8,6 +8,8 @@ kind of policy drives it.
 """
 
 import abc
+import inspect
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import NamedTuple
 
@@ -58,3 +60,11 @@ class Policy(abc.ABC):
     @abc.abstractmethod
     def choose(self, view: DecisionView) -> Choice:
         """The slot to take from `view.slots`."""
+
+
+def build_policy(factory: Callable[..., "Policy"], options, setup=None, dataset=None) -> "Policy":
+    """The policy `factory` makes from its option, given the option if it has an `options` parameter, the
+    run's `heural.sim.setup.Setup` if it has `setup`, the run's dataset option if it has `dataset`."""
+    params = inspect.signature(factory).parameters
+    given = {"options": options, "setup": setup, "dataset": dataset}
+    return factory(**{key: value for key, value in given.items() if key in params})

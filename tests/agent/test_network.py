@@ -13,6 +13,7 @@ import torch
 import yaml
 
 from heural.agent.network import HeuralNet, describe, parameter_count
+from heural.agent.settings import AgentSpec
 from heural.rl.rollout import obs_to_tensor as obs_to_tensors
 from heural.sim.distances import DistanceTable
 from heural.sim.env import WarehouseEnv
@@ -20,6 +21,11 @@ from heural.sim.layout import load_layout
 from heural.sim.observation import ABSENT_WAIT
 from heural.sim.params import SimParams
 from heural.sim.setup import Setup
+from heural.sim.settings import layout_from
+from heural.config import load_option
+
+# The paper's network: AgentSpec's sizes (the one place they are written), on the paper's task features.
+PAPER = dict(hidden=AgentSpec.hidden, head=AgentSpec.head, heuristic=False)
 
 CONF = Path(__file__).resolve().parents[2] / "conf"
 
@@ -44,7 +50,7 @@ def run(net, obs):
 @pytest.fixture
 def net4():
     torch.manual_seed(0)
-    return HeuralNet(robot_features=4)
+    return HeuralNet(4, **PAPER)
 
 
 @pytest.mark.parametrize("features", [3, 4])
@@ -52,7 +58,7 @@ def net4():
 @pytest.mark.parametrize("n", [10, 20])
 def test_shapes_batched_and_unbatched(features, k, n):
     torch.manual_seed(0)
-    net = HeuralNet(features)
+    net = HeuralNet(features, **PAPER)
     rng = np.random.default_rng(0)
     logits, value = run(net, random_obs(rng, k, n, features, batch=7))
     assert logits.shape == (7, k) and value.shape == (7,)
@@ -73,14 +79,14 @@ def test_parameter_count_is_the_papers_network():
     #   slot head       48*8+8 + 8*1+1     = 392 +   9 = 401
     #   value head      32*8+8 + 8*1+1     = 264 +   9 = 273
     #   total, charging: 352 + 289 + 384 + 289 + 401 + 273 = 1988; without: 1988 - 16 = 1972
-    assert parameter_count(HeuralNet(4)) == 1988
-    assert parameter_count(HeuralNet(3)) == 1972
-    assert describe(HeuralNet(4)) == "HeuralNet: 1,988 parameters (robot features 4, hidden 16, head 8)"
+    assert parameter_count(HeuralNet(4, **PAPER)) == 1988
+    assert parameter_count(HeuralNet(3, **PAPER)) == 1972
+    assert describe(HeuralNet(4, **PAPER)) == "HeuralNet: 1,988 parameters (robot features 4, hidden 16, head 8)"
     # hidden 32, head 4: 4*32+32 + 32*32+32 + 32*32+32 + 32+1 + 6*32+32 + 32*32+32 + 32*32+32 + 32+1
     #   + 96*4+4 + 4+1 + 64*4+4 + 4+1 = 160 + 1056 + 1056 + 33 + 224 + 1056 + 1056 + 33 + 388 + 5 + 260 + 5
-    assert parameter_count(HeuralNet(4, hidden=32, head=4)) == 5332
+    assert parameter_count(HeuralNet(4, hidden=32, head=4, heuristic=False)) == 5332
     # heuristic task features: 3 more inputs to the task encoder's first layer, 3 x 16 more weights.
-    assert parameter_count(HeuralNet(4, heuristic=True)) == 1988 + 48
+    assert parameter_count(HeuralNet(4, hidden=PAPER['hidden'], head=PAPER['head'], heuristic=True)) == 1988 + 48
 
 
 def test_robots_shuffled_change_nothing(net4):
@@ -139,7 +145,7 @@ def test_wait_trick_is_finite_and_differs_from_masking(features):
     (the wait rows still add a_j E^R_j to the robot sum), hence different outputs.
     """
     torch.manual_seed(0)
-    net = HeuralNet(features)
+    net = HeuralNet(features, **PAPER)
     masked = random_obs(np.random.default_rng(5), 5, 10, features, batch=2, present=4)
     masked["robots"][:, 4:] = 0.0
     wait = {key: a.copy() for key, a in masked.items()}
@@ -169,7 +175,7 @@ def test_gradients_reach_every_parameter(net4):
 def test_same_seed_same_parameters():
     def params(seed):
         torch.manual_seed(seed)
-        return [p.detach().clone() for p in HeuralNet(4).parameters()]
+        return [p.detach().clone() for p in HeuralNet(4, **PAPER).parameters()]
 
     assert all(torch.equal(a, b) for a, b in zip(params(7), params(7)))
     assert not all(torch.equal(a, b) for a, b in zip(params(7), params(8)))
@@ -185,15 +191,15 @@ def test_obs_to_tensors_keeps_the_batch_and_casts_to_float32():
 @pytest.mark.filterwarnings("ignore:.*maximum value is infinity")
 def test_runs_on_the_env_in_both_absent_modes_and_a_vector_env():
     """Masked padding reproduces the unpadded fleet's outputs on real observations; the wait trick does not."""
-    layout = load_layout(yaml.safe_load((CONF / "layout" / "open64.yaml").read_text()))
+    layout = load_layout(layout_from(yaml.safe_load((CONF / "layout" / "open64.yaml").read_text())))
     distances = DistanceTable(layout.grid)
-    gauss = yaml.safe_load((CONF / "dataset" / "gauss.yaml").read_text())
+    gauss = load_option("dataset", "gauss")
 
     def make(**kwargs):
         return WarehouseEnv(Setup(layout, distances, SimParams(la=5, charging=True), 4, 20), gauss, **kwargs)
 
     torch.manual_seed(0)
-    net = HeuralNet(4)
+    net = HeuralNet(4, **PAPER)
     exact = run(net, make().reset(seed=1)[0])
     masked = run(net, make(max_robots=7).reset(seed=1)[0])
     wait = run(net, make(max_robots=7, absent="wait").reset(seed=1)[0])
@@ -211,7 +217,7 @@ def test_runs_on_the_env_in_both_absent_modes_and_a_vector_env():
 @pytest.mark.parametrize("robot_features, heuristic", [(4, False), (3, False), (4, True)])
 def test_numpy_inference_gives_the_torch_logits(robot_features, heuristic):
     torch.manual_seed(3)
-    net = HeuralNet(robot_features, heuristic=heuristic)
+    net = HeuralNet(robot_features, hidden=PAPER['hidden'], head=PAPER['head'], heuristic=heuristic)
     rng = np.random.default_rng(0)
     for n in (1, 10, 20):
         obs = {"tasks": rng.random((5, 9 if heuristic else 6), dtype=np.float32),

@@ -8,8 +8,12 @@ import numpy as np
 import pytest
 import torch
 
+from heural.agent.settings import PairSpec
 from heural.agent.pairnet import COPY_LOGIT, PairNet, observe_pairs, pair_features, slot_features
 from heural.sim.params import SimParams
+
+# PairSpec's sizes (the one place they are written).
+SIZES = dict(hidden=PairSpec.hidden, head=PairSpec.head)
 
 # Three tasks at t = 0 (t_gen, ox, oy, dx, dy); robot 0 at (2, 0), robot 1 at (7, 4).
 A, B, C = (0, 1, 0, 0, 0), (0, 3, 0, 1, 1), (0, 7, 4, 6, 4)
@@ -87,7 +91,7 @@ def torch_logits(net, obs):
 
 def test_the_numpy_and_torch_forwards_agree():
     torch.manual_seed(0)
-    net = PairNet()
+    net = PairNet(**SIZES)
     obs = random_obs()
     expected = torch_logits(net, obs)
     fast = net.inference()
@@ -98,7 +102,7 @@ def test_the_numpy_and_torch_forwards_agree():
 
 def test_robots_are_a_set_slots_permute_and_copies_are_never_chosen():
     torch.manual_seed(1)
-    net = PairNet()
+    net = PairNet(**SIZES)
     obs = random_obs()
     logits = torch_logits(net, obs)
     robots = {**obs, "pairs": obs["pairs"][:, :, ::-1].copy()}
@@ -114,7 +118,7 @@ def test_robots_are_a_set_slots_permute_and_copies_are_never_chosen():
 
 def test_a_fleet_of_any_size_runs_through_the_same_weights():
     torch.manual_seed(2)
-    net = PairNet()
+    net = PairNet(**SIZES)
     for n in (1, 4, 20):
         logits = torch_logits(net, random_obs(n=n))
         assert logits.shape == (3, 5) and np.isfinite(logits[1:]).all()

@@ -35,12 +35,8 @@ def killed_then_resumed(folder: Path, envs: str, delay: float) -> None:
     time.sleep(delay)
     process.send_signal(signal.SIGKILL)
     process.wait()
-    resume = ["resume=true"] if (folder / "checkpoints" / "last.pt").is_file() else []
-    if not resume:
-        # Killed before the first last.pt (perhaps just after a best.pt): nothing to resume, and a
-        # folder holding checkpoints/ refuses a fresh run, so it starts over in an empty folder, as
-        # it would have had the kill come earlier on a slower machine.
-        shutil.rmtree(folder, ignore_errors=True)
+    # A run that wrote a checkpoint (a best.pt alone, when the kill came before the first last.pt) is resumed.
+    resume = ["resume=true"] if (folder / "checkpoints").is_dir() else []
     done = run(folder, envs, *resume)
     assert done.returncode == 0, done.stderr
 
@@ -111,6 +107,27 @@ def test_a_finished_folder_is_never_overwritten_and_resume_needs_a_checkpoint(re
     assert ((folder / "train.csv").read_bytes(), (folder / "checkpoints" / "last.pt").read_bytes()) == before
     empty = run(tmp_path / "new", "resume=true")
     assert empty.returncode == 2 and "holds no checkpoints/last.pt" in empty.stderr
+
+
+def test_a_run_stopped_before_its_first_last_pt_is_resumed_from_its_start(reference, tmp_path):
+    """The first validation writes best.pt before the first last.pt: a kill between them leaves best.pt alone,
+    and resume=true (which nothing else there could continue) runs it from its start, as if never killed."""
+    folder = tmp_path / "run"
+    (folder / "checkpoints").mkdir(parents=True)
+    shutil.copy(reference["trainer.num_envs=2"] / "checkpoints" / "best.pt", folder / "checkpoints" / "best.pt")
+    (folder / "checkpoints" / ".last.pt.123.tmp").write_bytes(b"half")
+    fresh = run(folder, "trainer.num_envs=2")
+    assert fresh.returncode == 2 and "holds an earlier run (checkpoints)" in fresh.stderr
+    done = run(folder, "trainer.num_envs=2", "resume=true")
+    assert done.returncode == 0, done.stderr
+    assert_same_results(reference["trainer.num_envs=2"], folder)
+    # More than a kill before the first checkpoint leaves is not taken for one.
+    other = tmp_path / "other"
+    (other / "checkpoints").mkdir(parents=True)
+    (other / "checkpoints" / "best.pt").write_bytes(b"")
+    (other / "train.csv").write_text("episode\n")
+    refused = run(other, "trainer.num_envs=2", "resume=true")
+    assert refused.returncode == 2 and "holds no checkpoints/last.pt" in refused.stderr
 
 
 def test_sigkill_leaves_no_half_file(tmp_path):

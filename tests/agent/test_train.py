@@ -11,7 +11,8 @@ from heural.agent.learned import Learned
 from heural.agent.scalars import FOLDER, TAGS, Scalars
 from heural.agent.train import COLUMNS, train
 from heural.agent.training import TrainingJob, validate
-from heural.config import build, checked, validation_lists
+from heural.build import build, validation_lists
+from heural.config import checked
 from heural.policies.base import TrainedOn
 from heural.run import main, run
 
@@ -139,13 +140,13 @@ def test_a_bad_checkpoint_gives_one_line_and_exit_2(case, compose_cfg, tmp_path,
 def test_a_short_seeded_training_lowers_the_validation_cost_below_the_untrained_agents(compose_cfg, tmp_path):
     cfg = compose_cfg("policy=ppo", "tasks=60", "trainer.episodes=30", "trainer.num_steps=64", "trainer.num_envs=2",
                       "trainer.validation_lists=2", "trainer.validate_every=5")
-    setup = build(cfg)
+    built = build(cfg)
+    setup, settings = built.setup, built.config
     torch.manual_seed(cfg.trainer.seed)  # the initial weights train() starts from
-    lists = validation_lists(cfg, setup)
-    settings = checked(cfg)
+    lists = validation_lists(built)
     spec = settings.policy
     untrained = validate(Learned(spec.net(cfg.charging), spec, setup.fleet, greedy=True), setup, lists)
-    job = TrainingJob(setup=setup, dataset=dict(cfg.dataset), validation=lists, out_dir=tmp_path,
+    job = TrainingJob(setup=setup, dataset=settings.dataset, validation=lists, out_dir=tmp_path,
                       trained_on=TrainedOn(4, 60, "gauss", True, 0, "test"), config={})
     path = train(job, spec, settings.trainer)
     best = checkpoint.load(path, make_net(cfg))["best"]

@@ -4,20 +4,20 @@ by the independent validator."""
 
 import numpy as np
 import pytest
-from omegaconf import OmegaConf
 
 from heural.bench.solver import lifelong
-from heural.config import CONF_DIR
+from heural.config import load_option
 from heural.planning.pibt import PIBT
 from heural.planning.validator import validate_trace
 from heural.sim.distances import UNREACHABLE, DistanceTable
 from heural.sim.grid import Grid
 from heural.sim.layout import load_layout
+from heural.sim.settings import LayoutConfig
 
 SEEDS = range(5)
-LAYOUTS = {name: load_layout(OmegaConf.load(CONF_DIR / "layout" / f"{name}.yaml")) for name in ("open64", "sorting64")}
-LAYOUTS["warehouse"] = load_layout({"name": "warehouse", "map": "warehouse-10-20-10-2-1.map", "docks": "auto",
-                                    "n_docks": 8, "origins": None, "destinations": None})
+LAYOUTS = {name: load_layout(load_option("layout", name)) for name in ("open64", "sorting64")}
+LAYOUTS["warehouse"] = load_layout(LayoutConfig(name="warehouse", map="warehouse-10-20-10-2-1.map", docks="auto",
+                                                n_docks=8))
 DISTANCES = {name: DistanceTable(layout.grid) for name, layout in LAYOUTS.items()}
 
 
@@ -114,7 +114,7 @@ def test_a_parked_robot_moves_only_when_another_takes_its_cell(name):
     pos = rng.choice(cells, n, replace=False).astype(np.int32)
     goal = rng.choice(cells, n).astype(np.int32)
     parked = np.arange(n) < n // 2
-    solver = PIBT(layout.grid.neighbors, DISTANCES[name])
+    solver = PIBT(layout.grid.neighbors, DISTANCES[name], swap=True)
     solver.reset(pos, 3)
     pushed = 0
     for _ in range(300):
@@ -142,7 +142,7 @@ def test_dead_end_stations_with_one_robot_per_station():
     carrying = np.zeros(n, dtype=bool)
     since = np.zeros(n, dtype=int)
     delivered = np.zeros(n, dtype=int)
-    solver = PIBT(layout.grid.neighbors, DISTANCES["sorting64"])
+    solver = PIBT(layout.grid.neighbors, DISTANCES["sorting64"], swap=True)
     solver.reset(pos, 11)
     trace = [pos]
     for _ in range(steps):
@@ -185,7 +185,7 @@ def test_everyone_reaches_its_goal_on_a_biconnected_map(rows, n):
         rng = np.random.default_rng(seed)
         pos = rng.choice(grid.n_free, n, replace=False).astype(np.int32)
         goal = rng.choice(grid.n_free, n, replace=False).astype(np.int32)
-        solver = PIBT(grid.neighbors, distances)
+        solver = PIBT(grid.neighbors, distances, swap=True)
         solver.reset(pos, seed)
         home = pos == goal
         for _ in range(diameter * n):
@@ -202,7 +202,7 @@ def test_everyone_reaches_its_goal_on_the_warehouse_map():
     rng = np.random.default_rng(5)
     pos = rng.choice(cells, n, replace=False).astype(np.int32)
     goal = rng.choice(cells, n, replace=False).astype(np.int32)
-    solver = PIBT(layout.grid.neighbors, DISTANCES["warehouse"])
+    solver = PIBT(layout.grid.neighbors, DISTANCES["warehouse"], swap=True)
     solver.reset(pos, 5)
     home = pos == goal
     for _ in range(2_000):
@@ -223,7 +223,7 @@ def test_same_seed_same_trace_and_another_seed_another():
     goal = np.random.default_rng(1).choice(cells, 200).astype(np.int32)
     traces = []
     for seed in (0, 1):
-        solver = PIBT(layout.grid.neighbors, DISTANCES["open64"])
+        solver = PIBT(layout.grid.neighbors, DISTANCES["open64"], swap=True)
         solver.reset(pos, seed)
         p = pos
         for _ in range(30):
@@ -240,12 +240,12 @@ def test_fork_and_saved_state_continue_bit_for_bit():
     pos = rng.choice(cells, n, replace=False).astype(np.int32)
     goals = rng.choice(cells, (120, n)).astype(np.int32)
     fixed = np.zeros(n, dtype=bool)
-    solver = PIBT(layout.grid.neighbors, DISTANCES["warehouse"])
+    solver = PIBT(layout.grid.neighbors, DISTANCES["warehouse"], swap=True)
     solver.reset(pos, 2)
     for t in range(60):
         pos = solver.step(pos, goals[t], fixed)
     twin = solver.fork()
-    restored = PIBT(layout.grid.neighbors, DISTANCES["warehouse"])
+    restored = PIBT(layout.grid.neighbors, DISTANCES["warehouse"], swap=True)
     restored.load_state_dict(solver.state_dict())
     runs = []
     for s in (solver, twin, restored):
@@ -263,7 +263,7 @@ def test_bench_counts_a_lone_robot_exactly():
     never waits, and every goal it reaches is one leg of a task, no longer than the diameter."""
     layout = LAYOUTS["open64"]
     cells = np.flatnonzero(layout.component).astype(np.int32)
-    solver = PIBT(layout.grid.neighbors, DISTANCES["open64"])
+    solver = PIBT(layout.grid.neighbors, DISTANCES["open64"], swap=True)
     pos = np.array([cells[0]], dtype=np.int32)
     solver.reset(pos, 0)
     r = lifelong(solver, pos, cells, 1_000, np.random.default_rng(0))

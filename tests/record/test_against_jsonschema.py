@@ -22,7 +22,7 @@ from hydra import compose, initialize_config_dir
 from jsonschema import Draft202012Validator, validators
 
 import heural.config
-from heural.config import build, plain
+from heural.build import build
 from heural.evaluate import episode_header
 from heural.policies import make_policy
 from heural.policies.episode import run_episode
@@ -53,12 +53,13 @@ def record(path: Path, layout: str, planner: str, charging: bool) -> None:
         cfg = compose(config_name="config", overrides=[
             "policy=fifo", f"layout={layout}", f"planner={planner}", f"charging={str(charging).lower()}",
             "fleet=4", "tasks=12", "seed=3"])
-    setup = build(cfg)
-    policy = make_policy(**plain(cfg.policy))
+    built = build(cfg)
+    setup = built.setup
+    policy = make_policy(built.config.policy)
     policy.reset(3)
-    dataset = generate(plain(cfg.dataset), setup.n_tasks, setup.layout, setup.fleet, setup.params.charging, 3)
+    dataset = generate(built.config.dataset, setup.n_tasks, setup.layout, setup.fleet, setup.params.charging, 3)
     with EpisodeWriter(path) as writer:
-        writer.episode(**episode_header(cfg, setup, cfg.policy.name))
+        writer.episode(**episode_header(built, built.config.policy.name))
         run_episode(setup, policy, dataset, Recorder(writer))
 
 
