@@ -10,7 +10,6 @@ itself stays as the map says.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from pathlib import Path
 
 import numba
 import numpy as np
@@ -18,9 +17,8 @@ import numpy as np
 from heural.errors import ConfigError
 from heural.sim.distances import bfs_row
 from heural.sim.grid import Grid, load_map
-from heural.sim.settings import LayoutConfig
+from heural.sim.settings import MAPS_DIR, LayoutConfig, resolve_map  # noqa: F401 - MAPS_DIR: where a map is looked up
 
-MAPS_DIR = Path(__file__).parent.parent / "maps"
 
 
 @dataclass(frozen=True, eq=False)
@@ -99,17 +97,6 @@ def auto_docks(grid: Grid, allowed: np.ndarray, n_docks: int, where: str) -> np.
     return np.array(docks, dtype=np.int32)
 
 
-def _resolve_map(value, where: str) -> Path:
-    if not isinstance(value, str) or not value or value == "???":
-        raise ConfigError(f"{where}: set layout.map=PATH to a .map file (a name in heural/maps/ or a path), got {value!r}")
-    shipped = MAPS_DIR / value
-    if shipped.is_file():
-        return shipped
-    if Path(value).is_file():
-        return Path(value)
-    raise ConfigError(f"{where}: map {value!r} is neither in {MAPS_DIR} nor a file relative to {Path.cwd()}")
-
-
 def _cells(grid: Grid, value, key: str, where: str, component: np.ndarray) -> np.ndarray:
     """Free-cell indices of a list of [x, y], each checked in range, passable, reachable and unique."""
     if not isinstance(value, list) or not value:
@@ -138,7 +125,7 @@ def _cells(grid: Grid, value, key: str, where: str, component: np.ndarray) -> np
 def load_layout(cfg: LayoutConfig) -> Layout:
     """Build a Layout from a `layout` option (heural.sim.settings), its cells checked on the map."""
     where = f"layout {cfg.name}"
-    grid = load_map(_resolve_map(cfg.map, where))
+    grid = load_map(resolve_map(cfg.map, where))
     component = largest_component(grid)
     component.flags.writeable = False
 

@@ -13,6 +13,7 @@ import dataclasses
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 from heural.errors import ConfigError
@@ -184,6 +185,23 @@ def from_mapping(kind: type, cfg: Mapping, where: str, takes: str):
     return kind(**cfg)
 
 
+# The Moving AI maps shipped with heural.
+MAPS_DIR = Path(__file__).parent.parent / "maps"
+
+
+def resolve_map(value, where: str) -> Path:
+    """A layout's map file: a name in heural/maps/, else a path relative to the current folder. Checked as the
+    option is made, so that a missing map is answered before the simulator is loaded."""
+    if not isinstance(value, str) or not value or value == "???":
+        raise ConfigError(f"{where}: set layout.map=PATH to a .map file (a name in heural/maps/ or a path), got {value!r}")
+    shipped = MAPS_DIR / value
+    if shipped.is_file():
+        return shipped
+    if Path(value).is_file():
+        return Path(value)
+    raise ConfigError(f"{where}: map {value!r} is neither in {MAPS_DIR} nor a file relative to {Path.cwd()}")
+
+
 @dataclass
 class LayoutConfig:
     """A `layout` option: a Moving AI map, its charging docks and its task stations (heural.sim.layout)."""
@@ -209,6 +227,7 @@ class LayoutConfig:
                                      or self.n_docks < 1):
             raise ConfigError(f"layout {self.name}: layout.n_docks must be an integer >= 1 with docks: auto, "
                               f"got {self.n_docks!r}")
+        resolve_map(self.map, f"layout {self.name}")
 
 
 def layout_from(cfg: Mapping) -> LayoutConfig:
