@@ -17,7 +17,7 @@ import numpy as np
 from heural.errors import ConfigError
 from heural.sim.distances import bfs_row
 from heural.sim.grid import Grid, load_map
-from heural.sim.settings import MAPS_DIR, LayoutConfig, resolve_map  # noqa: F401 - MAPS_DIR: where a map is looked up
+from heural.sim.settings import LayoutConfig, resolve_map
 
 
 

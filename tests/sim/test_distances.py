@@ -5,7 +5,7 @@ import pytest
 
 from heural.sim.distances import UNREACHABLE, DistanceTable
 from heural.sim.grid import Grid, load_map
-from heural.sim.layout import MAPS_DIR as MAPS
+from heural.sim.settings import MAPS_DIR as MAPS
 
 WAREHOUSE = MAPS / "warehouse-10-20-10-2-1.map"
 

@@ -9,7 +9,8 @@ import yaml
 from heural.config import load_option
 from heural.errors import ConfigError
 from heural.sim.distances import UNREACHABLE, DistanceTable
-from heural.sim.layout import MAPS_DIR, load_layout
+from heural.sim.layout import load_layout
+from heural.sim.settings import MAPS_DIR
 from heural.sim.settings import LayoutConfig, layout_from
 
 CONF = Path(__file__).resolve().parents[2] / "conf" / "layout"
