@@ -3,9 +3,10 @@
 Timings on a shared machine drift, so both trees run the same command lines in alternating
 rounds (this tree, the base, this tree, ...) and each figure is the median over rounds.
 The base is checked out with `git worktree` into a temporary folder and run by the same
-interpreter with its own tree first on the path. Only command lines both revisions accept
-are used, and only the figures both write (train.csv's `steps_per_s`, eval.parquet's
-`s_per_task` and `decisions_per_s`), so any revision since the agent landed can be a base.
+interpreter with its own tree (and its own conf/, linked as heural/conf) first on the path.
+Only command lines both revisions accept are used, and only the figures both write
+(train.csv's `steps_per_s`, eval.parquet's `s_per_task` and `decisions_per_s`), so any
+revision since the agent landed can be a base.
 
 Measured, for charging off (the same episodes, to the bit, in every revision since the
 non-charging pinned costs were set) and on at 0.2 % a move (the rules differ slightly
@@ -68,6 +69,9 @@ def main(base: str, rounds: int) -> None:
         tmp = Path(tmp)
         subprocess.run(["git", "-C", str(here), "worktree", "add", "--detach", str(tmp / "base"), base],
                        check=True, capture_output=True, text=True)
+        # The installed heural maps heural.conf to this tree's conf/; the base runs on its own configs,
+        # found first on its path as heural/conf.
+        (tmp / "base" / "heural" / "conf").symlink_to("../conf")
         try:
             trees = {"this tree": here, f"base {base}": tmp / "base"}
             figures = {(name, tree): {f: [] for f in FIGURES} for name in SETTINGS for tree in trees}
