@@ -25,7 +25,6 @@ from heural.policies.base import Choice, Policy, build_policy
 from heural.policies.baselines import BASELINES
 from heural.policies.settings import Teacher, rule_options
 from heural.sim.datasets import draw_tasks
-from heural.sim.reward import step_costs
 from heural.sim.settings import DatasetConfig
 from heural.sim.view import DecisionView
 
@@ -103,14 +102,13 @@ class Rollout(Policy):
     def _play(self, view: DecisionView, slot: int, sampler) -> float:
         """Equation 1's cost of a fork that takes `slot` and plays on, plus the terminal charge of its LA."""
         fork = view.fork(self.information, sampler)
-        before = fork.metrics.cost
+        before = fork.cost_so_far()
         # The fork is in the state `view` describes, so its estimates serve the first decision too.
         fork.decide(slot, view)
         for _ in range(self.horizon):
             # With every task chosen, the rest of the fork's episode costs nothing more.
-            if fork.metrics.decisions == fork.n_tasks or not fork.next_decision():
+            if fork.every_task_chosen() or not fork.next_decision():
                 break
             fork_view = fork.view()
             fork.decide(self.base.choose(fork_view).slot, fork_view)
-        *_, terminal = step_costs(0, fork.t, np.array(fork.la.stamps, dtype=np.int64), fork.t, view.params.reward)
-        return fork.metrics.cost - before + float(terminal.sum())
+        return fork.cost_so_far() - before + fork.la_charge()

@@ -15,13 +15,15 @@ its row of the leg buffer. The legal combinations, outside a call into the simul
     CHARGING    no       no    none                            none
     ASIDE       no       yes   none (task none), or the leg it resumes afterwards
 
-`Fleet.violations` checks exactly this table. Parked robots (idle ones, and waiting ones)
+`Fleet.violations` checks exactly this table. The fleet alone writes these fields: the other
+parts ask it by the rule (`head_for`, `set_off`, `send_aside`, `begin_charge`, ...). Parked robots (idle ones, and waiting ones)
 are the ones the planner may send aside: `movable` derives them, so no flag can drift.
 
 Legs are kept in a buffer as wide as the longest leg a plan can have (it widens for a longer
 one, such as a step-wise planner's leg, which grows by a cell a step: `follow`), with the
 cumulative moves along each, so where every robot stands at a step, and its SOC, is one
-vectorised look-up, and copying the fleet is copying arrays.
+vectorised look-up, and copying the fleet is copying arrays. Each robot's queue of tasks
+assigned and not yet started is a row of another such buffer (`queue`, `queue_len`).
 """
 
 from enum import IntEnum
@@ -31,6 +33,7 @@ from numba import njit
 
 from heural.planning.planner import Leg
 from heural.sim import battery as _battery
+from heural.sim.parts import Part
 
 
 class RobotState(IntEnum):
@@ -56,7 +59,7 @@ NONE = -1
 
 # Per-robot arrays: name -> (dtype, initial value).
 _ARRAYS = {
-    "cell": (np.int64, 0),          # where the robot stands, or where its current leg started
+    "cell": (np.int64, NONE),       # where the robot stands, or where its current leg started
     "soc": (np.float64, 100.0),     # SOC there (at the start of the leg, or of the charge)
     "state": (np.int64, IDLE),
     "task": (np.int64, NONE),       # the task it carries out, or NONE
@@ -64,27 +67,109 @@ _ARRAYS = {
     "intent_state": (np.int64, NONE),
     "intent_goal": (np.int64, NONE),
     "wait_since": (np.int64, NONE),  # step it began to wait
-    "fail_since": (np.int64, NONE),  # step its plans began to fail
     "charge_start": (np.int64, 0),
     "charge_end": (np.int64, 0),     # when its booked charge ends (TO_DOCK) or ends (CHARGING)
     "dock_of": (np.int64, NONE),
     "leg_t0": (np.int64, 0),
     "leg_len": (np.int64, 0),        # cells of its current leg; 0: no leg
+    "queue_len": (np.int64, 0),      # tasks in its queue
 }
+# Room for queued tasks a robot's row starts with; it widens for more (`assign`).
+_QUEUE_WIDTH = 4
 
 
-class Fleet:
+class Fleet(Part):
     """Every robot's fields (module docstring), their queues of assigned tasks, and their legs."""
 
-    def __init__(self, n: int, leg_width: int):
+    ARRAYS = (*_ARRAYS, "leg_cells", "leg_moves", "queue")
+
+    def __init__(self, n: int, leg_width: int, cell: np.ndarray, soc: np.ndarray):
+        """n robots, idle on `cell` with `soc`; legs of up to `leg_width` cells fit without widening."""
         self.n = n
         self.rows = np.arange(n)
         for name, (dtype, value) in _ARRAYS.items():
             setattr(self, name, np.full(n, value, dtype=dtype))
+        self.cell[:], self.soc[:] = cell, soc
         self.leg_cells = np.zeros((n, leg_width), dtype=np.int32)
         self.leg_moves = np.zeros((n, leg_width), dtype=np.int32)
-        # Tasks assigned to robot j and not yet started, in order.
-        self.queue: list[list[int]] = [[] for _ in range(n)]
+        # Tasks assigned to robot j and not yet started, in order: queue[j, :queue_len[j]].
+        self.queue = np.full((n, _QUEUE_WIDTH), NONE, dtype=np.int64)
+
+    # ----------------------------------------------------------------- tasks
+    def assign(self, j: int, task: int) -> None:
+        """Robot j was given `task`: it joins the end of j's queue."""
+        m = int(self.queue_len[j])
+        if m == self.queue.shape[1]:
+            self.queue = np.pad(self.queue, ((0, 0), (0, m)), constant_values=NONE)
+        self.queue[j, m] = task
+        self.queue_len[j] = m + 1
+
+    def queued(self, j: int) -> np.ndarray:
+        """The tasks queued for robot j, in order (a view: valid until the queue changes)."""
+        return self.queue[j, :self.queue_len[j]]
+
+    def take_task(self, j: int) -> int:
+        """Robot j starts the first task of its queue: it carries it out from now; returns it."""
+        m = int(self.queue_len[j])
+        task = int(self.queue[j, 0])
+        self.queue[j, :m - 1] = self.queue[j, 1:m]
+        self.queue_len[j] = m - 1
+        self.task[j] = task
+        return task
+
+    def deliver(self, j: int) -> None:
+        """Robot j delivered its task."""
+        self.task[j] = NONE
+
+    # ----------------------------------------------------------------- what a robot does
+    def head_for(self, j: int, state: int) -> None:
+        """Robot j is to head for a goal in `state` (it sets off, or waits for its turn)."""
+        self.state[j] = state
+
+    def set_off(self, j: int, leg: Leg, t: int) -> int:
+        """Robot j sets off along `leg` at step t, towards its goal: returns the steps it waited first."""
+        waited = self.stop_waiting(j, t)
+        self.intent_state[j] = self.intent_goal[j] = NONE
+        self.start_leg(j, leg)
+        return waited
+
+    def send_aside(self, j: int, leg: Leg, t: int) -> int:
+        """The planner sends parked robot j along `leg` from step t; a waiting robot resumes its intent
+        afterwards. Returns the steps it waited."""
+        if not self.waiting[j]:
+            self.intent_state[j] = self.intent_goal[j] = NONE
+        waited = self.stop_waiting(j, t)
+        self.state[j] = ASIDE
+        self.start_leg(j, leg)
+        return waited
+
+    def stand_idle(self, j: int) -> None:
+        """Robot j has nothing to do: idle, with no intent."""
+        self.state[j] = IDLE
+        self.intent_state[j] = self.intent_goal[j] = NONE
+
+    def book_dock(self, j: int, k: int, end: int) -> None:
+        """Robot j booked dock k for a charge that ends at step `end`."""
+        self.dock_of[j], self.charge_end[j] = k, end
+
+    def begin_charge(self, j: int, t: int, end: int) -> None:
+        """Robot j, on its dock, charges from step t to step `end`."""
+        self.state[j] = CHARGING
+        self.charge_start[j], self.charge_end[j] = t, end
+
+    def charged(self, j: int, soc: float) -> None:
+        """Robot j's charge ended with `soc`: it is idle on its dock."""
+        self.soc[j] = soc
+        self.stand_idle(j)
+
+    def spent(self, j: int, soc: float) -> None:
+        """Robot j stands at the end of its leg with `soc` (what the leg's moves left it)."""
+        self.soc[j] = soc
+
+    def pushed(self, rows: np.ndarray, cells: np.ndarray, charging: bool, rate: float) -> int:
+        """Parked robots `rows` were pushed one move, onto cells[j], and stay there; returns how many
+        of those moves their SOC did not cover."""
+        return _push(rows, cells, self.cell, self.soc, charging, rate)
 
     # ----------------------------------------------------------------- legs
     def start_leg(self, j: int, leg: Leg) -> None:
@@ -181,30 +266,6 @@ class Fleet:
                            f"intent {intent}, task {task}")
         return out
 
-    # ----------------------------------------------------------------- copies and saving
-    def copy(self) -> "Fleet":
-        new = Fleet.__new__(Fleet)
-        new.n, new.rows = self.n, self.rows
-        for name in (*_ARRAYS, "leg_cells", "leg_moves"):
-            setattr(new, name, getattr(self, name).copy())
-        new.queue = [list(q) for q in self.queue]
-        return new
-
-    def state_dict(self) -> dict:
-        """The fleet as arrays and lists; legs only as far as each goes."""
-        legs = [self.leg_cells[j, :self.leg_len[j]].tolist() for j in range(self.n)]
-        return {**{name: getattr(self, name).tolist() for name in _ARRAYS}, "legs": legs,
-                "queue": [list(q) for q in self.queue]}
-
-    def load_state_dict(self, state: dict) -> None:
-        for name, (dtype, _) in _ARRAYS.items():
-            getattr(self, name)[:] = np.asarray(state[name], dtype=dtype)
-        for j, cells in enumerate(state["legs"]):
-            if cells:
-                self.start_leg(j, Leg(j, int(self.leg_t0[j]), np.asarray(cells, dtype=np.int32)))
-        self.queue = [list(q) for q in state["queue"]]
-
-
 @njit(cache=True)
 def _store(path, cells, moves):
     """Write a leg's cells into a robot's row, with the moves made up to each step."""
@@ -234,6 +295,7 @@ def _movable(state, waiting, planning):
 
 
 _after_moves = njit(cache=True)(_battery.after_moves)
+_moves_left = njit(cache=True)(_battery.moves_left)
 _after_charging = njit(cache=True)(_battery.after_charging)
 
 
@@ -252,3 +314,16 @@ def _at(steps, leg_t0, leg_len, leg_cells, leg_moves, cell, soc, on_dock, charge
                 cells[i, j] = cell[j]
                 on = charging and on_dock[j]
                 socs[i, j] = _after_charging(soc[j], t - charge_start[j], per_step, charge_to) if on else soc[j]
+
+
+@njit(cache=True)
+def _push(rows, nxt, cell, soc, charging, rate):
+    """A push (heural.sim.stepwise, Moves): robots `rows` stand on nxt[j], one move on; returns how many
+    of those moves their SOC did not cover."""
+    empty = 0
+    for j in rows:
+        cell[j] = nxt[j]
+        if charging:
+            empty += max(0, 1 - _moves_left(soc[j], rate))
+            soc[j] = _after_moves(soc[j], 1, rate)
+    return empty

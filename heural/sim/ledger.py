@@ -5,7 +5,7 @@ everything it was given (heural.sim.dispatch). The summary is set from the estim
 task is assigned, and re-anchored (`reanchor`) on the real plan when a leg is planned or a
 charge begins, since a plan may be longer than `d`: the queue of tasks still waiting for
 the robot is then folded onto that real end. `dock_free_at[k]` is when dock k's last booked
-charge ends.
+charge ends. The ledger alone writes these arrays; the other parts ask it by the rule.
 """
 
 import numpy as np
@@ -13,10 +13,13 @@ import numpy as np
 from heural.sim.battery import Battery
 from heural.sim.dispatch import Dispatcher, Estimates
 from heural.sim.fleet import CHARGING, TO_DOCK, TO_ORIGIN
+from heural.sim.parts import Part
 
 
-class Ledger:
+class Ledger(Part):
     """`free_at`, `end_cell`, `end_soc` per robot and `dock_free_at` per dock, with the rules that move them."""
+
+    ARRAYS = ("free_at", "end_cell", "end_soc", "dock_free_at")
 
     def __init__(self, dispatcher: Dispatcher, cell: np.ndarray, soc: np.ndarray):
         self.dispatcher = dispatcher
@@ -40,6 +43,14 @@ class Ledger:
     def free(self, j: int, t: int, cell: int, soc: float) -> None:
         """Robot j is free from step t, on `cell` with `soc`."""
         self.free_at[j], self.end_cell[j], self.end_soc[j] = t, cell, soc
+
+    def aside(self, j: int, t: int, cell: int) -> None:
+        """Idle robot j was sent aside: it is free where its aside leg ends, at step t on `cell`."""
+        self.free_at[j], self.end_cell[j] = t, cell
+
+    def pushed(self, rows: np.ndarray, cells: np.ndarray, socs: np.ndarray) -> None:
+        """Idle robots `rows` were pushed aside: each is free where it landed, cells[j] with socs[j]."""
+        self.end_cell[rows], self.end_soc[rows] = cells[rows], socs[rows]
 
     def book_dock(self, cell: int, soc: float, t: int, battery: Battery) -> tuple[int, int]:
         """Book the dock where a robot on `cell` with `soc`, free at t, starts charging earliest.
@@ -75,23 +86,8 @@ class Ledger:
             if st == TO_ORIGIN:
                 carry = distances.d(int(tasks.origin[task]), cell)
                 t, soc = t + carry, battery.after_moves(soc, carry)
-        queue = fleet.queue[j]
-        if queue:
+        queue = fleet.queued(j)
+        if queue.size:
             t, cell, soc = self.dispatcher.fold(tasks.origin[queue], tasks.dest[queue], tasks.carry[queue], t, cell, soc,
                                                 self.dock_free_at)
         self.free(j, t, cell, soc)
-
-    def copy(self) -> "Ledger":
-        new = Ledger.__new__(Ledger)
-        new.dispatcher = self.dispatcher
-        for name in ("free_at", "end_cell", "end_soc", "dock_free_at"):
-            setattr(new, name, getattr(self, name).copy())
-        return new
-
-    def state_dict(self) -> dict:
-        return {name: getattr(self, name).tolist() for name in ("free_at", "end_cell", "end_soc", "dock_free_at")}
-
-    def load_state_dict(self, state: dict) -> None:
-        for name in ("free_at", "end_cell", "end_soc", "dock_free_at"):
-            array = getattr(self, name)
-            array[:] = np.asarray(state[name], dtype=array.dtype)

@@ -8,21 +8,27 @@ its copies go with it.
 
 Tasks arrive in id order (a dataset is sorted by t_gen) and leave the buffer in the same
 order, so the buffer is always the id range [`head`, `tail`): the whole queue is two
-integers and two short lists, cheap to copy and to save.
+integers, and the LA two arrays of K (`tasks`, `stamps`, the first `size` of them real), cheap
+to copy and to save.
 """
 
-from dataclasses import dataclass, field
+import numpy as np
+
+from heural.sim.parts import Part
+
+NONE = -1
 
 
-@dataclass
-class LookAhead:
+class LookAhead(Part):
     """The K-slot look-ahead and the buffer [head, tail) feeding it."""
 
-    k: int
-    tasks: list[int] = field(default_factory=list)
-    stamps: list[int] = field(default_factory=list)
-    head: int = 0
-    tail: int = 0
+    ARRAYS = ("tasks", "stamps")
+    NUMBERS = ("size", "head", "tail")
+
+    def __init__(self, k: int, head: int = 0, tail: int = 0):
+        self.k, self.size, self.head, self.tail = k, 0, head, tail
+        self.tasks = np.full(k, NONE, dtype=np.int64)
+        self.stamps = np.full(k, NONE, dtype=np.int64)
 
     def arrive(self, n: int) -> range:
         """Tasks up to id `n` (exclusive) have arrived; returns the ids that just did."""
@@ -30,41 +36,58 @@ class LookAhead:
         self.tail = max(self.tail, n)
         return arrived
 
+    def redrawn(self, tail: int) -> None:
+        """The tasks behind the LA were redrawn (a fork that knows only the LA): those before `tail` have arrived."""
+        self.tail = tail
+
     def fill(self, now: int) -> range:
         """Move tasks from the buffer into free LA places; returns the tasks that entered."""
-        entered = range(self.head, min(self.tail, self.head + self.k - len(self.tasks)))
-        for task in entered:
-            self.tasks.append(task)
-            self.stamps.append(now)
-        self.head = entered.stop
+        entered = range(self.head, min(self.tail, self.head + self.k - self.size))
+        end = self.size + len(entered)
+        self.tasks[self.size:end] = entered
+        self.stamps[self.size:end] = now
+        self.size, self.head = end, entered.stop
         return entered
+
+    def entered(self) -> np.ndarray:
+        """The LA's real tasks, in order of entry (a view: valid until the LA changes)."""
+        return self.tasks[:self.size]
+
+    def entry_stamps(self) -> np.ndarray:
+        """t_stamp of each of `entered()` (a view, as that)."""
+        return self.stamps[:self.size]
 
     def slots(self) -> list[int]:
         """The K task ids the policy chooses from, padded with copies of the oldest LA task."""
-        if not self.tasks:
-            return []
-        return self.tasks + [self.tasks[0]] * (self.k - len(self.tasks))
+        return _padded(self.tasks, self.size, self.k)
 
     def slot_stamps(self) -> list[int]:
         """t_stamp of each slot of `slots()`."""
-        if not self.stamps:
-            return []
-        return self.stamps + [self.stamps[0]] * (self.k - len(self.stamps))
+        return _padded(self.stamps, self.size, self.k)
 
     def take(self, slot: int) -> tuple[int, int]:
         """Remove the task in `slot` (and so all its copies); returns (task, t_stamp)."""
-        if not 0 <= slot < (self.k if self.tasks else 0):
-            raise IndexError(f"LA slot {slot} outside 0..{(self.k if self.tasks else 0) - 1}")
-        i = slot if slot < len(self.tasks) else 0
-        return self.tasks.pop(i), self.stamps.pop(i)
+        if not 0 <= slot < (self.k if self.size else 0):
+            raise IndexError(f"LA slot {slot} outside 0..{(self.k if self.size else 0) - 1}")
+        i = slot if slot < self.size else 0
+        taken = int(self.tasks[i]), int(self.stamps[i])
+        end = self.size
+        self.tasks[i:end - 1], self.stamps[i:end - 1] = self.tasks[i + 1:end], self.stamps[i + 1:end]
+        self.size = end - 1
+        return taken
 
     def __len__(self) -> int:
-        return len(self.tasks)
+        return self.size
 
     @property
     def pending(self) -> int:
         """Tasks that arrived and were not yet chosen (LA and buffer)."""
-        return len(self.tasks) + self.tail - self.head
+        return self.size + self.tail - self.head
 
-    def copy(self) -> "LookAhead":
-        return LookAhead(self.k, list(self.tasks), list(self.stamps), self.head, self.tail)
+
+def _padded(values: np.ndarray, size: int, k: int) -> list[int]:
+    """The first `size` values, then copies of the first up to k (the paper's duplication rule); [] if none."""
+    if not size:
+        return []
+    real = values[:size].tolist()
+    return real + real[:1] * (k - size)

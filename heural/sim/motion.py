@@ -8,6 +8,9 @@ every robot one step at a time with a step-wise solver such as PIBT (fleets of h
 `Setup.motion` picks one by the run's `planner`; a third planner is a new class that keeps
 this protocol, built as `Motion(setup, fleet, ledger, schedule, metrics)` over the episode's
 parts (heural.sim.warehouse), and is told of its observer through the `observer` attribute.
+It is an episode part (heural.sim.parts): it declares its state, which the warehouse forks,
+saves and restores with the rest, and it keeps the goal and dock queues in a
+`heural.sim.queues.Queues`, as both motions do.
 It sees the run's `heural.sim.setup.Setup` as a `MotionSetup`: the setup module imports the
 motions to pick one, so they name only what they read of it, and the imports run one way.
 
@@ -63,15 +66,6 @@ class Motion(Protocol):
 
     def move(self, t: int, until: int) -> None:
         """Robots move on from step t to step `until` (the observer has written the steps before it)."""
-
-    def copy(self, fleet, ledger, schedule, metrics) -> Motion:
-        """An independent copy over copies of the episode's parts, unwatched, continuing bit for bit the same."""
-
-    def state_dict(self) -> dict:
-        """Everything of the episode it holds that the fleet's fields do not, as plain lists and numbers."""
-
-    def load_state_dict(self, state: dict) -> None:
-        """Continue from `state_dict()`, over parts already restored."""
 
 
 class MotionSetup(Protocol):

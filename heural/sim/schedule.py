@@ -2,21 +2,32 @@
 
 A robot has at most one pending event: scheduling a new one replaces the old (the heap keeps
 stale entries, told apart by a version, and skips them). Events are handled in order of
-time, then robot id. `due` is the whole state; the heap is rebuilt from it on a copy.
+time, then robot id. `due` is the whole state; the heap is rebuilt from it on a fork or a
+restore (`rebuild`), which keeps that order.
 """
 
 import heapq
 
+import numpy as np
+
+from heural.sim.parts import Part
+
 NONE = -1
 
 
-class Schedule:
+class Schedule(Part):
     """Each robot's next event time (`due`, NONE for none) and a heap over them."""
 
-    def __init__(self, n: int, due: list[int] | None = None):
-        self.due = [NONE] * n if due is None else list(due)
-        self._version = [0] * n
-        self._heap = [(t, j, 0) for j, t in enumerate(self.due) if t != NONE]
+    ARRAYS = ("due",)
+
+    def __init__(self, n: int):
+        self.due = np.full(n, NONE, dtype=np.int64)
+        self.rebuild()
+
+    def rebuild(self) -> None:
+        """The heap of the events `due` holds, every version afresh."""
+        self._version = [0] * len(self.due)
+        self._heap = [(t, j, 0) for j, t in enumerate(self.due.tolist()) if t != NONE]
         heapq.heapify(self._heap)
 
     def at(self, t: int, j: int) -> None:
@@ -41,6 +52,3 @@ class Schedule:
         while heap and heap[0][2] != self._version[heap[0][1]]:
             heapq.heappop(heap)
         return heap[0][0] if heap else NONE
-
-    def copy(self) -> "Schedule":
-        return Schedule(len(self.due), self.due)

@@ -9,8 +9,9 @@ so positions and SOC reach the recorder and the observation as with A* (`Fleet.a
 rules the solver knows nothing of are kept here, A*'s wherever they apply:
 
 - **Goals.** A cell is the goal of one robot at a time, its owner, heading there or fixed on
-  it. A robot whose goal another owns queues for it, parked where it stands, and the first in
-  the queue is woken when the owner arrives (or when it stops loading or unloading there).
+  it. A robot whose goal another owns queues for it (heural.sim.queues, A*'s goal queues),
+  parked where it stands, and the first in the queue is woken when the owner arrives (or when
+  it stops loading or unloading there).
   Two robots with one goal would push each other off it in turn, and a robot aimed at a
   fixed robot's cell waits beside it with ever higher priority, a wall in an aisle.
 - **Docks.** As with A*, only the head of a dock's queue heads there, once the robot before
@@ -30,30 +31,30 @@ best, d away (`leg_end`), as A* re-anchors on the planned end.
 
 from __future__ import annotations
 
-from collections import deque
-
 import numpy as np
 from numba import njit
 
 from heural.planning.planner import Leg
-from heural.sim import battery as _battery
 from heural.sim.fleet import CHARGING, IDLE, NONE, STATE_NAMES, TASK_LEGS, TO_DOCK, Fleet
 from heural.sim.ledger import Ledger
 from heural.sim.metrics import EpisodeMetrics
 from heural.sim.motion import MotionSetup, Stuck
 from heural.sim.observer import NULL
+from heural.sim.queues import Queues, Queuing
 from heural.sim.schedule import Schedule
 
-_after_moves = njit(cache=True)(_battery.after_moves)
-_moves_left = njit(cache=True)(_battery.moves_left)
 
-# Per-robot state: the cell j owns (its leg's goal, or where it stays fixed), the step of its
-# arrival event once found, and on its leg the least distance to its goal so far and when.
-_ROBOT_ARRAYS = ("goal", "arrive_at", "nearest", "since")
+class Stepwise(Queuing):
+    """The goal and dock queues, parking and progress of one episode, moved by the setup's solver.
 
+    Per robot: the cell it owns (`goal`: its leg's goal, or where it stays fixed), the step of its
+    arrival event once found (`arrive_at`), and on its leg the least distance to its goal so far
+    (`nearest`) and when (`since`). Who owns each cell (`owner`) follows from `goal`.
+    """
 
-class Stepwise:
-    """The goal and dock queues, parking and progress of one episode, moved by the setup's solver."""
+    ARRAYS = ("goal", "arrive_at", "nearest", "since")
+    PARTS = ("fleet", "ledger", "schedule", "metrics", "queues")
+    HELD = ("solver",)
 
     def __init__(self, setup: MotionSetup, fleet: Fleet, ledger: Ledger, schedule: Schedule, metrics: EpisodeMetrics):
         p = setup.params
@@ -64,28 +65,32 @@ class Stepwise:
         self.observer = NULL
         self.solver = setup.solver.fork()
         self.solver.reset(fleet.cell, p.planner.seed)
-        for name in _ROBOT_ARRAYS:
+        for name in self.ARRAYS:
             setattr(self, name, np.full(fleet.n, NONE, dtype=np.int64))
-        self.owner = np.full(setup.layout.grid.n_free, NONE, dtype=np.int64)
-        self.goal_queue: dict[int, deque] = {}
-        self.dock_queue: list[deque] = [deque() for _ in setup.layout.docks]
-        self._scratch = _scratch(fleet.n)
+        self.queues = Queues(fleet.n, setup.layout.grid.n_free, len(setup.layout.docks))
+        self.rebuild()
+
+    def rebuild(self) -> None:
+        """Each cell's owner from the robots' goals, and a step's arrays of its own; unwatched."""
+        self.owner = np.full(self.setup.layout.grid.n_free, NONE, dtype=np.int64)
+        owners = np.flatnonzero(self.goal != NONE)
+        self.owner[self.goal[owners]] = owners
+        self._scratch = _scratch(self.fleet.n)
+        self.observer = NULL
 
     # ----------------------------------------------------------------- legs
     def start_leg(self, j: int, state: int, goal: int, t: int) -> bool:
         """Robot j heads for `goal` in `state` from step t, once nobody else owns it or queues before j."""
         f = self.fleet
-        f.state[j] = state
+        f.head_for(j, state)
         self._release(j, t)
         if not self._may_go(j, state, goal):
             f.wait(j, state, goal, t)
             return False
-        self.metrics.wait_steps += f.stop_waiting(j, t)
-        f.intent_state[j] = f.intent_goal[j] = NONE
         cell = int(f.cell[j])
+        self.metrics.waited(f.set_off(j, Leg(j, t, np.array([cell], dtype=np.int32)), t))
         self.goal[j], self.owner[goal] = goal, j
         self.arrive_at[j], self.nearest[j], self.since[j] = NONE, self.distances.d(cell, goal), t
-        f.start_leg(j, Leg(j, t, np.array([cell], dtype=np.int32)))
         if cell == goal:
             self._arrive(j, t)
         return True
@@ -101,25 +106,16 @@ class Stepwise:
     def place(self, j: int, cell: int, t: int) -> None:
         """Nothing to hold: where a parked robot stands is the fleet's `cell`."""
 
-    def wake(self, j: int, t: int) -> None:
-        """Let waiting robot j try its leg again at step t (NONE: nobody)."""
-        if j != NONE and self.fleet.waiting[j]:
-            self.schedule.at(t, j)
-
-    def join_dock(self, k: int, j: int) -> None:
-        self.dock_queue[k].append(j)
-
     def leave_dock(self, k: int) -> int:
         """The head of dock k's queue has charged: it gives up the dock; returns the next robot in the queue, or NONE.
 
         Docks are never task stations (heural.sim.layout), so nobody queues for a dock's cell
         but through its dock queue.
         """
-        queue = self.dock_queue[k]
-        j = queue.popleft()
+        j = self.queues.first_at_dock(k)
         self.owner[self.goal[j]] = NONE
         self.goal[j] = NONE
-        return queue[0] if queue else NONE
+        return super().leave_dock(k)
 
     # ----------------------------------------------------------------- stepping
     def next_step(self, t: int, event: int) -> int:
@@ -150,18 +146,14 @@ class Stepwise:
     def _may_go(self, j: int, state: int, goal: int) -> bool:
         """Whether j heads for `goal` now: first in its dock's queue, and nobody else owning the goal or
         queuing for it before j. If another robot stands in its way, j joins the goal's queue."""
-        if state == TO_DOCK and self.dock_queue[self.fleet.dock_of[j]][0] != j:
+        queues = self.queues
+        if state == TO_DOCK and queues.first_at_dock(self.fleet.dock_of[j]) != j:
             return False
-        waiters = self.goal_queue.get(goal)
-        if self.owner[goal] != NONE or (waiters and waiters[0] != j):
-            waiters = self.goal_queue.setdefault(goal, deque())
-            if j not in waiters:
-                waiters.append(j)
+        first = queues.first_for(goal)
+        if self.owner[goal] != NONE or first not in (NONE, j):
+            queues.queue_for(goal, j)
             return False
-        if waiters:
-            waiters.popleft()
-            if not waiters:
-                del self.goal_queue[goal]
+        queues.claim(goal)
         return True
 
     def _service(self, j: int) -> int:
@@ -183,56 +175,19 @@ class Stepwise:
         if cell == NONE:
             return
         self.goal[j] = self.owner[cell] = NONE
-        waiters = self.goal_queue.get(cell)
-        if waiters:
-            self.wake(waiters[0], t)
+        self.wake(self.queues.first_for(cell), t)
 
     def _pushed(self, rows: np.ndarray, nxt: np.ndarray) -> None:
         """Parked robots `rows` were pushed onto their `nxt` cells: they stay there, and pay the move
         (as EpisodeMetrics.moved counts one move each); the idle ones are free where they landed."""
-        f, m, bat = self.fleet, self.metrics, self.battery
-        m.moves += rows.size
-        m.empty_moves += _push(rows, nxt, f.cell, f.soc, self.charging, bat.discharge_per_move)
-        idle = rows[f.state[rows] == IDLE]
-        self.ledger.end_cell[idle], self.ledger.end_soc[idle] = f.cell[idle], f.soc[idle]
+        f = self.fleet
+        self.metrics.pushed(rows.size, f.pushed(rows, nxt, self.charging, self.battery.discharge_per_move))
+        self.ledger.pushed(rows[f.state[rows] == IDLE], f.cell, f.soc)
 
     def _stuck(self, j: int, t: int) -> None:
         (x, y), (gx, gy) = self.xy[self.fleet.leg_cells[j, self.fleet.leg_len[j] - 1]], self.xy[self.goal[j]]
         raise Stuck(f"step {t}: robot {j} at ({x}, {y}) has been no nearer its goal ({gx}, {gy}) than d = {self.nearest[j]} "
                     f"for {t - self.since[j]} steps ({STATE_NAMES[self.fleet.state[j]]})")
-
-    # ----------------------------------------------------------------- copies and saving
-    def copy(self, fleet: Fleet, ledger: Ledger, schedule: Schedule, metrics: EpisodeMetrics) -> Stepwise:
-        """An independent copy moving `fleet` (a copy of this one's fleet, as are the other parts), unwatched."""
-        new = Stepwise.__new__(Stepwise)
-        new.setup, new.distances, new.xy = self.setup, self.distances, self.xy
-        new.stuck_bound, new.service_steps = self.stuck_bound, self.service_steps
-        new.battery, new.charging = self.battery, self.charging
-        new.fleet, new.ledger, new.schedule, new.metrics = fleet, ledger, schedule, metrics
-        new.observer = NULL
-        new.solver, new._scratch = self.solver.fork(), _scratch(fleet.n)
-        for name in (*_ROBOT_ARRAYS, "owner"):
-            setattr(new, name, getattr(self, name).copy())
-        new.goal_queue = {goal: deque(q) for goal, q in self.goal_queue.items()}
-        new.dock_queue = [deque(q) for q in self.dock_queue]
-        return new
-
-    def state_dict(self) -> dict:
-        """The solver's state and the per-robot arrays and queues; who owns which cell follows from `goal`."""
-        solver = {k: v.tolist() if isinstance(v, np.ndarray) else v for k, v in self.solver.state_dict().items()}
-        return {"solver": solver, **{name: getattr(self, name).tolist() for name in _ROBOT_ARRAYS},
-                "goal_queue": [[goal, list(q)] for goal, q in self.goal_queue.items()],
-                "dock_queue": [list(q) for q in self.dock_queue]}
-
-    def load_state_dict(self, state: dict) -> None:
-        self.solver.load_state_dict(state["solver"])
-        for name in _ROBOT_ARRAYS:
-            getattr(self, name)[:] = state[name]
-        self.owner[:] = NONE
-        owners = np.flatnonzero(self.goal != NONE)
-        self.owner[self.goal[owners]] = owners
-        self.goal_queue = {int(goal): deque(q) for goal, q in state["goal_queue"]}
-        self.dock_queue = [deque(q) for q in state["dock_queue"]]
 
 
 def _scratch(n: int) -> tuple:
@@ -280,15 +235,3 @@ def _moved(nxt, pos, goal, leg_len, arrive_at, rows, index, t, stuck_bound, near
             listed[kind, counts[kind]] = j
             counts[kind] += 1
     return counts[0], counts[1], counts[2], stuck
-
-
-@njit(cache=True)
-def _push(rows, nxt, cell, soc, charging, rate):
-    """Robots `rows` stand on nxt[j], one move on; returns how many of those moves their SOC did not cover."""
-    empty = 0
-    for j in rows:
-        cell[j] = nxt[j]
-        if charging:
-            empty += max(0, 1 - _moves_left(soc[j], rate))
-            soc[j] = _after_moves(soc[j], 1, rate)
-    return empty

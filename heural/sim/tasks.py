@@ -1,7 +1,7 @@
 """An episode's tasks as arrays: when each arrives, its origin and destination cells, when it was started.
 
 Task ids are row numbers, sorted by t_gen (a dataset's order). The arrays are read-only
-during an episode but for `started`, so a fork shares them and copies `started`; a fork
+during an episode but for `started` (`start`), so a fork shares them and copies `started`; a fork
 that knows less of the future keeps fewer tasks (`keep`) or redraws those not yet in the
 look-ahead (`redraw`).
 """
@@ -10,9 +10,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from heural.sim.parts import Part
+
 
 @dataclass
-class Tasks:
+class Tasks(Part):
     """t_gen, origin and destination (free-cell indices) per task id, d(origin, destination), and the
     step each was started."""
 
@@ -21,6 +23,9 @@ class Tasks:
     dest: np.ndarray     # int64 [n]
     carry: np.ndarray    # int64 [n]: d(origin, destination), the loaded part of the task
     started: np.ndarray  # int64 [n]
+
+    ARRAYS = ("started",)
+    FROZEN = ("t_gen", "origin", "dest", "carry")
 
     @classmethod
     def of(cls, dataset, grid, distances) -> "Tasks":
@@ -38,8 +43,14 @@ class Tasks:
         """How many tasks have arrived by step t (t_gen <= t)."""
         return int(np.searchsorted(self.t_gen, t, side="right"))
 
-    def copy(self) -> "Tasks":
-        return Tasks(self.t_gen, self.origin, self.dest, self.carry, self.started.copy())
+    @classmethod
+    def empty(cls) -> "Tasks":
+        """No tasks: what a restored episode loads its tasks into."""
+        return cls(*(np.zeros(0, dtype=np.int64) for _ in range(5)))
+
+    def start(self, task: int, t: int) -> None:
+        """`task` was started at step t."""
+        self.started[task] = t
 
     def keep(self, n: int) -> None:
         """Only the first n tasks exist."""
@@ -55,13 +66,3 @@ class Tasks:
         self.origin = np.concatenate([self.origin[:head], np.asarray(origin, dtype=np.int64)])
         self.dest = np.concatenate([self.dest[:head], np.asarray(dest, dtype=np.int64)])
         self.carry = np.concatenate([self.carry[:head], distances.pairs(self.origin[head:], self.dest[head:])])
-
-    def state_dict(self) -> dict:
-        return {name: getattr(self, name).tolist() for name in _FIELDS}
-
-    @classmethod
-    def from_state(cls, state: dict) -> "Tasks":
-        return cls(*(np.asarray(state[name], dtype=np.int64) for name in _FIELDS))
-
-
-_FIELDS = ("t_gen", "origin", "dest", "carry", "started")

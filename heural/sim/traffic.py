@@ -6,26 +6,22 @@ gets a plan follows it, the parked robots it sends aside follow theirs, and a ro
 does not waits where it stands, where others may move it aside, until it is woken or its
 retry comes. The rules:
 
-- **Goal queues.** A goal cell is a place to stop that only one robot can have: robots that
-  found it taken by a robot that cannot move queue for it, and a robot may plan to a goal
-  only when nobody queues before it, so that none is starved by robots that happen to plan
-  at a better moment. When a robot leaves a cell, the first robot queued for it may try.
-- **Dock queues.** Robots go to a dock in the order they booked it: only the head of a
-  dock's queue plans its way there, the others wait where they are.
+- **Goal and dock queues** (heural.sim.queues, which PIBT shares): a robot may plan to a goal
+  only when nobody queues before it, and to a dock only at the head of the dock's queue. A
+  robot that finds its goal taken by a robot that cannot move starts the goal's queue; a
+  robot plans its way there once it heads it, and leaves the queue when it gets a plan.
 - **Back-off.** A robot whose plans keep failing tries again after 1, 2, 4, ... steps since
   its first failure, at most `max_backoff` (a failed search is the dearest thing the
   planner does), and not before the robot holding its goal can move; one that fails for
   more than `stuck_bound` steps stops the episode with `Stuck`.
 
-The table is episode state, rebuilt from the fleet's legs when an episode is forked or
-restored (heural.planning.reservation). This is the `heural.sim.motion.Motion` of
+The table is episode state: its per-cell arrays (`cells`) are forked and saved, its entries
+rebuilt from the fleet's legs when an episode is forked or restored (heural.planning.reservation). This is the `heural.sim.motion.Motion` of
 `planner=astar`: legs are planned whole, so robots move along them between events without
 being looked at.
 """
 
 from __future__ import annotations
-
-from collections import deque
 
 import numpy as np
 
@@ -36,16 +32,20 @@ from heural.sim.ledger import Ledger
 from heural.sim.metrics import EpisodeMetrics
 from heural.sim.motion import MotionSetup, Stuck
 from heural.sim.observer import NULL
+from heural.sim.queues import Queues, Queuing
 from heural.sim.schedule import Schedule
 
 
-class Traffic:
+class Traffic(Queuing):
     """The reservation table, the goal and dock queues and the back-off of one episode.
 
     It moves the episode's robots (`fleet`), schedules their next events (`schedule`),
     counts their waiting (`metrics`), and tells `observer` of every plan; an idle robot it
     sends aside is free, in the `ledger`, where its aside ends.
     """
+
+    ARRAYS = ("cells", "fail_since")
+    PARTS = ("fleet", "ledger", "schedule", "metrics", "queues")
 
     def __init__(self, setup: MotionSetup, fleet: Fleet, ledger: Ledger, schedule: Schedule, metrics: EpisodeMetrics):
         p = setup.params
@@ -55,16 +55,24 @@ class Traffic:
         self.fleet, self.ledger, self.schedule, self.metrics = fleet, ledger, schedule, metrics
         self.observer = NULL
         self.table = self.planner.new_table()
-        self.goal_queue: dict[int, deque] = {}
-        self.dock_queue: list[deque] = [deque() for _ in setup.layout.docks]
+        # The table's per-cell arrays: its state that the legs under way do not hold.
+        self.cells = self.table.cells
+        self.queues = Queues(fleet.n, setup.layout.grid.n_free, len(setup.layout.docks))
+        # Per robot: the step its plans began to fail, NONE while they do not.
         self.fail_since = np.full(fleet.n, NONE, dtype=np.int64)
+
+    def rebuild(self) -> None:
+        """The table from its per-cell arrays and the fleet's legs; a fork or a restore starts unwatched."""
+        self.table = ReservationTable.rebuilt(self.cells, self.table.ring, self.fleet.legs())
+        self.cells = self.table.cells
+        self.observer = NULL
 
     # ----------------------------------------------------------------- moving robots
     def start_leg(self, j: int, state: int, goal: int, t: int) -> bool:
         """Robot j heads for `goal` in `state` at step t, when its turn in the queues comes; whether it
         got a plan (if not, it waits and tries again)."""
         f = self.fleet
-        f.state[j] = state
+        f.head_for(j, state)
         if not self.may_plan(j, state, goal):
             self._wait(j, state, goal, t, retry=None)
             return False
@@ -79,19 +87,12 @@ class Traffic:
         self.wake(self.claim(goal), t)
         if goal != start:
             self.wake(self.left(start), t)
-        self._stop_waiting(j, t)
-        f.intent_state[j] = f.intent_goal[j] = NONE
         if state in TASK_LEGS and self.service_steps:
             leg = self.extend(leg, self.service_steps)
-        f.start_leg(j, leg)
+        self._got_plan(j, f.set_off(j, leg, t))
         self.observer.plan(leg, state)
         self.schedule.at(leg.t_end, j)
         return True
-
-    def wake(self, j: int, t: int) -> None:
-        """Let a waiting robot try its leg again at step t (NONE: nobody; a robot on its way aside tries on arrival)."""
-        if j != NONE and self.fleet.waiting[j]:
-            self.schedule.at(t, j)
 
     def leg_end(self, j: int) -> tuple[int, int]:
         """(step, moves) at the end of robot j's planned leg."""
@@ -119,20 +120,18 @@ class Traffic:
         if retry is not None:
             self.schedule.at(retry, j)
 
-    def _stop_waiting(self, j: int, t: int) -> None:
-        """j got a plan (its own, or one aside): its wait, if any, is counted, and its back-off starts afresh."""
-        self.metrics.wait_steps += self.fleet.stop_waiting(j, t)
+    def _got_plan(self, j: int, waited: int) -> None:
+        """j got a plan (its own, or one aside) after waiting `waited` steps: they are counted, and its
+        back-off starts afresh."""
+        self.metrics.waited(waited)
         self.fail_since[j] = NONE
 
     def _begin_aside(self, leg: Leg, t: int) -> None:
         """Robot k was sent aside by the planner; it resumes what it was waiting for afterwards."""
         f, k = self.fleet, leg.robot
         if not f.waiting[k]:
-            f.intent_state[k] = f.intent_goal[k] = NONE
-            self.ledger.free_at[k], self.ledger.end_cell[k] = leg.t_end, leg.cells[-1]
-        self._stop_waiting(k, t)
-        f.state[k] = ASIDE
-        f.start_leg(k, leg)
+            self.ledger.aside(k, leg.t_end, leg.cells[-1])
+        self._got_plan(k, f.send_aside(k, leg, t))
         self.observer.plan(leg, ASIDE)
         self.schedule.at(leg.t_end, k)
         self.wake(self.left(int(leg.cells[0])), t)
@@ -145,10 +144,11 @@ class Traffic:
 
     def may_plan(self, j: int, state: int, goal: int) -> bool:
         """Whether j is at the head of the queue for `goal` (and its dock's); if not, it joins the goal's."""
-        waiters = self.goal_queue.get(goal)
-        if (state == TO_DOCK and self.dock_queue[self.fleet.dock_of[j]][0] != j) or (waiters and waiters[0] != j):
-            if waiters and j not in waiters:
-                waiters.append(j)
+        queues = self.queues
+        first = queues.first_for(goal)
+        if (state == TO_DOCK and queues.first_at_dock(self.fleet.dock_of[j]) != j) or first not in (NONE, j):
+            if first != NONE:
+                queues.queue_for(goal, j)
             return False
         return True
 
@@ -157,37 +157,20 @@ class Traffic:
         starts the goal's queue (when nobody queues for it yet)."""
         fleet = self.fleet
         result = self.planner.plan(self.table, j, int(fleet.cell[j]), goal, t, fleet.movable(j))
-        if result.leg is None and result.blocked_by >= 0 and goal not in self.goal_queue:
-            self.goal_queue[goal] = deque([j])
+        if result.leg is None and result.blocked_by >= 0 and self.queues.first_for(goal) == NONE:
+            self.queues.queue_for(goal, j)
         return result
 
     def claim(self, goal: int) -> int:
         """The head of `goal`'s queue got a plan there: it leaves the queue; returns the next robot, or NONE."""
-        waiters = self.goal_queue.get(goal)
-        if not waiters:
-            return NONE
-        waiters.popleft()
-        if waiters:
-            return waiters[0]
-        del self.goal_queue[goal]
-        return NONE
+        return self.queues.claim(goal)
 
     def extend(self, leg, steps: int):
         return self.planner.extend(self.table, leg, steps)
 
     def left(self, cell: int) -> int:
         """A robot just left `cell`: the first robot queued to stop there, or NONE."""
-        waiters = self.goal_queue.get(cell)
-        return waiters[0] if waiters else NONE
-
-    def join_dock(self, k: int, j: int) -> None:
-        self.dock_queue[k].append(j)
-
-    def leave_dock(self, k: int) -> int:
-        """The head of dock k's queue has charged; returns the next robot in it, or NONE."""
-        queue = self.dock_queue[k]
-        queue.popleft()
-        return queue[0] if queue else NONE
+        return self.queues.first_for(cell)
 
     def retry_at(self, j: int, state: int, goal: int, t: int, blocked_until: int) -> int:
         """When robot j, whose plan just failed, tries again (module docstring); raises Stuck past the bound.
@@ -202,30 +185,3 @@ class Traffic:
                         f"for {t - self.fail_since[j]} steps ({STATE_NAMES[state]})")
         waited = t - int(self.fail_since[j])
         return max(t + min(max(1, waited), self.max_backoff), blocked_until + 1)
-
-    # ----------------------------------------------------------------- copies and saving
-    def copy(self, fleet: Fleet, ledger: Ledger, schedule: Schedule, metrics: EpisodeMetrics) -> "Traffic":
-        """An independent copy moving `fleet` (a copy of this one's fleet, as are the other parts), unwatched."""
-        new = Traffic.__new__(Traffic)
-        new.setup, new.planner, new.xy = self.setup, self.planner, self.xy
-        new.max_backoff, new.stuck_bound, new.service_steps = self.max_backoff, self.stuck_bound, self.service_steps
-        new.fleet, new.ledger, new.schedule, new.metrics = fleet, ledger, schedule, metrics
-        new.observer = NULL
-        new.table = ReservationTable.rebuilt(self.table.cells, self.table.ring, fleet.legs())
-        new.goal_queue = {goal: deque(q) for goal, q in self.goal_queue.items()}
-        new.dock_queue = [deque(q) for q in self.dock_queue]
-        new.fail_since = self.fail_since.copy()
-        return new
-
-    def state_dict(self) -> dict:
-        """Everything but the ring, which the fleet's legs rebuild (heural.planning.reservation)."""
-        return {"cells": self.table.cells.tolist(), "fail_since": self.fail_since.tolist(),
-                "goal_queue": [[goal, list(q)] for goal, q in self.goal_queue.items()],
-                "dock_queue": [list(q) for q in self.dock_queue]}
-
-    def load_state_dict(self, state: dict) -> None:
-        cells = np.asarray(state["cells"], dtype=np.int32)
-        self.table = ReservationTable.rebuilt(cells, self.table.ring, self.fleet.legs())
-        self.fail_since[:] = state["fail_since"]
-        self.goal_queue = {int(goal): deque(q) for goal, q in state["goal_queue"]}
-        self.dock_queue = [deque(q) for q in state["dock_queue"]]

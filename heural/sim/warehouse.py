@@ -5,7 +5,9 @@
 goal and dock queues (`heural.sim.motion`, by the run's planner), the events (`Schedule`) and
 the running figures (`EpisodeMetrics`); the floor, the distances, the planner and the rules
 are the run's `Setup`, shared. Everything that changes during an episode is in those parts,
-as arrays and short lists, so an episode can be forked (`fork`) and saved (`state_dict`).
+as arrays and numbers, so an episode can be forked (`fork`) and saved (`state_dict`) by one
+mechanism over what each part declares (heural.sim.parts). Each part alone writes its own
+data: the warehouse asks it by the rule (`fleet.begin_charge(j, t, end)`, `ledger.assign`, ...).
 
 It jumps from event to event (a task arrival, the end of a leg or a charge, a retry) instead
 of stepping every second: with A* nothing changes between events but positions along planned
@@ -24,12 +26,14 @@ from typing import NamedTuple
 
 import numpy as np
 
+from heural.sim import parts
 from heural.sim.fleet import ASIDE, CHARGING, IDLE, NONE, TO_DEST, TO_DOCK, TO_ORIGIN, Fleet
 from heural.sim.ledger import Ledger
 from heural.sim.look_ahead import LookAhead
 from heural.sim.metrics import EpisodeMetrics
 from heural.sim.observer import NULL, Observer
-from heural.sim.reward import StepCost, step_cost
+from heural.sim.parts import Part
+from heural.sim.reward import StepCost, step_cost, step_costs
 from heural.sim.schedule import Schedule
 from heural.sim.settings import INFORMATION
 from heural.sim.setup import Setup
@@ -48,8 +52,11 @@ class Decision(NamedTuple):
     cost: StepCost
 
 
-class Warehouse:
+class Warehouse(Part):
     """One episode on a run's `Setup`: `reset` starts it, `next_decision` and `decide` run it."""
+
+    NUMBERS = ("t", "outstanding")
+    PARTS = ("tasks", "fleet", "ledger", "la", "schedule", "metrics", "traffic")
 
     def __init__(self, setup: Setup):
         self.setup = setup
@@ -60,21 +67,26 @@ class Warehouse:
     # ----------------------------------------------------------------- episode set-up
     def reset(self, dataset, observer: Observer | None = None) -> None:
         """Start an episode on `dataset` (tasks and the robots' initial cells and SOC)."""
-        p, g, n = self.params, self.grid, self.n
+        p, g = self.params, self.grid
         robots = dataset.robots
-        self.tasks = Tasks.of(dataset, g, self.distances)
-        self.fleet = fleet = Fleet(n, p.planner.leg_width + p.service_steps)
-        fleet.cell[:] = g.cell_of[robots["y"].to_numpy(), robots["x"].to_numpy()]
-        fleet.soc[:] = robots["soc"].to_numpy(np.float64) if p.charging else 100.0
+        cell = g.cell_of[robots["y"].to_numpy(), robots["x"].to_numpy()]
+        soc = robots["soc"].to_numpy(np.float64) if p.charging else np.full(self.n, 100.0)
+        self._build(Tasks.of(dataset, g, self.distances), cell, soc)
+        for j in range(self.n):
+            self.traffic.place(j, int(cell[j]), 0)
+        self.watch(observer or NULL)
+
+    def _build(self, tasks: Tasks, cell: np.ndarray, soc: np.ndarray) -> None:
+        """The parts of an episode at step 0 with `tasks`, the robots on `cell` with `soc`."""
+        p, n = self.params, self.n
+        self.tasks = tasks
+        self.fleet = fleet = Fleet(n, p.planner.leg_width + p.service_steps, cell, soc)
         self.ledger = Ledger(self.setup.dispatcher, fleet.cell, fleet.soc)
         self.la = LookAhead(p.la)
         self.schedule = Schedule(n)
-        self.metrics = EpisodeMetrics(n)
+        self.metrics = EpisodeMetrics(n, len(tasks))
         self.traffic = self.setup.motion(self.setup, fleet, self.ledger, self.schedule, self.metrics)
-        self.t = self.outstanding = self.delivered = 0
-        for j in range(n):
-            self.traffic.place(j, int(fleet.cell[j]), 0)
-        self.watch(observer or NULL)
+        self.t = self.outstanding = 0
 
     def watch(self, observer: Observer) -> None:
         """From now on, tell `observer` what happens (a fork starts unwatched)."""
@@ -95,7 +107,7 @@ class Warehouse:
             self._admit_arrivals()
             if len(self.la) and self.outstanding < cap:
                 return True
-            if self.delivered == self.n_tasks:
+            if self.metrics.delivered == self.n_tasks:
                 self._finish()
                 return False
             nxt = self._next_time()
@@ -124,7 +136,7 @@ class Warehouse:
         task, t_stamp = self.la.take(slot)
         cost = step_cost(est.trto[slot, j], est.t_exec[slot, j], t_stamp, self.t, self.params.reward)
         self.metrics.decided(cost, cost.total)
-        self.fleet.queue[j].append(task)
+        self.fleet.assign(j, task)
         self.outstanding += 1
         self.ledger.assign(j, est, slot, int(self.tasks.dest[task]))
         decision = Decision(self.t, tuple(view.slots.tolist()), int(slot), int(task), j, cost)
@@ -137,6 +149,20 @@ class Warehouse:
 
     def summary(self) -> dict:
         return self.metrics.summary()
+
+    def cost_so_far(self) -> float:
+        """Equation 1's cost of the decisions taken so far."""
+        return self.metrics.cost
+
+    def every_task_chosen(self) -> bool:
+        """Whether every task of the episode was given to a robot: no decision is left."""
+        return self.metrics.decisions == self.n_tasks
+
+    def la_charge(self) -> float:
+        """What equation 1 would charge the tasks now in the LA if each were started now (a look-ahead's
+        terminal charge): alpha x its age, plus beta x p once past t_threshold."""
+        *_, charge = step_costs(0, self.t, self.la.entry_stamps(), self.t, self.params.reward)
+        return float(charge.sum())
 
     def _robots_now(self) -> Robots:
         cells, socs = self.fleet.at([self.t], self.params.battery, self.params.charging)
@@ -152,7 +178,7 @@ class Warehouse:
             t = arrival if t == NONE else min(t, arrival)
         t = self.traffic.next_step(self.t, t)
         if t == NONE:
-            raise RuntimeError(f"step {self.t}: nothing left to happen but {self.n_tasks - self.delivered} "
+            raise RuntimeError(f"step {self.t}: nothing left to happen but {self.n_tasks - self.metrics.delivered} "
                                "tasks undelivered")
         return max(t, self.t + 1)
 
@@ -163,8 +189,7 @@ class Warehouse:
             return
         st = f.state[j]
         if st == CHARGING:
-            f.soc[j] = self.params.battery.charge_to
-            f.state[j] = IDLE
+            f.charged(j, self.params.battery.charge_to)
             self.traffic.wake(self.traffic.leave_dock(int(f.dock_of[j])), self.t)
             self._next_job(j)
             return
@@ -175,29 +200,26 @@ class Warehouse:
             self._start_leg(j, TO_DEST, int(self.tasks.dest[task]))
         elif st == TO_DEST:
             self.observer.task(self.t, task, "delivered", j)
-            f.task[j] = NONE
+            f.deliver(j)
             self.outstanding -= 1
-            self.delivered += 1
             self.metrics.deliver(self.t, int(self.tasks.t_gen[task]), int(self.tasks.started[task]))
             self._next_job(j)
         elif st == TO_DOCK:
-            f.state[j] = CHARGING
-            self.metrics.charging_visits += 1
-            f.charge_start[j] = self.t
-            f.charge_end[j] = self.t + self.params.battery.charge_steps(f.soc[j])
+            f.begin_charge(j, self.t, self.t + self.params.battery.charge_steps(f.soc[j]))
+            self.metrics.charge_visit()
             self.schedule.at(int(f.charge_end[j]), j)
             self._reanchor(j)
         elif st == ASIDE:
             if f.intent_state[j] != NONE:
                 self._start_leg(j, int(f.intent_state[j]), int(f.intent_goal[j]))
             else:
-                f.state[j] = IDLE
+                f.stand_idle(j)
                 self._next_job(j)
 
     def _end_leg(self, j: int) -> None:
         f, p = self.fleet, self.params
         moves, steps = f.end_leg(j)
-        f.soc[j] = self.metrics.moved(moves, steps, f.soc[j], p.battery, p.charging)
+        f.spent(j, self.metrics.moved(moves, steps, f.soc[j], p.battery, p.charging))
 
     # ----------------------------------------------------------------- robots
     def _next_job(self, j: int) -> None:
@@ -214,29 +236,28 @@ class Warehouse:
         f, p = self.fleet, self.params
         bat = p.battery
         full = bat.is_full(f.soc[j])
-        if f.queue[j]:
-            task = f.queue[j][0]
+        queued = f.queued(j)
+        if queued.size:
+            task = int(queued[0])
             o, d = int(self.tasks.origin[task]), int(self.tasks.dest[task])
             trip = self.distances.d(int(f.cell[j]), o) + self.distances.d(o, d)
             if p.charging and bat.needs_charge(f.soc[j], trip) and not full:
                 self._go_charge(j)
                 return
-            f.queue[j].pop(0)
-            f.task[j] = task
-            self.tasks.started[task] = self.t
+            f.take_task(j)
+            self.tasks.start(task, self.t)
             self._start_leg(j, TO_ORIGIN, o)
         elif p.charging and not full and bat.needs_charge(f.soc[j], self.setup.longest_trip) \
                 and bat.needs_charge(f.soc[j], self._longest_la_trip(j)):
             self._go_charge(j)
         else:
-            f.state[j] = IDLE
-            f.intent_state[j] = f.intent_goal[j] = NONE
+            f.stand_idle(j)
             self.ledger.free(j, self.t, int(f.cell[j]), float(f.soc[j]))
 
     def _longest_la_trip(self, j: int) -> int:
         """The most moves any task now in the LA would take robot j from its cell: to the origin, then the carry."""
-        la = self.la.tasks
-        if not la:
+        la = self.la.entered()
+        if not la.size:
             return 0
         # The grid is undirected: row(cell)[o] = d(o, cell) = d(cell, o).
         return int((self.distances.row(int(self.fleet.cell[j]))[self.tasks.origin[la]] + self.tasks.carry[la]).max())
@@ -247,8 +268,8 @@ class Warehouse:
         j's summary is anchored on the booked charge at once, also while it waits for its turn.
         """
         f = self.fleet
-        k, f.charge_end[j] = self.ledger.book_dock(int(f.cell[j]), float(f.soc[j]), self.t, self.params.battery)
-        f.dock_of[j] = k
+        k, end = self.ledger.book_dock(int(f.cell[j]), float(f.soc[j]), self.t, self.params.battery)
+        f.book_dock(j, k, end)
         self.traffic.join_dock(k, j)
         self._start_leg(j, TO_DOCK, int(self.layout.docks[k]))
         if f.waiting[j]:
@@ -273,18 +294,16 @@ class Warehouse:
 
     def _fill_la(self) -> None:
         la = self.la
-        if la.head < la.tail and len(la.tasks) < la.k:
+        if la.head < la.tail and len(la) < la.k:
             for task in la.fill(self.t):
                 self.observer.task(self.t, task, "la_enter", NONE)
 
     def _finish(self) -> None:
         """Count what legs still under way did up to the makespan, and tell the observer."""
-        f, m = self.fleet, self.metrics
+        f = self.fleet
         for j, t0, cells in f.legs():
             if t0 < self.t:
-                moves = f.moves_until(j, self.t)
-                m.moves += moves
-                m.wait_steps += min(self.t - t0, len(cells) - 1) - moves
+                self.metrics.counted(f.moves_until(j, self.t), min(self.t - t0, len(cells) - 1))
         self.observer.advance(self, self.t + 1)
         self.observer.finish(self)
 
@@ -301,43 +320,24 @@ class Warehouse:
         """
         if information not in INFORMATION:
             raise ValueError(f"fork: information={information!r}; allowed {', '.join(INFORMATION)}")
-        new = Warehouse(self.setup)
-        new.tasks = self.tasks.copy()
-        new.fleet, new.ledger, new.la = self.fleet.copy(), self.ledger.copy(), self.la.copy()
-        new.schedule, new.metrics = self.schedule.copy(), self.metrics.copy()
-        new.traffic = self.traffic.copy(new.fleet, new.ledger, new.schedule, new.metrics)
-        new.t, new.outstanding, new.delivered = self.t, self.outstanding, self.delivered
-        new.observer = NULL
+        new = parts.fork(self)
         if information == "arrived":
             new.tasks.keep(self.la.tail)
         elif information == "la_only":
             # The buffer behind the LA and the future are redrawn; the draws before now have arrived.
             new.tasks.redraw(self.la.head, sampler, self.distances)
-            new.la.tail = new.tasks.arrived(self.t)
+            new.la.redrawn(new.tasks.arrived(self.t))
         return new
+
+    def rebuild(self) -> None:
+        """A forked or restored episode starts unwatched."""
+        self.observer = self.traffic.observer = NULL
 
     def state_dict(self) -> dict:
         """The whole running episode as plain lists and numbers (for torch.save(weights_only=True))."""
-        la = self.la
-        return {"t": self.t, "outstanding": self.outstanding, "delivered": self.delivered,
-                "tasks": self.tasks.state_dict(),
-                "la": [la.tasks, la.stamps, la.head, la.tail], "fleet": self.fleet.state_dict(),
-                "ledger": self.ledger.state_dict(), "traffic": self.traffic.state_dict(),
-                "due": list(self.schedule.due), "metrics": self.metrics.state_dict()}
+        return parts.state_dict(self)
 
     def load_state_dict(self, state: dict) -> None:
         """Continue the episode `state_dict` saved, on this warehouse's setup, unwatched."""
-        self.tasks = Tasks.from_state(state["tasks"])
-        self.fleet = Fleet(self.n, self.params.planner.leg_width + self.params.service_steps)
-        self.fleet.load_state_dict(state["fleet"])
-        self.ledger = Ledger(self.setup.dispatcher, self.fleet.cell, self.fleet.soc)
-        self.ledger.load_state_dict(state["ledger"])
-        tasks, stamps, head, tail = state["la"]
-        self.la = LookAhead(self.params.la, list(tasks), list(stamps), head, tail)
-        self.schedule = Schedule(self.n, state["due"])
-        self.metrics = EpisodeMetrics(self.n)
-        self.metrics.load_state_dict(state["metrics"])
-        self.traffic = self.setup.motion(self.setup, self.fleet, self.ledger, self.schedule, self.metrics)
-        self.traffic.load_state_dict(state["traffic"])
-        self.t, self.outstanding, self.delivered = state["t"], state["outstanding"], state["delivered"]
-        self.observer = NULL
+        self._build(Tasks.empty(), np.zeros(self.n, dtype=np.int64), np.full(self.n, 100.0))
+        parts.load_state_dict(self, state)

@@ -8,6 +8,7 @@ from heural.sim.datasets import Dataset
 from heural.sim.distances import DistanceTable
 from heural.sim.grid import Grid
 from heural.sim.layout import Layout
+from heural.sim import parts
 from heural.sim.look_ahead import LookAhead
 from heural.sim.params import SimParams
 from heural.sim.setup import Setup
@@ -73,11 +74,11 @@ def test_empty_la_has_no_slots_and_take_outside_refuses():
         la.take(3)
 
 
-def test_a_copy_is_independent():
+def test_a_fork_is_independent():
     la = LookAhead(2)
     la.arrive(3)
     la.fill(0)
-    copy = la.copy()
+    copy = parts.fork(la)
     copy.take(0)
     copy.fill(5)
     assert (la.slots(), la.slot_stamps(), la.head) == ([0, 1], [0, 0], 2)

@@ -78,7 +78,8 @@ def test_a_robot_whose_origin_another_heads_for_waits_for_it_where_it_stands(tin
     wh = tiny_warehouse(pibt(seed, la=2, charging=False), [(0, 3, 0, 3, 4), (0, 3, 0, 5, 4)], [(2, 0), (4, 0)])
     play(wh, 2)
     assert wh.fleet.waiting.tolist() == [False, True]
-    assert {cell: list(queue) for cell, queue in wh.traffic.goal_queue.items()} == {wh.grid.index(3, 0): [1]}
+    queued = {cell: wh.traffic.queues.waiting_for(cell) for cell in range(wh.grid.n_free)}
+    assert {cell: robots for cell, robots in queued.items() if robots} == {wh.grid.index(3, 0): [1]}
     assert figures(play(wh)) == (8, 12, 1, 2)
 
 

@@ -1,0 +1,113 @@
+"""The goal and dock queues that A* and PIBT share (docs/model.md, The planners; The battery and the docks).
+
+- **Goal queues.** A goal cell is a place to stop that only one robot can have: robots that
+  find it taken queue for it, and a robot may head there only when nobody queues before it,
+  so that none is starved by robots that happen to try at a better moment. When the cell is
+  given up, the first robot queued for it is woken.
+- **Dock queues.** Robots go to a dock in the order they booked it: only the head of a
+  dock's queue heads there, the others wait where they stand until it has charged.
+
+Each queue is a linked list through per-robot arrays: a robot waits for one goal and one dock
+at a time, so `goal_next[j]` / `dock_next[j]` is who queues after it, and each cell (dock)
+keeps its first and last robot. Joining, leaving and asking who is first are O(1) array
+reads and writes, with no container per queue, so a compiled core can keep them as they are.
+
+`Queuing` is what the two motions (heural.sim.traffic, heural.sim.stepwise) share over the
+queues: waking a robot, joining and leaving a dock's queue.
+"""
+
+import numpy as np
+
+from heural.sim.parts import Part
+
+NONE = -1
+
+
+class Queues(Part):
+    """The goal queue of every cell and the queue of every dock, as linked lists (module docstring)."""
+
+    ARRAYS = ("goal_first", "goal_last", "goal_next", "goal_of", "dock_first", "dock_last", "dock_next")
+
+    def __init__(self, n_robots: int, n_cells: int, n_docks: int):
+        for name, size in (("goal_first", n_cells), ("goal_last", n_cells), ("goal_next", n_robots),
+                           ("goal_of", n_robots), ("dock_first", n_docks), ("dock_last", n_docks),
+                           ("dock_next", n_robots)):
+            setattr(self, name, np.full(size, NONE, dtype=np.int64))
+
+    # ----------------------------------------------------------------- goal queues
+    def first_for(self, cell: int) -> int:
+        """The first robot queued for `cell`, or NONE."""
+        return int(self.goal_first[cell])
+
+    def queue_for(self, cell: int, j: int) -> None:
+        """Robot j queues for `cell`, at the end, unless it already does."""
+        queued = self.goal_of[j]
+        if queued == cell:
+            return
+        if queued != NONE:
+            raise RuntimeError(f"robot {j} queues for cell {queued} and cannot queue for cell {cell} as well")
+        last = self.goal_last[cell]
+        if last == NONE:
+            self.goal_first[cell] = j
+        else:
+            self.goal_next[last] = j
+        self.goal_last[cell], self.goal_of[j] = j, cell
+
+    def claim(self, cell: int) -> int:
+        """The first robot queued for `cell` heads there: it leaves the queue; returns the next one, or NONE."""
+        j = self.goal_first[cell]
+        if j == NONE:
+            return NONE
+        nxt = self.goal_next[j]
+        self.goal_first[cell], self.goal_next[j], self.goal_of[j] = nxt, NONE, NONE
+        if nxt == NONE:
+            self.goal_last[cell] = NONE
+        return int(nxt)
+
+    def waiting_for(self, cell: int) -> list[int]:
+        """The robots queued for `cell`, first first (for the record and the tests)."""
+        out, j = [], int(self.goal_first[cell])
+        while j != NONE:
+            out.append(j)
+            j = int(self.goal_next[j])
+        return out
+
+    # ----------------------------------------------------------------- dock queues
+    def first_at_dock(self, k: int) -> int:
+        """The head of dock k's queue (the robot charging there, or the next to head there), or NONE."""
+        return int(self.dock_first[k])
+
+    def join_dock(self, k: int, j: int) -> None:
+        """Robot j, having booked dock k, queues for it at the end."""
+        last = self.dock_last[k]
+        if last == NONE:
+            self.dock_first[k] = j
+        else:
+            self.dock_next[last] = j
+        self.dock_last[k] = j
+
+    def leave_dock(self, k: int) -> int:
+        """The head of dock k's queue has charged and leaves it; returns the next robot in it, or NONE."""
+        j = self.dock_first[k]
+        nxt = self.dock_next[j]
+        self.dock_first[k], self.dock_next[j] = nxt, NONE
+        if nxt == NONE:
+            self.dock_last[k] = NONE
+        return int(nxt)
+
+
+class Queuing(Part):
+    """The queue rules both motions share, over their `queues`, `fleet` and `schedule`."""
+
+    def wake(self, j: int, t: int) -> None:
+        """Let waiting robot j try its leg again at step t (NONE: nobody; a robot on its way aside tries on arrival)."""
+        if j != NONE and self.fleet.waiting[j]:
+            self.schedule.at(t, j)
+
+    def join_dock(self, k: int, j: int) -> None:
+        """Robot j queues for dock k (it heads there when it is the queue's head)."""
+        self.queues.join_dock(k, j)
+
+    def leave_dock(self, k: int) -> int:
+        """The head of dock k's queue has charged and leaves it; returns the next robot in it, or NONE."""
+        return self.queues.leave_dock(k)
