@@ -206,10 +206,10 @@ class Fleet(Part):
         k = min(max(t - int(self.leg_t0[j]), 0), int(self.leg_len[j]) - 1)
         return int(self.leg_moves[j, k])
 
-    def legs(self):
-        """(robot, t0, cells) of every leg under way."""
-        for j in np.flatnonzero(self.leg_len):
-            yield int(j), int(self.leg_t0[j]), self.leg_cells[j, :self.leg_len[j]]
+    def legs(self) -> list[tuple[int, int, np.ndarray]]:
+        """(robot, t0, cells) of every leg under way (a fork rebuilds the reservation table from them)."""
+        cells, t0 = self.leg_cells, self.leg_t0.tolist()
+        return [(j, t0[j], cells[j, :m]) for j, m in enumerate(self.leg_len.tolist()) if m]
 
     def at(self, steps: np.ndarray, battery, charging: bool) -> tuple[np.ndarray, np.ndarray]:
         """(cells int64 [T, N], SOC float64 [T, N]): where each robot stands at each of `steps`, and

@@ -5,7 +5,8 @@ metrics, motion, queues). Each part's class says, in class attributes, which of 
 attributes are episode state and of what kind:
 
 - `ARRAYS`: numpy arrays the part writes into: a fork copies them, a save keeps them as lists;
-- `FROZEN`: numpy arrays it never writes into (it may replace them): a fork shares them, a save keeps them;
+- `FROZEN`: numpy arrays a fork shares and a save keeps: the part never writes into them (it may
+  replace them), or its `rebuild` replaces them by copies before anything does;
 - `NUMBERS`: ints and floats;
 - `PARTS`: other parts, forked, saved and restored by these same rules. A part that several
   parts hold (the fleet, which the warehouse and its motion both hold) is forked once, and a

@@ -15,9 +15,9 @@ retry comes. The rules:
   planner does), and not before the robot holding its goal can move; one that fails for
   more than `stuck_bound` steps stops the episode with `Stuck`.
 
-The table is episode state: its per-cell arrays (`cells`) are forked and saved, its entries
-rebuilt from the fleet's legs when an episode is forked or restored (heural.planning.reservation). This is the `heural.sim.motion.Motion` of
-`planner=astar`: legs are planned whole, so robots move along them between events without
+The table is episode state: its per-cell arrays (`cells`) are saved, and a fork's or a
+restored episode's table is rebuilt from them and the fleet's legs (heural.planning.reservation).
+This is the `heural.sim.motion.Motion` of `planner=astar`: legs are planned whole, so robots move along them between events without
 being looked at.
 """
 
@@ -44,7 +44,8 @@ class Traffic(Queuing):
     sends aside is free, in the `ledger`, where its aside ends.
     """
 
-    ARRAYS = ("cells", "fail_since")
+    ARRAYS = ("fail_since",)
+    FROZEN = ("cells",)
     PARTS = ("fleet", "ledger", "schedule", "metrics", "queues")
 
     def __init__(self, setup: MotionSetup, fleet: Fleet, ledger: Ledger, schedule: Schedule, metrics: EpisodeMetrics):
@@ -55,7 +56,8 @@ class Traffic(Queuing):
         self.fleet, self.ledger, self.schedule, self.metrics = fleet, ledger, schedule, metrics
         self.observer = NULL
         self.table = self.planner.new_table()
-        # The table's per-cell arrays: its state that the legs under way do not hold.
+        # The table's per-cell arrays: its state that the legs under way do not hold. A fork shares
+        # them until `rebuild` gives its table a copy.
         self.cells = self.table.cells
         self.queues = Queues(fleet.n, setup.layout.grid.n_free, len(setup.layout.docks))
         # Per robot: the step its plans began to fail, NONE while they do not.
