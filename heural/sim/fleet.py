@@ -112,7 +112,8 @@ class Fleet(Part):
         """Robot j starts the first task of its queue: it carries it out from now; returns it."""
         m = int(self.queue_len[j])
         task = int(self.queue[j, 0])
-        self.queue[j, :m - 1] = self.queue[j, 1:m]
+        if m > 1:
+            self.queue[j, :m - 1] = self.queue[j, 1:m]
         self.queue_len[j] = m - 1
         self.task[j] = task
         return task

@@ -86,8 +86,8 @@ class Ledger(Part):
             if st == TO_ORIGIN:
                 carry = distances.d(int(tasks.origin[task]), cell)
                 t, soc = t + carry, battery.after_moves(soc, carry)
-        queue = fleet.queued(j)
-        if queue.size:
+        if fleet.queue_len[j]:
+            queue = fleet.queued(j)
             t, cell, soc = self.dispatcher.fold(tasks.origin[queue], tasks.dest[queue], tasks.carry[queue], t, cell, soc,
                                                 self.dock_free_at)
         self.free(j, t, cell, soc)

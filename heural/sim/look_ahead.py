@@ -13,6 +13,7 @@ to copy and to save.
 """
 
 import numpy as np
+from numba import njit
 
 from heural.sim.parts import Part
 
@@ -29,6 +30,8 @@ class LookAhead(Part):
         self.k, self.size, self.head, self.tail = k, 0, head, tail
         self.tasks = np.full(k, NONE, dtype=np.int64)
         self.stamps = np.full(k, NONE, dtype=np.int64)
+        # Which LA place each slot shows, by how many tasks the LA holds: the real ones, then the first's.
+        self._slot_of = [np.array([*range(m), *[0] * (k - m)], dtype=np.int64) for m in range(k + 1)]
 
     def arrive(self, n: int) -> range:
         """Tasks up to id `n` (exclusive) have arrived; returns the ids that just did."""
@@ -43,10 +46,11 @@ class LookAhead(Part):
     def fill(self, now: int) -> range:
         """Move tasks from the buffer into free LA places; returns the tasks that entered."""
         entered = range(self.head, min(self.tail, self.head + self.k - self.size))
-        end = self.size + len(entered)
-        self.tasks[self.size:end] = entered
-        self.stamps[self.size:end] = now
-        self.size, self.head = end, entered.stop
+        tasks, stamps = self.tasks, self.stamps
+        for i, task in enumerate(entered, self.size):
+            tasks[i], stamps[i] = task, now
+        self.size += len(entered)
+        self.head = entered.stop
         return entered
 
     def entered(self) -> np.ndarray:
@@ -57,13 +61,14 @@ class LookAhead(Part):
         """t_stamp of each of `entered()` (a view, as that)."""
         return self.stamps[:self.size]
 
-    def slots(self) -> list[int]:
-        """The K task ids the policy chooses from, padded with copies of the oldest LA task."""
-        return _padded(self.tasks, self.size, self.k)
+    def slots(self) -> np.ndarray:
+        """int64 [K]: the task ids the policy chooses from, padded with copies of the oldest LA task
+        (empty while the LA is)."""
+        return self.tasks[self._slot_of[self.size]] if self.size else self.tasks[:0]
 
-    def slot_stamps(self) -> list[int]:
-        """t_stamp of each slot of `slots()`."""
-        return _padded(self.stamps, self.size, self.k)
+    def slot_stamps(self) -> np.ndarray:
+        """int64 [K]: t_stamp of each slot of `slots()`."""
+        return self.stamps[self._slot_of[self.size]] if self.size else self.stamps[:0]
 
     def take(self, slot: int) -> tuple[int, int]:
         """Remove the task in `slot` (and so all its copies); returns (task, t_stamp)."""
@@ -71,9 +76,8 @@ class LookAhead(Part):
             raise IndexError(f"LA slot {slot} outside 0..{(self.k if self.size else 0) - 1}")
         i = slot if slot < self.size else 0
         taken = int(self.tasks[i]), int(self.stamps[i])
-        end = self.size
-        self.tasks[i:end - 1], self.stamps[i:end - 1] = self.tasks[i + 1:end], self.stamps[i + 1:end]
-        self.size = end - 1
+        _take(self.tasks, self.stamps, i, self.size)
+        self.size -= 1
         return taken
 
     def __len__(self) -> int:
@@ -85,9 +89,8 @@ class LookAhead(Part):
         return self.size + self.tail - self.head
 
 
-def _padded(values: np.ndarray, size: int, k: int) -> list[int]:
-    """The first `size` values, then copies of the first up to k (the paper's duplication rule); [] if none."""
-    if not size:
-        return []
-    real = values[:size].tolist()
-    return real + real[:1] * (k - size)
+@njit(cache=True)
+def _take(tasks, stamps, i, size):
+    """The task in LA place i leaves: those entered after it move up a place, so the LA stays in order of entry."""
+    for k in range(i, size - 1):
+        tasks[k], stamps[k] = tasks[k + 1], stamps[k + 1]

@@ -117,12 +117,12 @@ class Warehouse(Part):
 
     def view(self) -> WarehouseView:
         """The decision due now, as policies see it (heural.sim.view)."""
-        slots = np.array(self.la.slots(), dtype=np.int64)
+        slots = self.la.slots()
         tasks = self.tasks
         origin, dest = tasks.origin[slots], tasks.dest[slots]
         return WarehouseView.of(
             t=self.t, number=self.metrics.decisions, slots=slots,
-            t_stamp=np.array(self.la.slot_stamps(), dtype=np.int64), la_size=len(self.la), origin=origin,
+            t_stamp=self.la.slot_stamps(), la_size=len(self.la), origin=origin,
             dest=dest, estimates=self.ledger.estimate(origin, dest, tasks.carry[slots], self.t), params=self.params,
             grid=self.grid, n_tasks=self.n_tasks, _robots=self._robots_now, _fork=self.fork)
 
@@ -236,9 +236,8 @@ class Warehouse(Part):
         f, p = self.fleet, self.params
         bat = p.battery
         full = bat.is_full(f.soc[j])
-        queued = f.queued(j)
-        if queued.size:
-            task = int(queued[0])
+        if f.queue_len[j]:
+            task = int(f.queue[j, 0])
             o, d = int(self.tasks.origin[task]), int(self.tasks.dest[task])
             trip = self.distances.d(int(f.cell[j]), o) + self.distances.d(o, d)
             if p.charging and bat.needs_charge(f.soc[j], trip) and not full:

@@ -135,7 +135,7 @@ def test_an_la_only_fork_keeps_the_la_and_redraws_the_rest(default):
 
     fork = wh.fork("la_only", sampler)
     head = wh.la.head
-    assert fork.n_tasks == 505 and fork.la.slots() == wh.la.slots()
+    assert fork.n_tasks == 505 and fork.la.slots().tolist() == wh.la.slots().tolist()
     np.testing.assert_array_equal(fork.tasks.origin[:head], wh.tasks.origin[:head])
     assert not np.array_equal(fork.tasks.origin[head:], wh.tasks.origin[head:])
     assert (np.diff(fork.tasks.t_gen) >= 0).all()

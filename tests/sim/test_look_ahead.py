@@ -19,10 +19,10 @@ def test_fills_in_arrival_order_up_to_k_and_stamps_the_entry_step():
     la = LookAhead(3, head=4, tail=4)
     assert list(la.arrive(9)) == [4, 5, 6, 7, 8]
     assert list(la.fill(2)) == [4, 5, 6]
-    assert la.slots() == [4, 5, 6] and (la.head, la.tail) == (7, 9) and la.pending == 5
+    assert la.slots().tolist() == [4, 5, 6] and (la.head, la.tail) == (7, 9) and la.pending == 5
     assert la.take(1) == (5, 2)
     assert list(la.fill(9)) == [7]
-    assert la.slots() == [4, 6, 7] and la.slot_stamps() == [2, 2, 9]
+    assert la.slots().tolist() == [4, 6, 7] and la.slot_stamps().tolist() == [2, 2, 9]
 
 
 def test_arrivals_never_go_back():
@@ -37,7 +37,7 @@ def test_no_copies_while_the_buffer_can_fill_the_la():
     la.fill(0)
     la.take(0)
     la.fill(0)
-    assert la.slots() == [1, 2]
+    assert la.slots().tolist() == [1, 2]
 
 
 def test_short_la_with_empty_buffer_pads_with_copies_of_the_oldest_task():
@@ -46,26 +46,26 @@ def test_short_la_with_empty_buffer_pads_with_copies_of_the_oldest_task():
     la.fill(0)
     la.arrive(13)
     la.fill(3)
-    assert la.slots() == [10, 11, 12, 10] and la.slot_stamps() == [0, 0, 3, 0]
+    assert la.slots().tolist() == [10, 11, 12, 10] and la.slot_stamps().tolist() == [0, 0, 3, 0]
     # Once the oldest goes, the copies are of the next oldest.
     assert la.take(0) == (10, 0)
-    assert la.slots() == [11, 12, 11, 11]
+    assert la.slots().tolist() == [11, 12, 11, 11]
 
 
 def test_choosing_a_copy_takes_the_task_and_all_its_copies():
     la = LookAhead(5, head=3, tail=3)
     la.arrive(5)
     la.fill(1)
-    assert la.slots() == [3, 4, 3, 3, 3]
+    assert la.slots().tolist() == [3, 4, 3, 3, 3]
     assert la.take(4) == (3, 1)
-    assert la.slots() == [4] * 5 and len(la) == 1 and la.pending == 1
+    assert la.slots().tolist() == [4] * 5 and len(la) == 1 and la.pending == 1
     assert la.take(2) == (4, 1)
-    assert la.slots() == [] and len(la) == 0
+    assert la.slots().tolist() == [] and len(la) == 0
 
 
 def test_empty_la_has_no_slots_and_take_outside_refuses():
     la = LookAhead(3)
-    assert la.slots() == []
+    assert la.slots().tolist() == []
     with pytest.raises(IndexError):
         la.take(0)
     la.arrive(1)
@@ -81,8 +81,8 @@ def test_a_fork_is_independent():
     copy = parts.fork(la)
     copy.take(0)
     copy.fill(5)
-    assert (la.slots(), la.slot_stamps(), la.head) == ([0, 1], [0, 0], 2)
-    assert (copy.slots(), copy.slot_stamps(), copy.head) == ([1, 2], [0, 5], 3)
+    assert (la.slots().tolist(), la.slot_stamps().tolist(), la.head) == ([0, 1], [0, 0], 2)
+    assert (copy.slots().tolist(), copy.slot_stamps().tolist(), copy.head) == ([1, 2], [0, 5], 3)
 
 
 def test_t_stamp_in_the_warehouse_is_the_la_entry_not_the_arrival():
