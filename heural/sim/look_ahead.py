@@ -75,10 +75,8 @@ class LookAhead(Part):
         if not 0 <= slot < (self.k if self.size else 0):
             raise IndexError(f"LA slot {slot} outside 0..{(self.k if self.size else 0) - 1}")
         i = slot if slot < self.size else 0
-        taken = int(self.tasks[i]), int(self.stamps[i])
-        _take(self.tasks, self.stamps, i, self.size)
         self.size -= 1
-        return taken
+        return _take(self.tasks, self.stamps, i, self.size + 1)
 
     def __len__(self) -> int:
         return self.size
@@ -91,6 +89,9 @@ class LookAhead(Part):
 
 @njit(cache=True)
 def _take(tasks, stamps, i, size):
-    """The task in LA place i leaves: those entered after it move up a place, so the LA stays in order of entry."""
+    """The task in LA place i leaves: those entered after it move up a place, so the LA stays in order
+    of entry; returns (task, t_stamp) of the one that left."""
+    taken = (tasks[i], stamps[i])
     for k in range(i, size - 1):
         tasks[k], stamps[k] = tasks[k + 1], stamps[k + 1]
+    return taken

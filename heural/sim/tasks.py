@@ -12,6 +12,8 @@ import numpy as np
 
 from heural.sim.parts import Part
 
+NONE = -1
+
 
 @dataclass
 class Tasks(Part):
@@ -38,6 +40,10 @@ class Tasks(Part):
 
     def __len__(self) -> int:
         return len(self.t_gen)
+
+    def arrival(self, i: int) -> int:
+        """The step task i arrives (its t_gen); NONE if there is no task i (i is past the last)."""
+        return int(self.t_gen[i]) if i < len(self.t_gen) else NONE
 
     def arrived(self, t: int) -> int:
         """How many tasks have arrived by step t (t_gen <= t)."""

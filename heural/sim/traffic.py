@@ -86,9 +86,10 @@ class Traffic(Queuing):
         if leg is None:
             self._fail(j, state, goal, result.blocked_by, t)
             return False
-        self.wake(self.claim(goal), t)
+        # j leaves the goal's queue, and the cell it leaves may be the next robot's goal.
+        self.wake(self.queues.claim(goal), t)
         if goal != start:
-            self.wake(self.left(start), t)
+            self.wake(self.queues.first_for(start), t)
         if state in TASK_LEGS and self.service_steps:
             leg = self.extend(leg, self.service_steps)
         self._got_plan(j, f.set_off(j, leg, t))
@@ -136,7 +137,7 @@ class Traffic(Queuing):
         self._got_plan(k, f.send_aside(k, leg, t))
         self.observer.plan(leg, ASIDE)
         self.schedule.at(leg.t_end, k)
-        self.wake(self.left(int(leg.cells[0])), t)
+        self.wake(self.queues.first_for(int(leg.cells[0])), t)
 
     # ----------------------------------------------------------------- the rules
 
@@ -163,16 +164,8 @@ class Traffic(Queuing):
             self.queues.queue_for(goal, j)
         return result
 
-    def claim(self, goal: int) -> int:
-        """The head of `goal`'s queue got a plan there: it leaves the queue; returns the next robot, or NONE."""
-        return self.queues.claim(goal)
-
     def extend(self, leg, steps: int):
         return self.planner.extend(self.table, leg, steps)
-
-    def left(self, cell: int) -> int:
-        """A robot just left `cell`: the first robot queued to stop there, or NONE."""
-        return self.queues.first_for(cell)
 
     def retry_at(self, j: int, state: int, goal: int, t: int, blocked_until: int) -> int:
         """When robot j, whose plan just failed, tries again (module docstring); raises Stuck past the bound.

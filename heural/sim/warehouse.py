@@ -100,14 +100,14 @@ class Warehouse(Part):
     # ----------------------------------------------------------------- the loop
     def next_decision(self) -> bool:
         """Advance to the next moment a decision is due; False once every task is delivered."""
-        cap = self.n * self.params.outstanding_per_robot
+        cap, n_tasks = self.n * self.params.outstanding_per_robot, self.n_tasks
         while True:
             while (j := self.schedule.pop(self.t)) != NONE:
                 self._on_event(j)
             self._admit_arrivals()
-            if len(self.la) and self.outstanding < cap:
+            if self.la.size and self.outstanding < cap:
                 return True
-            if self.metrics.delivered == self.n_tasks:
+            if self.metrics.delivered == n_tasks:
                 self._finish()
                 return False
             nxt = self._next_time()
@@ -173,8 +173,8 @@ class Warehouse(Part):
     # ----------------------------------------------------------------- events
     def _next_time(self) -> int:
         t = self.schedule.next_time()
-        if self.la.tail < self.n_tasks:
-            arrival = int(self.tasks.t_gen[self.la.tail])
+        arrival = self.tasks.arrival(self.la.tail)
+        if arrival != NONE:
             t = arrival if t == NONE else min(t, arrival)
         t = self.traffic.next_step(self.t, t)
         if t == NONE:
@@ -187,7 +187,7 @@ class Warehouse(Part):
         if f.waiting[j]:
             self._start_leg(j, int(f.intent_state[j]), int(f.intent_goal[j]))
             return
-        st = f.state[j]
+        st = int(f.state[j])
         if st == CHARGING:
             f.charged(j, self.params.battery.charge_to)
             self.traffic.wake(self.traffic.leave_dock(int(f.dock_of[j])), self.t)
@@ -205,9 +205,10 @@ class Warehouse(Part):
             self.metrics.deliver(self.t, int(self.tasks.t_gen[task]), int(self.tasks.started[task]))
             self._next_job(j)
         elif st == TO_DOCK:
-            f.begin_charge(j, self.t, self.t + self.params.battery.charge_steps(f.soc[j]))
+            end = self.t + self.params.battery.charge_steps(f.soc[j])
+            f.begin_charge(j, self.t, end)
             self.metrics.charge_visit()
-            self.schedule.at(int(f.charge_end[j]), j)
+            self.schedule.at(end, j)
             self._reanchor(j)
         elif st == ASIDE:
             if f.intent_state[j] != NONE:
@@ -285,15 +286,15 @@ class Warehouse(Part):
 
     # ----------------------------------------------------------------- the LA
     def _admit_arrivals(self) -> None:
-        tail = self.la.tail
-        if tail < self.n_tasks and self.tasks.t_gen[tail] <= self.t:
+        arrival = self.tasks.arrival(self.la.tail)
+        if arrival != NONE and arrival <= self.t:
             for task in self.la.arrive(self.tasks.arrived(self.t)):
                 self.observer.task(self.t, task, "arrived", NONE)
         self._fill_la()
 
     def _fill_la(self) -> None:
         la = self.la
-        if la.head < la.tail and len(la) < la.k:
+        if la.head < la.tail and la.size < la.k:
             for task in la.fill(self.t):
                 self.observer.task(self.t, task, "la_enter", NONE)
 
