@@ -129,9 +129,9 @@ class Fleet(Part):
 
     def set_off(self, j: int, leg: Leg, t: int) -> int:
         """Robot j sets off along `leg` at step t, towards its goal: returns the steps it waited first."""
-        waited = self.stop_waiting(j, t)
+        waited = self._stop_waiting(j, t)
         self.intent_state[j] = self.intent_goal[j] = NONE
-        self.start_leg(j, leg)
+        self._start_leg(j, leg)
         return waited
 
     def send_aside(self, j: int, leg: Leg, t: int) -> int:
@@ -139,9 +139,9 @@ class Fleet(Part):
         afterwards. Returns the steps it waited."""
         if not self.waiting[j]:
             self.intent_state[j] = self.intent_goal[j] = NONE
-        waited = self.stop_waiting(j, t)
+        waited = self._stop_waiting(j, t)
         self.state[j] = ASIDE
-        self.start_leg(j, leg)
+        self._start_leg(j, leg)
         return waited
 
     def stand_idle(self, j: int) -> None:
@@ -173,7 +173,7 @@ class Fleet(Part):
         return _push(rows, cells, self.cell, self.soc, charging, rate)
 
     # ----------------------------------------------------------------- legs
-    def start_leg(self, j: int, leg: Leg) -> None:
+    def _start_leg(self, j: int, leg: Leg) -> None:
         """Robot j follows `leg` from its first step on."""
         if len(leg.cells) > self.leg_cells.shape[1]:
             self._widen(len(leg.cells))
@@ -234,7 +234,7 @@ class Fleet(Part):
         self.waiting[j] = True
         self.intent_state[j], self.intent_goal[j] = state, goal
 
-    def stop_waiting(self, j: int, t: int) -> int:
+    def _stop_waiting(self, j: int, t: int) -> int:
         """Robot j sets off at step t: the steps it waited (0 if it was not waiting)."""
         waited = t - int(self.wait_since[j]) if self.waiting[j] else 0
         self.waiting[j] = False
