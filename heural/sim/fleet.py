@@ -16,8 +16,9 @@ its row of the leg buffer. The legal combinations, outside a call into the simul
     ASIDE       no       yes   none (task none), or the leg it resumes afterwards
 
 `Fleet.violations` checks exactly this table. The fleet alone writes these fields: the other
-parts ask it by the rule (`head_for`, `set_off`, `send_aside`, `begin_charge`, ...). Parked robots (idle ones, and waiting ones)
-are the ones the planner may send aside: `movable` derives them, so no flag can drift.
+parts ask it by the rule (`head_for`, `set_off`, `send_aside`, `begin_charge`, ...). Parked
+robots (idle ones, and waiting ones) are the ones the planner may send aside: `movable`
+derives them, so no flag can drift.
 
 Legs are kept in a buffer as wide as the longest leg a plan can have (it widens for a longer
 one, such as a step-wise planner's leg, which grows by a cell a step: `follow`), with the

@@ -19,8 +19,11 @@ import pytest
 
 import heural
 import heural.sim
+from heural.planning.settings import AStar, Pibt
 from heural.sim import parts
+from heural.sim.battery import Battery
 from heural.sim.fleet import Fleet
+from heural.sim.params import SimParams
 from heural.sim.parts import Part
 from heural.sim.queues import Queues
 
@@ -161,3 +164,30 @@ def test_a_robot_queues_once_and_for_one_goal_at_a_time():
     assert queues.claim(2) == -1 and queues.waiting_for(2) == [] and queues.first_for(2) == -1
     queues.queue_for(3, 1)
     assert queues.waiting_for(3) == [1]
+
+
+def pairs(original: Part, copy: Part):
+    """(original part, its fork's part) for the warehouse and every part under it."""
+    yield original, copy
+    for name in original.PARTS:
+        yield from pairs(getattr(original, name), getattr(copy, name))
+
+
+@pytest.mark.parametrize("planner", [AStar(), Pibt()])
+def test_what_a_fork_shares_with_its_original_is_never_written(tiny_warehouse, planner):
+    # Anything a fork shares is the run's or frozen; state left undeclared would be shared and
+    # change under the fork. Robots cross and queue on the 8 x 5 floor, one goes to charge.
+    tasks = [(0, 3, 0, 3, 4), (0, 3, 0, 5, 4), (2, 7, 4, 0, 0), (3, 1, 1, 6, 3), (5, 6, 3, 1, 1), (6, 2, 2, 7, 0)]
+    wh = tiny_warehouse(SimParams(la=2, planner=planner, battery=Battery(discharge_per_move=2.0)), tasks,
+                        [(2, 0, 40.0), (4, 0, 40.0), (7, 4, 40.0)])
+    while wh.metrics.decisions < 2 and wh.next_decision():
+        wh.decide(0)
+    fork = wh.fork()
+    shared = [(f"{type(a).__name__}.{name}", value, value.copy()) for a, b in pairs(wh, fork)
+              for name, value in vars(a).items() if isinstance(value, np.ndarray) and vars(b)[name] is value]
+    assert {"Tasks.t_gen", "Tasks.origin"} <= {name for name, *_ in shared}
+    while wh.next_decision():
+        wh.decide(0)
+    assert wh.summary()["delivered"] == len(tasks) and wh.summary()["charging_visits"] >= 2
+    for name, value, before in shared:
+        np.testing.assert_array_equal(value, before, err_msg=name)
