@@ -45,7 +45,7 @@ from heural.sim.schedule import Schedule
 
 
 class Stepwise(Queuing):
-    """The goal and dock queues, parking and progress of one episode, moved by the setup's solver.
+    """Goal ownership, parking and progress of one episode over its goal and dock queues, moved by the setup's solver.
 
     Per robot: the cell it owns (`goal`: its leg's goal, or where it stays fixed), the step of its
     arrival event once found (`arrive_at`), and on its leg the least distance to its goal so far

@@ -37,7 +37,7 @@ from heural.sim.schedule import Schedule
 
 
 class Traffic(Queuing):
-    """The reservation table, the goal and dock queues and the back-off of one episode.
+    """The reservation table and the back-off of one episode, over its goal and dock queues.
 
     It moves the episode's robots (`fleet`), schedules their next events (`schedule`),
     counts their waiting (`metrics`), and tells `observer` of every plan; an idle robot it
