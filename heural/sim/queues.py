@@ -8,9 +8,11 @@
   dock's queue heads there, the others wait where they stand until it has charged.
 
 Each queue is a linked list through per-robot arrays: a robot waits for one goal and one dock
-at a time, so `goal_next[j]` / `dock_next[j]` is who queues after it, and each cell (dock)
-keeps its first and last robot. Joining, leaving and asking who is first are O(1) array
-reads and writes, with no container per queue, so a compiled core can keep them as they are.
+at a time, so `goal_next[j]` / `dock_next[j]` is who queues after it; each cell keeps its
+first robot, each dock its first and last. Leaving and asking who is first are O(1) array
+reads and writes, joining a goal's queue walks it (a goal's queue is a few robots: the one
+per-cell array, copied by every fork, stays a single int32 column), with no container per
+queue, so a compiled core can keep them as they are.
 
 `Queuing` is what the two motions (heural.sim.traffic, heural.sim.stepwise) share over the
 queues: waking a robot, joining and leaving a dock's queue.
@@ -26,12 +28,12 @@ NONE = -1
 class Queues(Part):
     """The goal queue of every cell and the queue of every dock, as linked lists (module docstring)."""
 
-    ARRAYS = ("goal_first", "goal_last", "goal_next", "goal_of", "dock_first", "dock_last", "dock_next")
+    ARRAYS = ("goal_first", "goal_next", "goal_of", "dock_first", "dock_last", "dock_next")
 
     def __init__(self, n_robots: int, n_cells: int, n_docks: int):
-        for name, size in (("goal_first", n_cells), ("goal_last", n_cells), ("goal_next", n_robots),
-                           ("goal_of", n_robots), ("dock_first", n_docks), ("dock_last", n_docks),
-                           ("dock_next", n_robots)):
+        self.goal_first = np.full(n_cells, NONE, dtype=np.int32)
+        for name, size in (("goal_next", n_robots), ("goal_of", n_robots), ("dock_first", n_docks),
+                           ("dock_last", n_docks), ("dock_next", n_robots)):
             setattr(self, name, np.full(size, NONE, dtype=np.int64))
 
     # ----------------------------------------------------------------- goal queues
@@ -46,12 +48,14 @@ class Queues(Part):
             return
         if queued != NONE:
             raise RuntimeError(f"robot {j} queues for cell {queued} and cannot queue for cell {cell} as well")
-        last = self.goal_last[cell]
+        last = self.goal_first[cell]
         if last == NONE:
             self.goal_first[cell] = j
         else:
+            while self.goal_next[last] != NONE:
+                last = self.goal_next[last]
             self.goal_next[last] = j
-        self.goal_last[cell], self.goal_of[j] = j, cell
+        self.goal_of[j] = cell
 
     def claim(self, cell: int) -> int:
         """The first robot queued for `cell` heads there: it leaves the queue; returns the next one, or NONE."""
@@ -60,8 +64,6 @@ class Queues(Part):
             return NONE
         nxt = self.goal_next[j]
         self.goal_first[cell], self.goal_next[j], self.goal_of[j] = nxt, NONE, NONE
-        if nxt == NONE:
-            self.goal_last[cell] = NONE
         return int(nxt)
 
     def waiting_for(self, cell: int) -> list[int]:
