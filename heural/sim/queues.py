@@ -7,11 +7,11 @@
 - **Dock queues.** Robots go to a dock in the order they booked it: only the head of a
   dock's queue heads there, the others wait where they stand until it has charged.
 
-Each queue is a linked list through per-robot arrays: a robot waits for one goal and one dock
-at a time, so `goal_next[j]` / `dock_next[j]` is who queues after it; each cell keeps its
-first robot, each dock its first and last. Leaving and asking who is first are O(1) array
-reads and writes, joining a goal's queue walks it (a goal's queue is a few robots: the one
-per-cell array, copied by every fork, stays a single int32 column), with no container per
+Each queue is a linked list through per-robot arrays: a robot queues for one goal and one dock
+at a time, so `goal_next[j]` / `dock_next[j]` is the robot after it. Each cell keeps the first
+robot queued for it (one int32 a cell: the one array as large as the floor, which every fork
+copies), each dock its first and last. Asking who is first and leaving are O(1); joining a
+goal's queue walks it, a goal's queue being a few robots long. There is no container per
 queue, so a compiled core can keep them as they are.
 
 `Queuing` is what the two motions (heural.sim.traffic, heural.sim.stepwise) share over the
@@ -67,7 +67,7 @@ class Queues(Part):
         return int(nxt)
 
     def waiting_for(self, cell: int) -> list[int]:
-        """The robots queued for `cell`, first first (for the record and the tests)."""
+        """The robots queued for `cell`, first first (what a test or a debugger reads)."""
         out, j = [], int(self.goal_first[cell])
         while j != NONE:
             out.append(j)
