@@ -73,7 +73,7 @@ class Ledger(Part):
         `leg_end(j)` is (step, moves) at the end of j's leg (heural.sim.motion.Motion.leg_end).
         A robot on its way to a dock, or queuing for one, is free when its booked charge ends.
         """
-        st = fleet.state[j]
+        st = int(fleet.state[j])
         if st == CHARGING:
             t, cell, soc = int(fleet.charge_end[j]), int(fleet.cell[j]), battery.charge_to
         elif st == TO_DOCK:
