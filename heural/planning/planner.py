@@ -249,15 +249,10 @@ class Planner:
         """Space-time A* for `robot`; with `reserve`, the path found is reserved too (in the same
         compiled call: this is the common case, once per leg)."""
         self.searches += 1
-        h = self.distances.row(goal)
-        if h[start] == UNREACHABLE:
-            return None
-        earliest = max(t0, int(tb.last[goal]) + 1)
-        horizon = min(max(int(h[start]), earliest - t0) + self.slack, tb.ring - 1)
         sp = self.space
-        n = _search_reserve(self.neighbors, h, tb.stamp, tb.owner, tb.base, tb.cells, movable, movable_until,
-                            robot, start, goal, t0, horizon, budget or sp.max_expansions, sp.next_mark(),
-                            sp.scratch, sp.nodes, sp.buckets, sp.path, reserve)
+        n = _plan_leg(self.neighbors, self.distances.row(goal), tb.stamp, tb.owner, tb.base, tb.cells, movable,
+                      movable_until, robot, start, goal, t0, self.slack, budget or sp.max_expansions, sp.nodes,
+                      sp.index, sp.seen, sp.mark, sp.buckets, sp.path, reserve)
         if n < 0:
             return None
         return Leg(robot, t0, sp.path[:n].copy())
@@ -276,11 +271,17 @@ class Planner:
 
 
 @njit(cache=True)
-def _search_reserve(neighbors, h, stamp, owner, base, cells, movable, movable_until, robot, start, goal, t0,
-                    horizon, max_expansions, mark, scratch, nodes, buckets, path, reserve):
-    """space_time_astar, and with `reserve` the reservation of the path it found."""
+def _plan_leg(neighbors, h, stamp, owner, base, cells, movable, movable_until, robot, start, goal, t0, slack,
+              max_expansions, nodes, index, seen, mark, buckets, path, reserve):
+    """space_time_astar within `slack` steps beyond max(d(start, goal), earliest arrival - t0)
+    (at most the ring), and with `reserve` the reservation of the path it found: one compiled
+    call per search, since each argument a call passes costs the same as a few expansions."""
+    if h[start] == UNREACHABLE:
+        return -1
+    earliest = max(t0, cells[2, goal] + 1)
+    horizon = min(max(np.int64(h[start]), earliest - t0) + slack, stamp.shape[0] - 1)
     n = space_time_astar(neighbors, h, stamp, owner, base, cells, movable, movable_until, robot, start, goal,
-                         t0, horizon, max_expansions, mark, scratch, nodes, buckets, path)
+                         t0, horizon, max_expansions, nodes, index, seen, mark, buckets, path)
     if reserve and n > 0:
         _reserve(stamp, owner, base, cells, robot, t0, path[:n])
     return n

@@ -6,7 +6,8 @@ is `base + t` and old entries never need clearing. Edge (swap) conflicts are rea
 same entries: robot k blocks the move u -> v over t -> t + 1 when k stands on v at t and on u
 at t + 1. A robot at the end of its plan *holds* its cell from `hold_from` on, indefinitely,
 and `last[c]` keeps the last step any plan reserves cell c, so that a robot parks only where
-nobody will pass later (the goal-hold rule).
+nobody will pass later (the goal-hold rule). No valid entry of cell c lies after `last[c]`
+(undo takes entries back with it), so a look-up past it needs no read of the ring.
 
 Every query and every new entry is at a step no earlier than now, and everything reserved
 from now on belongs to a plan still under way. So the table of a running episode is
@@ -99,7 +100,7 @@ class ReservationTable:
 
     def edge_blocked(self, u: int, v: int, t: int, robot: int) -> bool:
         """Whether the move u -> v over t -> t + 1 swaps cells with another robot."""
-        return bool(_edge_blocked(self.stamp, self.owner, self.base, u, v, t, robot))
+        return bool(_edge_blocked(self.stamp, self.owner, self.base, self.cells, u, v, t, robot))
 
 
 _NONE_MOVABLE = np.zeros(1, dtype=np.bool_)
@@ -142,10 +143,14 @@ def _unreserve(stamp, owner, base, robot, t0, path):
 @njit(cache=True, inline="always")
 def _vertex_blocked(stamp, owner, base, cells, movable, movable_until, cell, t, robot):
     """Another robot's plan or hold covers (cell, t). A hold of a robot flagged in `movable`
-    counts only up to step `movable_until`: after that, the robot can have been sent aside."""
-    s = t & (stamp.shape[0] - 1)
-    if stamp[s, cell] == base + t and owner[s, cell] != robot:
-        return True
+    counts only up to step `movable_until`: after that, the robot can have been sent aside.
+
+    No plan reserves `cell` after `last[cell]`, so past it the ring is not read: most cells
+    have no plan ahead, and the per-cell arrays stay in cache where the ring does not."""
+    if t <= cells[2, cell]:
+        s = t & (stamp.shape[0] - 1)
+        if stamp[s, cell] == base + t and owner[s, cell] != robot:
+            return True
     k = cells[1, cell]
     if k >= 0 and k != robot and cells[0, cell] <= t:
         if not (t > movable_until and movable[k]):
@@ -154,7 +159,10 @@ def _vertex_blocked(stamp, owner, base, cells, movable, movable_until, cell, t, 
 
 
 @njit(cache=True, inline="always")
-def _edge_blocked(stamp, owner, base, u, v, t, robot):
+def _edge_blocked(stamp, owner, base, cells, u, v, t, robot):
+    """Another robot stands on v at t and on u at t + 1 (read only where a plan reserves v at t)."""
+    if t > cells[2, v]:
+        return False
     mask = stamp.shape[0] - 1
     s = t & mask
     if stamp[s, v] != base + t:

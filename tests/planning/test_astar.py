@@ -74,8 +74,8 @@ class World:
         h = self.distances.row(goal) if h is None else h
         sp = self.space
         n = space_time_astar(self.grid.neighbors, h, self.table.stamp, self.table.owner, self.table.base, self.table.cells, movable, until, robot,
-                             start, goal, t0, horizon, sp.max_expansions, sp.next_mark(), sp.scratch,
-                             sp.nodes, sp.buckets, sp.path)
+                             start, goal, t0, horizon, sp.max_expansions, sp.nodes, sp.index, sp.seen, sp.mark, sp.buckets,
+                             sp.path)
         return None if n < 0 else sp.path[:n].copy()
 
     def reserve_xy(self, robot: int, t0: int, xys) -> np.ndarray:
