@@ -83,19 +83,18 @@ class PIBT:
         if not (pos.shape == goal.shape == fixed.shape == (n,)):
             raise ValueError(f"pibt: pos, goal and fixed must all have shape ({n},) (the robots given to reset), "
                              f"got {pos.shape}, {goal.shape}, {fixed.shape}")
-        for name, cells in (("pos", pos), ("goal", goal)):
-            if n and not (0 <= cells.min() and cells.max() < self.neighbors.shape[0]):
-                raise ValueError(f"pibt: {name} holds cells outside 0..{self.neighbors.shape[0] - 1}")
+        outside = _outside(pos, goal, self.neighbors.shape[0])
+        if outside:
+            raise ValueError(f"pibt: {('pos', 'goal')[outside - 1]} holds cells outside 0..{self.neighbors.shape[0] - 1}")
         rows, index = self.distances.rows_for(goal)
-        order = np.lexsort((self.tie, -self.elapsed)).astype(np.int32)
         nxt = np.empty(n, dtype=np.int32)
-        kind, robot = _step(self.neighbors, self.degree, rows, index, pos, goal, fixed, order, self.seed, self.t,
-                            self.swap, self._occupied_now, self._occupied_next, nxt, *self._scratch)
+        kind, robot = _step(self.neighbors, self.degree, rows, index, pos, goal, fixed, self.order, self.seed, self.t,
+                            self.swap, self._occupied_now, self._occupied_next, nxt, *self._scratch, self.elapsed,
+                            self._by_tie)
         if kind == _SHARED_CELL:
             raise ValueError(f"pibt: robot {robot} stands on cell {pos[robot]}, which another robot holds")
         if kind == _UNREACHABLE_GOAL:
             raise ValueError(f"pibt: robot {robot} cannot reach its goal {goal[robot]} from cell {pos[robot]}")
-        self.elapsed = np.where(nxt == goal, 0, self.elapsed + 1).astype(np.int32)
         self.t += 1
         return nxt
 
@@ -114,6 +113,10 @@ class PIBT:
     def _load(self, seed: int, t: int, elapsed: np.ndarray, tie: np.ndarray) -> None:
         self.seed, self.t, self.elapsed, self.tie = int(seed), int(t), elapsed, tie
         n = len(elapsed)
+        # The priority order (most steps since the goal first, then by `tie`, then by number), kept
+        # up to date by each step (_advance) rather than sorted again; and the robots by `tie`.
+        self.order = np.lexsort((tie, -elapsed)).astype(np.int32)
+        self._by_tie = np.argsort(tie, kind="stable").astype(np.int32)
         # Per robot: its sorted candidates, how many, which it is trying, its swap partner; the
         # inheritance stack; the sort keys of one robot's candidates.
         self._scratch = (np.zeros((n, _CANDIDATES), dtype=np.int32), np.zeros(n, dtype=np.int32),
@@ -122,11 +125,26 @@ class PIBT:
 
 
 @njit(cache=True)
-def _step(neighbors, degree, rows, index, pos, goal, fixed, order, seed, t, swap, occupied_now, occupied_next,
-          nxt, cand, n_cand, tried, partner, stack, keys):
-    """Fill `nxt` for every robot; (0, -1), or (_SHARED_CELL | _UNREACHABLE_GOAL, robot) for bad input.
+def _outside(pos, goal, n_cells):
+    """1 if a cell of `pos` is not a cell of the map, else 2 if one of `goal` is not, else 0."""
+    for c in pos:
+        if c < 0 or c >= n_cells:
+            return 1
+    for c in goal:
+        if c < 0 or c >= n_cells:
+            return 2
+    return 0
 
-    `occupied_now` and `occupied_next` (robot per cell, -1 none) are left all -1 on return.
+
+@njit(cache=True)
+def _step(neighbors, degree, rows, index, pos, goal, fixed, order, seed, t, swap, occupied_now, occupied_next,
+          nxt, cand, n_cand, tried, partner, stack, keys, elapsed, by_tie):
+    """Fill `nxt` for every robot in priority `order` and advance the priorities (_advance); (0, -1),
+    or (_SHARED_CELL | _UNREACHABLE_GOAL, robot) for bad input, which changes nothing.
+
+    `occupied_now` and `occupied_next` (robot per cell, -1 none) are left all -1 on return. The
+    per-robot helpers below are inlined into it: a compiled call per robot, passing twenty
+    arrays, cost about as much as the work it did.
     """
     n = pos.shape[0]
     kind, bad = 0, -1
@@ -160,10 +178,33 @@ def _step(neighbors, degree, rows, index, pos, goal, fixed, order, seed, t, swap
         occupied_now[pos[i]] = NO_ROBOT
         if nxt[i] != NO_ROBOT:
             occupied_next[nxt[i]] = NO_ROBOT
+    if bad < 0:
+        _advance(nxt, goal, elapsed, order, by_tie)
     return kind, bad
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
+def _advance(nxt, goal, elapsed, order, by_tie):
+    """The lifelong priorities one step on: a robot on its goal drops to 0 steps elapsed, the others
+    gain one. Those that gain keep their order among themselves, and all come before those at 0,
+    which go in `tie` order (`by_tie`): the order a sort by (-elapsed, tie, number) would give."""
+    n = nxt.shape[0]
+    k = 0
+    for r in range(n):
+        i = order[r]
+        if nxt[i] != goal[i]:
+            order[k] = i
+            k += 1
+    for q in range(n):
+        i = by_tie[q]
+        if nxt[i] == goal[i]:
+            order[k] = i
+            k += 1
+    for i in range(n):
+        elapsed[i] = 0 if nxt[i] == goal[i] else elapsed[i] + 1
+
+
+@njit(cache=True, inline="always")
 def _pibt(root, neighbors, degree, rows, index, pos, goal, fixed, seed, t, swap, occupied_now, occupied_next,
           nxt, cand, n_cand, tried, partner, stack, keys):
     """Algorithm 1's PIBT(root), its recursion on an explicit stack: root and every robot it pushes
@@ -224,7 +265,7 @@ def _mix(x):
     return x ^ (x >> np.uint64(31))
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _candidates(i, pusher, neighbors, degree, rows, index, pos, goal, fixed, seed, t, swap, occupied_now, nxt, cand,
                 n_cand, tried, partner, keys):
     """Robot i's neighbours and own cell in the order it tries them, and its swap partner.
@@ -234,28 +275,29 @@ def _candidates(i, pusher, neighbors, degree, rows, index, pos, goal, fixed, see
     off for a swap takes them farthest from its goal first, then farthest from its partner's.
     """
     salt = _mix(_mix(np.uint64(seed) + np.uint64(t)) + np.uint64(i))
-    row = rows[index[i]]
+    row = index[i]
     pushed = pusher != NO_ROBOT
-    n_cand[i] = _sort_candidates(i, pos[i], row, False, rows[index[pusher]] if pushed else row, pushed, salt,
+    n_cand[i] = _sort_candidates(i, pos[i], rows, row, False, index[pusher] if pushed else row, pushed, salt,
                                  neighbors, occupied_now, cand, keys)
     tried[i] = 0
     partner[i] = swap_partner(i, neighbors, degree, rows, index, pos, goal, fixed, occupied_now, nxt,
                                cand) if swap else NO_ROBOT
     if partner[i] != NO_ROBOT:
-        _sort_candidates(i, pos[i], row, True, rows[index[partner[i]]], True, salt, neighbors, occupied_now, cand, keys)
+        _sort_candidates(i, pos[i], rows, row, True, index[partner[i]], True, salt, neighbors, occupied_now, cand, keys)
 
 
-@njit(cache=True)
-def _sort_candidates(i, c, row, away, other, avoid_other, salt, neighbors, occupied_now, cand, keys):
-    """Fill cand[i] with cell c and its neighbours sorted by (distance on `row`, farthest first if
-    `away`; farthest on `other` first if `avoid_other`; free before occupied; hash); return how many."""
+@njit(cache=True, inline="always")
+def _sort_candidates(i, c, rows, row, away, other, avoid_other, salt, neighbors, occupied_now, cand, keys):
+    """Fill cand[i] with cell c and its neighbours sorted by (distance on rows[row], farthest first if
+    `away`; farthest on rows[other] first if `avoid_other`; free before occupied; hash); return how
+    many. Rows are passed by number: a view of `rows` per robot costs more than the look-ups."""
     k = 0
     for m in range(_CANDIDATES):
         v = c if m == _CANDIDATES - 1 else neighbors[c, m]
         if v < 0:
             continue
-        near = np.uint64(UNREACHABLE - row[v]) if away else np.uint64(row[v])
-        clear = np.uint64(UNREACHABLE - other[v]) if avoid_other else np.uint64(0)
+        near = np.uint64(UNREACHABLE - rows[row, v]) if away else np.uint64(rows[row, v])
+        clear = np.uint64(UNREACHABLE - rows[other, v]) if avoid_other else np.uint64(0)
         busy = np.uint64(1) if occupied_now[v] != NO_ROBOT else np.uint64(0)
         key = ((near << np.uint64(48)) | (clear << np.uint64(32)) | (busy << np.uint64(31))
                | (_mix(salt + np.uint64(v)) >> np.uint64(33)))

@@ -88,14 +88,14 @@ def _swap_required(pusher, puller, v_pusher, v_puller, parked, neighbors, degree
     """Whether pushing cannot work: walking on in the pusher's direction meets a dead end before
     any junction, and the puller wants to come back out past the pusher or is `parked` (may go
     anywhere)."""
-    d_pusher = rows[index[pusher]]
-    d_puller = rows[index[puller]]
-    while d_pusher[v_puller] < d_pusher[v_pusher]:
+    d_pusher = index[pusher]
+    d_puller = index[puller]
+    while rows[d_pusher, v_puller] < rows[d_pusher, v_pusher]:
         ways, ahead = _ways_on(v_pusher, v_puller, neighbors, degree, goal, fixed, occupied_now)
         if ways >= 2:
             return False
         if ways == 0:
-            return parked or d_puller[v_pusher] < d_puller[v_puller]
+            return parked or rows[d_puller, v_pusher] < rows[d_puller, v_puller]
         v_pusher, v_puller = v_puller, ahead
     return False
 
