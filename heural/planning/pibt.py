@@ -85,7 +85,8 @@ class PIBT:
                              f"got {pos.shape}, {goal.shape}, {fixed.shape}")
         outside = _outside(pos, goal, self.neighbors.shape[0])
         if outside:
-            raise ValueError(f"pibt: {('pos', 'goal')[outside - 1]} holds cells outside 0..{self.neighbors.shape[0] - 1}")
+            name = ("pos", "goal")[outside - 1]
+            raise ValueError(f"pibt: {name} holds cells outside 0..{self.neighbors.shape[0] - 1}")
         rows, index = self.distances.rows_for(goal)
         nxt = np.empty(n, dtype=np.int32)
         kind, robot = _step(self.neighbors, self.degree, rows, index, pos, goal, fixed, self.order, self.seed, self.t,

@@ -73,9 +73,10 @@ class World:
         movable = np.zeros(N_ROBOTS, dtype=np.bool_) if movable is None else movable
         h = self.distances.row(goal) if h is None else h
         sp = self.space
-        n = space_time_astar(self.grid.neighbors, h, self.table.stamp, self.table.owner, self.table.base, self.table.cells, movable, until, robot,
-                             start, goal, t0, horizon, sp.max_expansions, sp.nodes, sp.index, sp.seen, sp.mark, sp.buckets,
-                             sp.path)
+        tb = self.table
+        n = space_time_astar(self.grid.neighbors, h, tb.stamp, tb.owner, tb.base, tb.cells, movable, until, robot,
+                             start, goal, t0, horizon, sp.max_expansions, sp.nodes, sp.index, sp.seen, sp.mark,
+                             sp.buckets, sp.path)
         return None if n < 0 else sp.path[:n].copy()
 
     def reserve_xy(self, robot: int, t0: int, xys) -> np.ndarray:
