@@ -61,6 +61,9 @@ class PPOTrainer:
         # Adam's eps 1e-5 is CleanRL's (the PPO implementation-details study's) choice.
         # fused: one kernel for all parameters, which for a small network is most of the step's cost.
         self.optimizer = torch.optim.Adam(policy.parameters(), lr=cfg.lr, eps=1e-5, fused=True)
+        # The parameters stay the same objects (load_state_dict copies into them): listed once, not
+        # walked through the module tree again at every minibatch's gradient clipping.
+        self.parameters = list(policy.parameters())
         # The trainer's own randomness (actions, minibatch order), apart from torch's global RNG.
         self.rng = torch.Generator().manual_seed(cfg.seed)
         self.total_updates = total_updates
@@ -185,61 +188,75 @@ class PPOTrainer:
         b = self.batch(rollout)
         n_samples = len(b.actions)
 
-        sums = dict.fromkeys(("policy_loss", "value_loss", "entropy", "approx_kl", "clipfrac"), 0.0)
-        n_minibatches, epochs = 0, 0
+        keys = ("policy_loss", "value_loss", "entropy", "approx_kl", "clipfrac")
+        # Each minibatch's figures stay tensors until the update ends: one conversion for all, not five per minibatch.
+        figures: list[Tensor] = []
+        epochs = 0
         for _ in range(cfg.update_epochs):
             epochs += 1
             b_order = torch.randperm(n_samples, generator=self.rng)
+            # The epoch's shuffled batch gathered once; its minibatches are then slices (views) of it,
+            # the very rows b_order[start : start + minibatch_size] picks.
+            shuffled = Batch(*(map_obs(lambda x: x[b_order], field) for field in b))
             for start in range(0, n_samples, cfg.minibatch_size):
-                mb = b_order[start : start + cfg.minibatch_size]
-                logits, mb_newvalue = self.policy(map_obs(lambda x: x[mb], b.obs))
-                logp = log_probs(logits)
-                mb_logratio = logp.gather(-1, b.actions[mb][:, None])[:, 0] - b.logprobs[mb]
-                mb_ratio = mb_logratio.exp()
-                with torch.no_grad():
-                    # The k3 estimator of KL(old || new), http://joschu.net/blog/kl-approx.html
-                    approx_kl = ((mb_ratio - 1) - mb_logratio).mean()
-                    clipfrac = ((mb_ratio - 1.0).abs() > cfg.clip_coef).float().mean()
-
-                mb_advantages = b.advantages[mb]
-                if cfg.norm_adv and len(mb) > 1:
-                    mb_advantages = (mb_advantages - mb_advantages.mean()) / (mb_advantages.std() + 1e-8)
-
-                # Policy loss: the clipped surrogate, eq. 7 of https://arxiv.org/abs/1707.06347
-                pg_loss1 = -mb_advantages * mb_ratio
-                pg_loss2 = -mb_advantages * torch.clamp(mb_ratio, 1 - cfg.clip_coef, 1 + cfg.clip_coef)
-                pg_loss = torch.max(pg_loss1, pg_loss2).mean()
-
-                # Value loss, clipped around the rollout's values as CleanRL does
-                mb_returns, mb_values = b.returns[mb], b.values[mb]
-                v_loss_unclipped = (mb_newvalue - mb_returns) ** 2
-                if cfg.clip_vloss:
-                    v_clipped = mb_values + torch.clamp(mb_newvalue - mb_values, -cfg.clip_coef, cfg.clip_coef)
-                    v_loss = 0.5 * torch.max(v_loss_unclipped, (v_clipped - mb_returns) ** 2).mean()
-                else:
-                    v_loss = 0.5 * v_loss_unclipped.mean()
-
-                # Entropy bonus
-                entropy = -(logp.exp() * logp).sum(-1).mean()
-
-                loss = pg_loss - cfg.ent_coef * entropy + cfg.vf_coef * v_loss
-                self.optimizer.zero_grad()
+                mb = Batch(*(map_obs(lambda x: x[start : start + cfg.minibatch_size], field) for field in shuffled))
+                approx_kl, mb_figures, loss = self.minibatch_loss(mb)
+                for p in self.parameters:
+                    p.grad = None
                 loss.backward()
-                nn.utils.clip_grad_norm_(self.policy.parameters(), cfg.max_grad_norm, foreach=True)
+                nn.utils.clip_grad_norm_(self.parameters, cfg.max_grad_norm, foreach=True)
                 self.optimizer.step()
-
-                n_minibatches += 1
-                for key, value in zip(sums, (pg_loss, v_loss, entropy, approx_kl, clipfrac)):
-                    sums[key] += value.item()
+                figures.append(mb_figures)
             if cfg.target_kl is not None and approx_kl > cfg.target_kl:
                 break
 
         self.update_count += 1
-        stats = {key: total / max(n_minibatches, 1) for key, total in sums.items()}
+        sums = dict.fromkeys(keys, 0.0)
+        for row in torch.stack(figures).tolist() if figures else []:
+            for key, value in zip(keys, row):
+                sums[key] += value
+        stats = {key: total / max(len(figures), 1) for key, total in sums.items()}
         stats["explained_variance"] = explained_variance(b.values, b.returns)
         stats["lr"] = lr
         stats["epochs"] = epochs
         return stats
+
+    def minibatch_loss(self, mb: Batch) -> tuple[Tensor, Tensor, Tensor]:
+        """(approx_kl, the minibatch's figures [policy_loss, value_loss, entropy, approx_kl, clipfrac], the loss
+        to descend) of one minibatch: CleanRL's clipped PPO objective."""
+        cfg = self.cfg
+        logits, mb_newvalue = self.policy(mb.obs)
+        logp = log_probs(logits)
+        mb_logratio = logp.gather(-1, mb.actions[:, None])[:, 0] - mb.logprobs
+        mb_ratio = mb_logratio.exp()
+        with torch.no_grad():
+            # The k3 estimator of KL(old || new), http://joschu.net/blog/kl-approx.html
+            approx_kl = ((mb_ratio - 1) - mb_logratio).mean()
+            clipfrac = ((mb_ratio - 1.0).abs() > cfg.clip_coef).float().mean()
+
+        mb_advantages = mb.advantages
+        if cfg.norm_adv and len(mb_advantages) > 1:
+            mb_advantages = (mb_advantages - mb_advantages.mean()) / (mb_advantages.std() + 1e-8)
+
+        # Policy loss: the clipped surrogate, eq. 7 of https://arxiv.org/abs/1707.06347
+        pg_loss1 = -mb_advantages * mb_ratio
+        pg_loss2 = -mb_advantages * torch.clamp(mb_ratio, 1 - cfg.clip_coef, 1 + cfg.clip_coef)
+        pg_loss = torch.max(pg_loss1, pg_loss2).mean()
+
+        # Value loss, clipped around the rollout's values as CleanRL does
+        v_loss_unclipped = (mb_newvalue - mb.returns) ** 2
+        if cfg.clip_vloss:
+            v_clipped = mb.values + torch.clamp(mb_newvalue - mb.values, -cfg.clip_coef, cfg.clip_coef)
+            v_loss = 0.5 * torch.max(v_loss_unclipped, (v_clipped - mb.returns) ** 2).mean()
+        else:
+            v_loss = 0.5 * v_loss_unclipped.mean()
+
+        # Entropy bonus
+        entropy = -(logp.exp() * logp).sum(-1).mean()
+
+        loss = pg_loss - cfg.ent_coef * entropy + cfg.vf_coef * v_loss
+        figures = torch.stack([pg_loss.detach(), v_loss.detach(), entropy.detach(), approx_kl, clipfrac])
+        return approx_kl, figures, loss
 
     # ------------------------------------------------------------------------------------------
     # Training loop
