@@ -29,6 +29,7 @@ from gymnasium.vector import AutoresetMode
 from torch import Tensor, nn
 
 from heural.rl.config import PPOConfig
+from heural.rl.descent import adam_step, clip_grad_norm
 from heural.rl.gae import compute_gae
 from heural.rl.rng import global_rng_state, set_global_rng_state
 from heural.rl.rollout import (Batch, Rollout, Running, explained_variance, log_probs, map_obs, obs_to_tensor,
@@ -62,7 +63,7 @@ class PPOTrainer:
         # fused: one kernel for all parameters, which for a small network is most of the step's cost.
         self.optimizer = torch.optim.Adam(policy.parameters(), lr=cfg.lr, eps=1e-5, fused=True)
         # The parameters stay the same objects (load_state_dict copies into them): listed once, not
-        # walked through the module tree again at every minibatch's gradient clipping.
+        # walked through the module tree again at every minibatch.
         self.parameters = list(policy.parameters())
         # The trainer's own randomness (actions, minibatch order), apart from torch's global RNG.
         self.rng = torch.Generator().manual_seed(cfg.seed)
@@ -204,8 +205,8 @@ class PPOTrainer:
                 for p in self.parameters:
                     p.grad = None
                 loss.backward()
-                nn.utils.clip_grad_norm_(self.parameters, cfg.max_grad_norm, foreach=True)
-                self.optimizer.step()
+                clip_grad_norm([p.grad for p in self.parameters if p.grad is not None], cfg.max_grad_norm)
+                adam_step(self.optimizer)
                 figures.append(mb_figures)
             if cfg.target_kl is not None and approx_kl > cfg.target_kl:
                 break
