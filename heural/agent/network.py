@@ -62,13 +62,16 @@ class HeuralNet(nn.Module):
 
         T is 6, or 9 with `heuristic`. An unbatched observation (tasks [K, T], ...) gives logits [K] and a 0-d value.
         """
-        return batched(lambda *x: heural_forward(TORCH_OPS, self._layers, *x, value=True),
+        return batched(lambda *x: heural_forward(TORCH_OPS, self._layers, *x),
                        (obs["tasks"], obs["robots"], obs["robot_mask"]), item_dims=2)
 
-    def inference(self) -> "NumpyPolicy":
-        """The network's logits in numpy for one observation at a time: the same `heural_forward`,
-        without torch's per-operation overhead, which for a batch of one costs more than the math."""
-        return NumpyPolicy(numpy_layers(self._layers))
+    def inference(self) -> "CompiledPolicy":
+        """The network's logits for one observation at a time, as one compiled kernel
+        (heural.agent.compiled): torch's per-operation overhead, and numpy's, cost more than the
+        math for a batch of one. A copy of the weights as they are now."""
+        from heural.agent.compiled import CompiledPolicy
+
+        return CompiledPolicy(numpy_layers(self._layers))
 
 
 _BLOCKS = ("robot_encoder", "robot_attention", "task_encoder", "task_attention", "slot_head", "value_head")
@@ -82,7 +85,7 @@ def linear_layers(module: nn.Module, blocks: tuple[str, ...]) -> dict[str, tuple
 
 
 def numpy_layers(layers: dict[str, tuple[Tensor, Tensor]]) -> dict:
-    """A numpy copy of `linear_layers`, each weight transposed as NUMPY_OPS' linear takes it."""
+    """A numpy copy of `linear_layers`, each weight transposed as NUMPY_OPS' linear and the compiled kernel take it."""
     with torch.no_grad():
         return {key: (w.numpy().T.copy(), b.numpy().copy()) for key, (w, b) in layers.items()}
 
@@ -106,14 +109,14 @@ class Ops:
 
 TORCH_OPS = Ops(F.linear, torch.relu, torch.tanh, torch.sigmoid, lambda xs: torch.cat(xs, dim=-1),
                 torch.broadcast_to)
-# numpy's linear takes the weight already transposed (NumpyPolicy stores it so).
+# numpy's linear takes the weight already transposed (numpy_layers stores it so).
 NUMPY_OPS = Ops(lambda x, wt, b: x @ wt + b, lambda x: np.maximum(x, 0), np.tanh,
                 lambda x: 0.5 * (np.tanh(0.5 * x) + 1), lambda xs: np.concatenate(xs, axis=-1), np.broadcast_to)
 
 
-def heural_forward(ops: Ops, layers: dict, tasks, robots, mask, value: bool):
-    """The network of HeuralNet's docstring, written once for torch and numpy:
-    (logits [B, K], value [B] or None)."""
+def heural_forward(ops: Ops, layers: dict, tasks, robots, mask):
+    """The network of HeuralNet's docstring on `ops`' arrays: (logits [B, K], value [B]).
+    heural.agent.compiled.heural_logits is its slot logits for one observation, compiled."""
     def mlp(x, name, last=None):
         x = ops.linear(x, *layers[f"{name}.0"])
         x = ops.tanh(x) if last is not None else ops.relu(x)
@@ -129,23 +132,8 @@ def heural_forward(ops: Ops, layers: dict, tasks, robots, mask, value: bool):
     b, k, hidden = e_p.shape
     per_slot = ops.cat([ops.broadcast_to(pooled[:, None, :], (b, k, pooled.shape[-1])), e_p])
     logits = ops.linear(ops.relu(ops.linear(per_slot, *layers["slot_head.0"])), *layers["slot_head.2"])[..., 0]
-    if not value:
-        return logits, None
     v = ops.linear(ops.relu(ops.linear(pooled, *layers["value_head.0"])), *layers["value_head.2"])[..., 0]
     return logits, v
-
-
-class NumpyPolicy:
-    """HeuralNet's slot logits for one observation, in numpy (HeuralNet.inference)."""
-
-    def __init__(self, layers: dict):
-        self.layers = layers
-
-    def logits(self, obs: dict[str, np.ndarray]) -> np.ndarray:
-        """float32 [K] from one observation of `heural.sim.observation.observe`."""
-        logits, _ = heural_forward(NUMPY_OPS, self.layers, obs["tasks"][None], obs["robots"][None],
-                                   obs["robot_mask"][None], value=False)
-        return logits[0]
 
 
 def parameter_count(module: nn.Module) -> int:

@@ -14,7 +14,7 @@ that. PairNet's input is one row per (slot i, robot j) built from select_robot's
 
 It is a function of the set of robots (any fleet size, no padding) and permutes with the
 LA's slots. `pair_forward` is written once for torch (training) and numpy (deciding: for one
-decision numpy is some 10 x faster than torch's per-operation overhead), as heural_forward is.
+decision numpy is some 10 x faster than torch's per-operation overhead).
 """
 
 import numpy as np

@@ -1,0 +1,82 @@
+"""HeuralNet's slot logits for one decision as one compiled kernel (HeuralNet.inference).
+
+At decision time the network sees a single observation: K = 5 task rows, N = 10 robot rows,
+widths 16 and 8. For such sizes the arithmetic is a few thousand flops and numpy's cost is
+its per-call overhead, some 35 calls of about a microsecond each; one numba kernel does the
+same layers in a few microseconds. It computes in float32 as numpy does, but sums each dot
+product in its own order, so the logits agree with the torch forward to float32 rounding (the
+tolerance tests/agent/test_network.py holds them to), not to the bit; the greedy choice is the
+same wherever two slots' logits are not within that rounding of each other.
+"""
+
+import numpy as np
+from numba import njit
+
+# The blocks whose layers the slot logits read, in the kernel's argument order.
+LOGIT_LAYERS = tuple(f"{block}.{i}" for block in ("robot_encoder", "robot_attention", "task_encoder",
+                                                    "task_attention", "slot_head") for i in (0, 2))
+
+
+@njit(cache=True, inline="always")
+def _linear(x, wt, b):
+    """x wt + b for rows x [R, I], wt [I, O] (the weight transposed), in float32."""
+    out = np.empty((x.shape[0], wt.shape[1]), dtype=np.float32)
+    for r in range(x.shape[0]):
+        for o in range(wt.shape[1]):
+            acc = np.float32(0.0)
+            for i in range(x.shape[1]):
+                acc += x[r, i] * wt[i, o]
+            out[r, o] = acc + b[o]
+    return out
+
+
+@njit(cache=True, inline="always")
+def _encode(x, w1, b1, w2, b2):
+    """E = W2 ReLU(W1 F): an embedding block (heural.agent.network._encoder)."""
+    return _linear(np.maximum(_linear(x, w1, b1), np.float32(0.0)), w2, b2)
+
+
+@njit(cache=True, inline="always")
+def _attend(e, w3, b3, w4, b4):
+    """a = Sigmoid(W4 Tanh(W3 E)) [R]: one attention weight per row (heural.agent.network._attention);
+    Sigmoid(z) = (tanh(z / 2) + 1) / 2, as NUMPY_OPS writes it."""
+    z = _linear(np.tanh(_linear(e, w3, b3)), w4, b4)[:, 0]
+    half = np.float32(0.5)
+    return half * (np.tanh(half * z) + np.float32(1.0))
+
+
+@njit(cache=True)
+def heural_logits(tasks, robots, mask, rw1, rb1, rw2, rb2, raw1, rab1, raw2, rab2,
+                  tw1, tb1, tw2, tb2, taw1, tab1, taw2, tab2, sw1, sb1, sw2, sb2):
+    """Slot i's logit W2 ReLU(W1 (sum_j m_j a_j E^R_j, sum_i a_i E^P_i, E^P_i)) for tasks [K, T], robots
+    [N, F], robot_mask m [N] (HeuralNet's docstring): float32 [K]."""
+    e_r = _encode(robots, rw1, rb1, rw2, rb2)
+    e_p = _encode(tasks, tw1, tb1, tw2, tb2)
+    a_r = _attend(e_r, raw1, rab1, raw2, rab2) * mask
+    a_p = _attend(e_p, taw1, tab1, taw2, tab2)
+    k, hidden = e_p.shape
+    per_slot = np.empty((k, 3 * hidden), dtype=np.float32)
+    for h in range(hidden):
+        robot_sum = np.float32(0.0)
+        for j in range(e_r.shape[0]):
+            robot_sum += a_r[j] * e_r[j, h]
+        task_sum = np.float32(0.0)
+        for i in range(k):
+            task_sum += a_p[i] * e_p[i, h]
+        for i in range(k):
+            per_slot[i, h] = robot_sum
+            per_slot[i, hidden + h] = task_sum
+            per_slot[i, 2 * hidden + h] = e_p[i, h]
+    return _linear(np.maximum(_linear(per_slot, sw1, sb1), np.float32(0.0)), sw2, sb2)[:, 0]
+
+
+class CompiledPolicy:
+    """HeuralNet's slot logits for one observation through `heural_logits` (HeuralNet.inference)."""
+
+    def __init__(self, layers: dict):
+        """`layers`: heural.agent.network.numpy_layers of the network's weights."""
+        self.weights = tuple(np.ascontiguousarray(a, dtype=np.float32) for key in LOGIT_LAYERS for a in layers[key])
+
+    def logits(self, obs: dict[str, np.ndarray]) -> np.ndarray:
+        """float32 [K] from one observation of `heural.sim.observation.observe`."""
+        return heural_logits(obs["tasks"], obs["robots"], obs["robot_mask"], *self.weights)
