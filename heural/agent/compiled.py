@@ -1,9 +1,10 @@
-"""HeuralNet's slot logits for one decision as one compiled kernel (HeuralNet.inference).
+"""The networks' slot logits for one decision as one compiled kernel each (HeuralNet.inference,
+PairNet.inference).
 
-At decision time the network sees a single observation: K = 5 task rows, N = 10 robot rows,
-widths 16 and 8. For such sizes the arithmetic is a few thousand flops and numpy's cost is
-its per-call overhead, some 35 calls of about a microsecond each; one numba kernel does the
-same layers in a few microseconds. It computes in float32 as numpy does, but sums each dot
+At decision time a network sees a single observation: K = 5 task rows, N = 10 robot rows,
+widths 16 and 8 (PairNet: 32 and 16). For such sizes the arithmetic is a few thousand flops
+and numpy's cost is its per-call overhead, some 35 calls of about a microsecond each; one
+numba kernel does the same layers in a few microseconds. It computes in float32 as numpy does, but sums each dot
 product in its own order, so the logits agree with the torch forward to float32 rounding (the
 tolerance tests/agent/test_network.py holds them to), not to the bit; the greedy choice is the
 same wherever two slots' logits are not within that rounding of each other.
@@ -15,18 +16,22 @@ from numba import njit
 # The blocks whose layers the slot logits read, in the kernel's argument order.
 LOGIT_LAYERS = tuple(f"{block}.{i}" for block in ("robot_encoder", "robot_attention", "task_encoder",
                                                     "task_attention", "slot_head") for i in (0, 2))
+PAIR_LOGIT_LAYERS = tuple(f"{block}.{i}" for block in ("pair_encoder", "robot_attention", "slot_encoder", "slot_head")
+                          for i in (0, 2))
 
 
 @njit(cache=True, inline="always")
 def _linear(x, wt, b):
-    """x wt + b for rows x [R, I], wt [I, O] (the weight transposed), in float32."""
-    out = np.empty((x.shape[0], wt.shape[1]), dtype=np.float32)
+    """x wt + b for rows x [R, I], wt [I, O] (the weight transposed), in float32: each output summed over i
+    in order, the loop over the outputs innermost so that it runs along wt's rows in SIMD lanes."""
+    out = np.zeros((x.shape[0], wt.shape[1]), dtype=np.float32)
     for r in range(x.shape[0]):
+        for i in range(x.shape[1]):
+            xi = x[r, i]
+            for o in range(wt.shape[1]):
+                out[r, o] += xi * wt[i, o]
         for o in range(wt.shape[1]):
-            acc = np.float32(0.0)
-            for i in range(x.shape[1]):
-                acc += x[r, i] * wt[i, o]
-            out[r, o] = acc + b[o]
+            out[r, o] += b[o]
     return out
 
 
@@ -39,7 +44,7 @@ def _encode(x, w1, b1, w2, b2):
 @njit(cache=True, inline="always")
 def _attend(e, w3, b3, w4, b4):
     """a = Sigmoid(W4 Tanh(W3 E)) [R]: one attention weight per row (heural.agent.network._attention);
-    Sigmoid(z) = (tanh(z / 2) + 1) / 2, as NUMPY_OPS writes it."""
+    Sigmoid(z) = (tanh(z / 2) + 1) / 2, which stays finite for any z."""
     z = _linear(np.tanh(_linear(e, w3, b3)), w4, b4)[:, 0]
     half = np.float32(0.5)
     return half * (np.tanh(half * z) + np.float32(1.0))
@@ -70,6 +75,52 @@ def heural_logits(tasks, robots, mask, rw1, rb1, rw2, rb2, raw1, rab1, raw2, rab
     return _linear(np.maximum(_linear(per_slot, sw1, sb1), np.float32(0.0)), sw2, sb2)[:, 0]
 
 
+@njit(cache=True)
+def pair_logits(pairs, slots, real, copy_logit, pw1, pb1, pw2, pb2, aw1, ab1, aw2, ab2,
+                ew1, eb1, ew2, eb2, sw1, sb1, sw2, sb2):
+    """PairNet's slot logits for pairs [K, N, P], slots [K, S], real [K] (heural.agent.pairnet's docstring):
+    h_ij = W2 ReLU(W1 [P_ij, S_i]), g_i = sum_j a_ij h_ij / sum_j a_ij, b_i = h_ij* (column 5 of P marks
+    select_robot's robot j*), e_i = W6 ReLU(W5 [g_i, b_i, S_i]), c the mean of e over the real slots, and
+    slot i's logit W8 ReLU(W7 [e_i, c]), plus `copy_logit` for a copy: float32 [K]."""
+    k, n, p = pairs.shape
+    s = slots.shape[1]
+    hidden = pw2.shape[1]
+    per_slot = np.empty((k, 2 * hidden + s), dtype=np.float32)
+    per_pair = np.empty((n, p + s), dtype=np.float32)
+    for i in range(k):
+        per_pair[:, :p] = pairs[i]
+        for j in range(n):
+            per_pair[j, p:] = slots[i]
+        h = _encode(per_pair, pw1, pb1, pw2, pb2)
+        a = _attend(h, aw1, ab1, aw2, ab2)
+        a_sum = np.float32(0.0)
+        for j in range(n):
+            a_sum += a[j]
+        for c in range(hidden):
+            attended = np.float32(0.0)
+            chosen = np.float32(0.0)
+            for j in range(n):
+                attended += a[j] * h[j, c]
+                chosen += pairs[i, j, 5] * h[j, c]
+            per_slot[i, c] = attended / a_sum
+            per_slot[i, hidden + c] = chosen
+        per_slot[i, 2 * hidden:] = slots[i]
+    e = _encode(per_slot, ew1, eb1, ew2, eb2)
+    both = np.empty((k, 2 * hidden), dtype=np.float32)
+    n_real = np.float32(0.0)
+    for i in range(k):
+        n_real += real[i]
+    for c in range(hidden):
+        context = np.float32(0.0)
+        for i in range(k):
+            context += real[i] * e[i, c]
+        for i in range(k):
+            both[i, c] = e[i, c]
+            both[i, hidden + c] = context / n_real
+    logits = _encode(both, sw1, sb1, sw2, sb2)[:, 0]
+    return logits + (np.float32(1.0) - real) * np.float32(copy_logit)
+
+
 class CompiledPolicy:
     """HeuralNet's slot logits for one observation through `heural_logits` (HeuralNet.inference)."""
 
@@ -80,3 +131,18 @@ class CompiledPolicy:
     def logits(self, obs: dict[str, np.ndarray]) -> np.ndarray:
         """float32 [K] from one observation of `heural.sim.observation.observe`."""
         return heural_logits(obs["tasks"], obs["robots"], obs["robot_mask"], *self.weights)
+
+
+class CompiledPairNet:
+    """PairNet's slot logits for one observation through `pair_logits` (PairNet.inference)."""
+
+    def __init__(self, layers: dict, copy_logit: float):
+        """`layers`: heural.agent.network.numpy_layers of the network's weights; `copy_logit`:
+        heural.agent.pairnet.COPY_LOGIT, added to the logit of a copy of slot 0."""
+        self.copy_logit = copy_logit
+        self.weights = tuple(np.ascontiguousarray(a, dtype=np.float32) for key in PAIR_LOGIT_LAYERS
+                             for a in layers[key])
+
+    def logits(self, obs: dict[str, np.ndarray]) -> np.ndarray:
+        """float32 [K] from one `heural.agent.pairnet.observe_pairs` observation."""
+        return pair_logits(obs["pairs"], obs["slots"], obs["real"], self.copy_logit, *self.weights)

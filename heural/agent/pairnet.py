@@ -13,14 +13,15 @@ that. PairNet's input is one row per (slot i, robot j) built from select_robot's
   policy spreads over distinct tasks; the value W10 ReLU(W9 c).
 
 It is a function of the set of robots (any fleet size, no padding) and permutes with the
-LA's slots. `pair_forward` is written once for torch (training) and numpy (deciding: for one
-decision numpy is some 10 x faster than torch's per-operation overhead).
+LA's slots. `pair_forward` is the torch forward training runs; a decision is taken by its
+slot logits compiled for one observation (heural.agent.compiled.pair_logits), which for one
+decision costs a fraction of torch's, or numpy's, per-operation overhead.
 """
 
 import numpy as np
 from torch import Tensor, nn
 
-from heural.agent.network import NUMPY_OPS, TORCH_OPS, Ops, batched, linear_layers, numpy_layers, parameter_count
+from heural.agent.network import TORCH_OPS, Ops, batched, linear_layers, numpy_layers, parameter_count
 from heural.sim.view import DecisionView
 
 # Columns of `pair_features` and `slot_features`.
@@ -114,8 +115,8 @@ def observe_pairs(view: DecisionView, time_scale: float) -> dict[str, np.ndarray
     return {"pairs": pair_features(view, time_scale), "slots": slot_features(view, time_scale), "real": real}
 
 
-def pair_forward(ops: Ops, layers: dict, pairs, slots, real, value: bool):
-    """PairNet's forward (module docstring), written once for torch and numpy: (logits [B, K], value [B] or None).
+def pair_forward(ops: Ops, layers: dict, pairs, slots, real):
+    """PairNet's forward (module docstring) on `ops`' arrays: (logits [B, K], value [B]).
 
     pairs [B, K, N, P], slots [B, K, S], real [B, K]; column 5 of `pairs` marks select_robot's robot.
     """
@@ -135,8 +136,6 @@ def pair_forward(ops: Ops, layers: dict, pairs, slots, real, value: bool):
     context = (real[..., None] * e).sum(1) / real.sum(1)[:, None]
     both = ops.cat([e, ops.broadcast_to(context[:, None, :], e.shape)])
     logits = mlp(both, "slot_head")[..., 0] + (1 - real) * COPY_LOGIT
-    if not value:
-        return logits, None
     return logits, mlp(context, "value_head")[..., 0]
 
 
@@ -165,26 +164,16 @@ class PairNet(nn.Module):
 
     def forward(self, obs: dict[str, Tensor]) -> tuple[Tensor, Tensor]:
         """(logits [B, K], value [B]); an unbatched observation (pairs [K, N, P], ...) gives [K] and a 0-d value."""
-        return batched(lambda *x: pair_forward(TORCH_OPS, self._layers, *x, value=True),
+        return batched(lambda *x: pair_forward(TORCH_OPS, self._layers, *x),
                        (obs["pairs"], obs["slots"], obs["real"]), item_dims=3)
 
-    def inference(self) -> "NumpyPairNet":
-        """The slot logits in numpy for one decision at a time (a copy of the weights as they are now)."""
-        return NumpyPairNet(numpy_layers(self._layers))
+    def inference(self) -> "CompiledPairNet":
+        """The slot logits for one decision at a time, compiled (heural.agent.compiled; a copy of the weights
+        as they are now)."""
+        from heural.agent.compiled import CompiledPairNet
+
+        return CompiledPairNet(numpy_layers(self._layers), COPY_LOGIT)
 
     def describe(self) -> str:
         """One line for the trainer's log."""
         return f"PairNet: {parameter_count(self):,} parameters (hidden {self.hidden}, head {self.head})"
-
-
-class NumpyPairNet:
-    """PairNet's slot logits for one observation, in numpy (PairNet.inference)."""
-
-    def __init__(self, layers: dict):
-        self.layers = layers
-
-    def logits(self, obs: dict[str, np.ndarray]) -> np.ndarray:
-        """float32 [K] from one `observe_pairs` observation."""
-        logits, _ = pair_forward(NUMPY_OPS, self.layers, obs["pairs"][None], obs["slots"][None], obs["real"][None],
-                                 value=False)
-        return logits[0]
