@@ -20,6 +20,7 @@ pair a task with its nearest robot itself; these are the figures bruteforce deci
 
 import numpy as np
 from gymnasium import spaces
+from numba import njit
 
 from heural.sim.settings import ABSENT_MODES
 from heural.sim.view import DecisionView
@@ -55,39 +56,58 @@ def observation_space(k: int, max_robots: int, charging: bool, heuristic: bool =
 
 def observe(view: DecisionView, max_robots: int, time_scale: float, absent: str = "mask",
             heuristic: bool = False) -> dict[str, np.ndarray]:
-    """The observation of a decision, from its view alone.
+    """The observation of a decision, from its view alone (`fill_observation` computes it).
 
     `heuristic` adds the heuristic task features (select_robot's estimates for each slot).
     Arguments are trusted (`WarehouseEnv` checks them once): max_robots >= the fleet, absent
     in ABSENT_MODES. Fresh arrays on every call, so a caller may keep them.
     """
-    t, width, height = view.t, view.grid.width, view.grid.height
-    per_cell = np.array([1 / width, 1 / height], dtype=np.float32)
-    est = view.estimates
+    width, height = view.grid.width, view.grid.height
+    # A cell's share of the floor, rounded to float32 once, as a coordinate feature is scaled by it.
+    per_cell = np.array([1 / width, 1 / height], dtype=np.float32).astype(np.float64)
+    est, robots_now, charging = view.estimates, view.robots, view.params.charging
     tasks = np.empty((len(view.slots), task_features(heuristic)), dtype=np.float32)
-    tasks[:, 0:2] = view.origin_xy * per_cell
-    tasks[:, 2:4] = view.dest_xy * per_cell
-    tasks[:, 4] = est.carry / (width + height)
-    tasks[:, 5] = (t - view.t_stamp) / time_scale
-    if heuristic:
-        best = np.argmin(est.completion, axis=1)[:, None]
-        tasks[:, 6] = (np.take_along_axis(est.t_exec, best, 1)[:, 0] - t) / time_scale
-        tasks[:, 7] = (np.take_along_axis(est.completion, best, 1)[:, 0] - t) / time_scale
-        tasks[:, 8] = np.take_along_axis(est.trto, best, 1)[:, 0] / (width + height)
-
-    robots_now = view.robots
-    n = len(robots_now.cell)
-    charging = view.params.charging
     robots = np.zeros((max_robots, 4 if charging else 3), dtype=np.float32)
-    robots[:n, 0:2] = robots_now.xy * per_cell
-    robots[:n, 2] = np.maximum(robots_now.free_at - t, 0) / time_scale
-    if charging:
-        robots[:n, 3] = robots_now.soc / 100.0
     mask = np.zeros(max_robots, dtype=np.float32)
-    mask[:n] = 1.0
-    if absent == "wait":
-        mask[n:] = 1.0
-        robots[n:, 2] = ABSENT_WAIT
-        if charging:
-            robots[n:, 3] = 1.0
+    fill_observation(tasks, robots, mask, view.t, view.origin_xy, view.dest_xy, est.carry, view.t_stamp,
+                     est.t_exec, est.completion, est.trto, robots_now.xy, robots_now.free_at, robots_now.soc,
+                     per_cell, float(width + height), float(time_scale), heuristic, charging, absent == "wait")
     return {"tasks": tasks, "robots": robots, "robot_mask": mask}
+
+
+@njit(cache=True)
+def fill_observation(tasks, robots, mask, t, origin_xy, dest_xy, carry, t_stamp, t_exec, completion, trto,
+                     robot_xy, free_at, soc, per_cell, span, time_scale, heuristic, charging, absent_wait):
+    """The module docstring's features into tasks [K, T], robots [max_robots, F] and mask (robots, mask zeroed):
+    ox/W, oy/H, dx/W, dy/H, d(o, d)/(W + H), (now - t_stamp)/time_scale per slot, with `heuristic` the
+    start wait, delivery and TRTO of the robot with the earliest completion (the first on a tie); x/W,
+    y/H, max(free_at - now, 0)/time_scale and SOC/100 per robot; absent rows as `absent_wait` says.
+    Each feature is one float64 operation rounded to float32, as numpy's mixed int/float32 arithmetic does."""
+    for i in range(tasks.shape[0]):
+        for c in range(2):
+            tasks[i, c] = origin_xy[i, c] * per_cell[c]
+            tasks[i, 2 + c] = dest_xy[i, c] * per_cell[c]
+        tasks[i, 4] = carry[i] / span
+        tasks[i, 5] = (t - t_stamp[i]) / time_scale
+        if heuristic:
+            best = 0
+            for j in range(completion.shape[1]):
+                if completion[i, j] < completion[i, best]:
+                    best = j
+            tasks[i, 6] = (t_exec[i, best] - t) / time_scale
+            tasks[i, 7] = (completion[i, best] - t) / time_scale
+            tasks[i, 8] = trto[i, best] / span
+    n = robot_xy.shape[0]
+    for j in range(n):
+        for c in range(2):
+            robots[j, c] = robot_xy[j, c] * per_cell[c]
+        robots[j, 2] = max(free_at[j] - t, 0) / time_scale
+        if charging:
+            robots[j, 3] = soc[j] / 100.0
+        mask[j] = 1.0
+    if absent_wait:
+        for j in range(n, robots.shape[0]):
+            mask[j] = 1.0
+            robots[j, 2] = ABSENT_WAIT
+            if charging:
+                robots[j, 3] = 1.0
