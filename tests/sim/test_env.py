@@ -177,3 +177,27 @@ def test_padded_slots_repeat_the_oldest_task(world, gauss):
             np.testing.assert_array_equal(obs["tasks"][real:], np.repeat(obs["tasks"][:1], K - real, axis=0))
         obs, _, terminated, _, _ = env.step(K - 1)
     assert short > 0
+
+
+@pytest.mark.parametrize("charging, absent, heuristic", [(True, "mask", False), (True, "wait", True), (False, "wait", False)])
+def test_each_feature_is_its_float64_value_rounded_to_float32(world, gauss, charging, absent, heuristic):
+    """To the bit, so that a network sees what it was trained on whichever way the observation is computed."""
+    env = make_env(world, gauss, charging=charging, max_robots=FLEET + 2, time_scale=30.0, absent=absent,
+                   heuristic=heuristic)
+    obs, _ = env.reset(seed=3)
+    for _ in range(9):
+        obs, *_ = env.step(2)
+    view, t, span = env.unwrapped.view, env.unwrapped.view.t, 128
+    est, robots = view.estimates, view.robots
+    best = est.completion.argmin(axis=1)
+    rows = np.arange(K)
+    tasks = np.column_stack([view.origin_xy / 64, view.dest_xy / 64, est.carry / span, (t - view.t_stamp) / 30.0]
+                            + ([(est.t_exec[rows, best] - t) / 30.0, (est.completion[rows, best] - t) / 30.0,
+                                est.trto[rows, best] / span] if heuristic else []))
+    np.testing.assert_array_equal(obs["tasks"], tasks.astype(np.float32))
+    fleet = np.column_stack([robots.xy / 64, np.maximum(robots.free_at - t, 0) / 30.0]
+                            + ([robots.soc / 100.0] if charging else []))
+    absent_rows = [[0, 0, ABSENT_WAIT] + ([1.0] if charging else [])] * 2 if absent == "wait" else np.zeros((2, fleet.shape[1]))
+    np.testing.assert_array_equal(obs["robots"], np.vstack([fleet, absent_rows]).astype(np.float32))
+    np.testing.assert_array_equal(obs["robot_mask"], [1, 1, 1, 1] + ([1, 1] if absent == "wait" else [0, 0]))
+    assert obs["tasks"].dtype == obs["robots"].dtype == obs["robot_mask"].dtype == np.float32
