@@ -19,6 +19,7 @@ decision costs a fraction of torch's, or numpy's, per-operation overhead.
 """
 
 import numpy as np
+from numba import njit
 from torch import Tensor, nn
 
 from heural.agent.network import TORCH_OPS, Ops, batched, linear_layers, numpy_layers, parameter_count
@@ -41,40 +42,65 @@ def pair_features(view: DecisionView, time_scale: float) -> np.ndarray:
     the cell j is free on, x/W and y/H; 12 what taking j for i costs the other real tasks whose
     best robot is j: the sum of their second-best minus best completions.
     """
-    t, est, la_size = view.t, view.estimates, view.la_size
-    width, height = view.grid.width, view.grid.height
+    est, robots = view.estimates, view.robots
     k, n = est.completion.shape
-    completion = est.completion
-    best = completion.argmin(axis=1)
-    best_completion = completion[np.arange(k), best]
-    is_best = np.zeros((k, n), dtype=bool)
-    is_best[np.arange(k), best] = True
-    real = np.arange(k) < la_size
-    owned = is_best & real[:, None]
-    # The cost to task i' of losing its best robot: its second-best completion minus its best.
-    second = np.partition(completion, 1, axis=1)[:, 1] if n > 1 else best_completion
-    loss = np.where(owned, (second - best_completion)[:, None], 0)
-    robots = view.robots
     out = np.empty((k, n, PAIR_FEATURES), dtype=np.float32)
-    out[..., 0] = (est.t_exec - t) / time_scale
-    out[..., 1] = (completion - t) / time_scale
-    out[..., 2] = est.trto / (width + height)
-    out[..., 3] = (completion - best_completion[:, None]) / time_scale
-    out[..., 4] = (completion - completion[real].min()) / time_scale
-    out[..., 5] = is_best
-    out[..., 6] = est.dock >= 0
-    # Without charging SOC stays at 100 % (the estimate still counts the moves).
-    out[..., 7] = est.end_soc / 100.0 if view.params.charging else 1.0
-    out[..., 8] = np.maximum(robots.free_at - t, 0) / time_scale
-    out[..., 9] = owned.sum(axis=0) / k
-    end_xy = view.grid.xy[robots.end_cell]
-    out[..., 10] = end_xy[:, 0] / width
-    out[..., 11] = end_xy[:, 1] / height
-    # Slot i's own claim (and its copies', which are the same task) is left out of what it costs the others.
-    same_task = view.slots[:, None] == view.slots[None, :]
-    out[..., 12] = ((loss.sum(axis=0)[None, :] - (same_task[:, :, None] * loss[None]).sum(axis=1))
-                    / time_scale)
+    fill_pair_features(out, view.t, est.t_exec, est.completion, est.trto, est.end_soc, est.dock, robots.free_at,
+                       view.grid.xy[robots.end_cell], view.slots, view.la_size, view.grid.width, view.grid.height,
+                       float(time_scale), view.params.charging)
     return out
+
+
+@njit(cache=True)
+def fill_pair_features(out, t, t_exec, completion, trto, end_soc, dock, free_at, end_xy, slots, la_size, width,
+                       height, time_scale, charging):
+    """pair_features' 13 columns into out [K, N, 13]. The claims and their losses are integer steps, summed
+    exactly; each feature is then one float64 operation rounded to float32."""
+    k, n = completion.shape
+    best = np.zeros(k, dtype=np.int64)
+    loss = np.zeros(k, dtype=np.int64)
+    owned = np.zeros(n, dtype=np.int64)
+    lowest_real = completion[0, 0]
+    for i in range(k):
+        for j in range(n):
+            if completion[i, j] < completion[i, best[i]]:
+                best[i] = j
+        # The second-best completion (the best again on a tie; the best itself for a fleet of one).
+        second = completion[i, best[i]]
+        if n > 1:
+            second = completion[i, 1 if best[i] == 0 else 0]
+            for j in range(n):
+                if j != best[i] and completion[i, j] < second:
+                    second = completion[i, j]
+        if i < la_size:
+            owned[best[i]] += 1
+            loss[i] = second - completion[i, best[i]]
+            for j in range(n):
+                lowest_real = min(lowest_real, completion[i, j])
+    # What robot j's claims cost the real tasks it is best for; slot i leaves out its own task's.
+    claimed = np.zeros(n, dtype=np.int64)
+    for i in range(min(la_size, k)):
+        claimed[best[i]] += loss[i]
+    for i in range(k):
+        for j in range(n):
+            own = 0
+            for other in range(min(la_size, k)):
+                if best[other] == j and slots[other] == slots[i]:
+                    own += loss[other]
+            out[i, j, 0] = (t_exec[i, j] - t) / time_scale
+            out[i, j, 1] = (completion[i, j] - t) / time_scale
+            out[i, j, 2] = trto[i, j] / (width + height)
+            out[i, j, 3] = (completion[i, j] - completion[i, best[i]]) / time_scale
+            out[i, j, 4] = (completion[i, j] - lowest_real) / time_scale
+            out[i, j, 5] = 1.0 if j == best[i] else 0.0
+            out[i, j, 6] = 1.0 if dock[i, j] >= 0 else 0.0
+            # Without charging SOC stays at 100 % (the estimate still counts the moves).
+            out[i, j, 7] = end_soc[i, j] / 100.0 if charging else 1.0
+            out[i, j, 8] = max(free_at[j] - t, 0) / time_scale
+            out[i, j, 9] = owned[j] / k
+            out[i, j, 10] = end_xy[j, 0] / width
+            out[i, j, 11] = end_xy[j, 1] / height
+            out[i, j, 12] = (claimed[j] - own) / time_scale
 
 
 def slot_features(view: DecisionView, time_scale: float) -> np.ndarray:
@@ -86,27 +112,40 @@ def slot_features(view: DecisionView, time_scale: float) -> np.ndarray:
     step cost with select_robot's robot / time_scale (what greedy_cost ranks by); 11 real LA
     tasks / K.
     """
-    t, est, reward = view.t, view.estimates, view.params.reward
-    width, height = view.grid.width, view.grid.height
-    k = len(view.slots)
-    age = t - view.t_stamp
-    j = est.completion.argmin(axis=1)
-    rows = np.arange(k)
-    step = (est.trto[rows, j] + reward.alpha * (est.t_exec[rows, j] - view.t_stamp)
-            + reward.beta * reward.penalty * (age > reward.t_threshold))
-    per_cell = np.array([1 / width, 1 / height])
-    out = np.empty((k, SLOT_FEATURES), dtype=np.float32)
-    out[:, 0] = age / time_scale
-    out[:, 1] = np.maximum(reward.t_threshold - age, 0) / time_scale
-    out[:, 2] = age > reward.t_threshold
-    out[:, 3] = est.carry / (width + height)
-    out[:, 4] = rows >= view.la_size
-    out[:, 5] = view.number / view.n_tasks
-    out[:, 6:8] = view.origin_xy * per_cell
-    out[:, 8:10] = view.dest_xy * per_cell
-    out[:, 10] = step / time_scale
-    out[:, 11] = view.la_size / k
+    est, reward = view.estimates, view.params.reward
+    out = np.empty((len(view.slots), SLOT_FEATURES), dtype=np.float32)
+    fill_slot_features(out, view.t, view.t_stamp, est.completion, est.trto, est.t_exec, est.carry, view.origin_xy,
+                       view.dest_xy, view.la_size, view.number / view.n_tasks, view.grid.width, view.grid.height,
+                       float(time_scale), float(reward.alpha), float(reward.beta * reward.penalty), reward.t_threshold)
     return out
+
+
+@njit(cache=True)
+def fill_slot_features(out, t, t_stamp, completion, trto, t_exec, carry, origin_xy, dest_xy, la_size, progress,
+                       width, height, time_scale, alpha, beta_penalty, t_threshold):
+    """slot_features' 12 columns into out [K, 12], each one float64 operation rounded to float32; the step
+    cost is equation 1's, TRTO + alpha TTGT + beta penalty, summed in that order."""
+    k = out.shape[0]
+    per_cell = (1 / width, 1 / height)
+    for i in range(k):
+        j = 0
+        for r in range(completion.shape[1]):
+            if completion[i, r] < completion[i, j]:
+                j = r
+        age = t - t_stamp[i]
+        late = age > t_threshold
+        step = trto[i, j] + alpha * (t_exec[i, j] - t_stamp[i]) + beta_penalty * (1.0 if late else 0.0)
+        out[i, 0] = age / time_scale
+        out[i, 1] = max(t_threshold - age, 0) / time_scale
+        out[i, 2] = 1.0 if late else 0.0
+        out[i, 3] = carry[i] / (width + height)
+        out[i, 4] = 1.0 if i >= la_size else 0.0
+        out[i, 5] = progress
+        for c in range(2):
+            out[i, 6 + c] = origin_xy[i, c] * per_cell[c]
+            out[i, 8 + c] = dest_xy[i, c] * per_cell[c]
+        out[i, 10] = step / time_scale
+        out[i, 11] = la_size / k
 
 
 def observe_pairs(view: DecisionView, time_scale: float) -> dict[str, np.ndarray]:
