@@ -4,11 +4,12 @@ PairNet.inference).
 At decision time a network sees a single observation: K = 5 task rows, N = 10 robot rows,
 widths 16 and 8 (PairNet: 32 and 16). For such sizes the arithmetic is a few thousand flops
 and numpy's cost is its per-call overhead, some 35 calls of about a microsecond each; one
-numba kernel does the same layers in a few microseconds. It computes in float32 as numpy does, but sums each dot
-product in its own order, so the logits agree with the torch forward to float32 rounding (the
-tolerance tests/agent/test_network.py holds them to), not to the bit; the greedy choice is the
-same wherever two slots' logits are not within that rounding of each other.
-"""
+numba kernel does the same layers in a few microseconds. It computes in float32 as numpy
+does, but sums its products in another order (its own BLAS calls and loops), so the logits
+agree with the torch forward to float32 rounding (the tolerance tests/agent/test_network.py
+holds them to), not to the bit; the greedy choice is the same wherever two slots' logits are
+not within that rounding of each other. Identical rows (the copies of slot 0 that pad the LA)
+get identical logits, so a tie among them goes to slot 0 itself."""
 
 import numpy as np
 from numba import njit
@@ -22,16 +23,10 @@ PAIR_LOGIT_LAYERS = tuple(f"{block}.{i}" for block in ("pair_encoder", "robot_at
 
 @njit(cache=True, inline="always")
 def _linear(x, wt, b):
-    """x wt + b for rows x [R, I], wt [I, O] (the weight transposed), in float32: each output summed over i
-    in order, the loop over the outputs innermost so that it runs along wt's rows in SIMD lanes."""
-    out = np.zeros((x.shape[0], wt.shape[1]), dtype=np.float32)
-    for r in range(x.shape[0]):
-        for i in range(x.shape[1]):
-            xi = x[r, i]
-            for o in range(wt.shape[1]):
-                out[r, o] += xi * wt[i, o]
-        for o in range(wt.shape[1]):
-            out[r, o] += b[o]
+    """x wt + b for rows x [R, I], wt [I, O] (the weight transposed), in float32: one BLAS product (numba's
+    np.dot), which for PairNet's K N pair rows outruns a loop."""
+    out = np.dot(np.ascontiguousarray(x), wt)
+    out += b
     return out
 
 
@@ -85,23 +80,24 @@ def pair_logits(pairs, slots, real, copy_logit, pw1, pb1, pw2, pb2, aw1, ab1, aw
     k, n, p = pairs.shape
     s = slots.shape[1]
     hidden = pw2.shape[1]
-    per_slot = np.empty((k, 2 * hidden + s), dtype=np.float32)
-    per_pair = np.empty((n, p + s), dtype=np.float32)
+    per_pair = np.empty((k * n, p + s), dtype=np.float32)
     for i in range(k):
-        per_pair[:, :p] = pairs[i]
         for j in range(n):
-            per_pair[j, p:] = slots[i]
-        h = _encode(per_pair, pw1, pb1, pw2, pb2)
-        a = _attend(h, aw1, ab1, aw2, ab2)
+            per_pair[i * n + j, :p] = pairs[i, j]
+            per_pair[i * n + j, p:] = slots[i]
+    h = _encode(per_pair, pw1, pb1, pw2, pb2)
+    a = _attend(h, aw1, ab1, aw2, ab2)
+    per_slot = np.empty((k, 2 * hidden + s), dtype=np.float32)
+    for i in range(k):
         a_sum = np.float32(0.0)
         for j in range(n):
-            a_sum += a[j]
+            a_sum += a[i * n + j]
         for c in range(hidden):
             attended = np.float32(0.0)
             chosen = np.float32(0.0)
             for j in range(n):
-                attended += a[j] * h[j, c]
-                chosen += pairs[i, j, 5] * h[j, c]
+                attended += a[i * n + j] * h[i * n + j, c]
+                chosen += pairs[i, j, 5] * h[i * n + j, c]
             per_slot[i, c] = attended / a_sum
             per_slot[i, hidden + c] = chosen
         per_slot[i, 2 * hidden:] = slots[i]
