@@ -84,7 +84,8 @@ def linear_layers(module: nn.Module, blocks: tuple[str, ...]) -> dict[str, tuple
 
 
 def numpy_layers(layers: dict[str, tuple[Tensor, Tensor]]) -> dict:
-    """A numpy copy of `linear_layers`, each weight transposed as the compiled kernels take it (heural.agent.compiled)."""
+    """A numpy copy of `linear_layers`, each weight transposed as the compiled kernels take it
+    (heural.agent.compiled)."""
     with torch.no_grad():
         return {key: (w.numpy().T.copy(), b.numpy().copy()) for key, (w, b) in layers.items()}
 
@@ -99,7 +100,7 @@ def batched(forward, inputs: tuple[Tensor, ...], item_dims: int) -> tuple[Tensor
 
 
 class Ops:
-    """The few operations a forward written once needs (`heural_forward`, heural.agent.pairnet), for one array library."""
+    """The few operations a forward needs (`heural_forward`, heural.agent.pairnet), for one array library."""
 
     def __init__(self, linear, relu, tanh, sigmoid, cat, broadcast_to):
         self.linear, self.relu, self.tanh, self.sigmoid = linear, relu, tanh, sigmoid

@@ -179,7 +179,8 @@ def test_padded_slots_repeat_the_oldest_task(world, gauss):
     assert short > 0
 
 
-@pytest.mark.parametrize("charging, absent, heuristic", [(True, "mask", False), (True, "wait", True), (False, "wait", False)])
+@pytest.mark.parametrize("charging, absent, heuristic",
+                         [(True, "mask", False), (True, "wait", True), (False, "wait", False)])
 def test_each_feature_is_its_float64_value_rounded_to_float32(world, gauss, charging, absent, heuristic):
     """To the bit, so that a network sees what it was trained on whichever way the observation is computed."""
     env = make_env(world, gauss, charging=charging, max_robots=FLEET + 2, time_scale=30.0, absent=absent,
@@ -197,7 +198,7 @@ def test_each_feature_is_its_float64_value_rounded_to_float32(world, gauss, char
     np.testing.assert_array_equal(obs["tasks"], tasks.astype(np.float32))
     fleet = np.column_stack([robots.xy / 64, np.maximum(robots.free_at - t, 0) / 30.0]
                             + ([robots.soc / 100.0] if charging else []))
-    absent_rows = [[0, 0, ABSENT_WAIT] + ([1.0] if charging else [])] * 2 if absent == "wait" else np.zeros((2, fleet.shape[1]))
-    np.testing.assert_array_equal(obs["robots"], np.vstack([fleet, absent_rows]).astype(np.float32))
+    absent_row = [0, 0, ABSENT_WAIT] + ([1.0] if charging else []) if absent == "wait" else [0] * fleet.shape[1]
+    np.testing.assert_array_equal(obs["robots"], np.vstack([fleet, [absent_row] * 2]).astype(np.float32))
     np.testing.assert_array_equal(obs["robot_mask"], [1, 1, 1, 1] + ([1, 1] if absent == "wait" else [0, 0]))
     assert obs["tasks"].dtype == obs["robots"].dtype == obs["robot_mask"].dtype == np.float32
