@@ -5,11 +5,12 @@ At decision time a network sees a single observation: K = 5 task rows, N = 10 ro
 widths 16 and 8 (PairNet: 32 and 16). For such sizes the arithmetic is a few thousand flops
 and numpy's cost is its per-call overhead, some 35 calls of about a microsecond each; one
 numba kernel does the same layers in a few microseconds. It computes in float32 as numpy
-does, but sums its products in another order (its own BLAS calls and loops), so the logits
-agree with the torch forward to float32 rounding (the tolerance tests/agent/test_network.py
-holds them to), not to the bit; the greedy choice is the same wherever two slots' logits are
-not within that rounding of each other. Identical rows (the copies of slot 0 that pad the LA)
-get identical logits, so a tie among them goes to slot 0 itself."""
+does, but sums its products in another order (its own loops; BLAS for PairNet's pair rows),
+so the logits agree with the torch forward to float32 rounding (the tolerance
+tests/agent/test_network.py holds them to), not to the bit; the greedy choice is the same
+wherever two slots' logits are not within that rounding of each other. HeuralNet's rows go
+through the layers one by one, so the copies of slot 0 that pad the LA get slot 0's logit
+exactly and a tie among them goes to slot 0 itself."""
 
 import numpy as np
 from numba import njit
@@ -23,8 +24,23 @@ PAIR_LOGIT_LAYERS = tuple(f"{block}.{i}" for block in ("pair_encoder", "robot_at
 
 @njit(cache=True, inline="always")
 def _linear(x, wt, b):
-    """x wt + b for rows x [R, I], wt [I, O] (the weight transposed), in float32: one BLAS product (numba's
-    np.dot), which for PairNet's K N pair rows outruns a loop."""
+    """x wt + b for rows x [R, I], wt [I, O] (the weight transposed), in float32, row by row: each output
+    summed over i in order, so equal rows give equal outputs (a BLAS product may round them apart)."""
+    out = np.zeros((x.shape[0], wt.shape[1]), dtype=np.float32)
+    for r in range(x.shape[0]):
+        for i in range(x.shape[1]):
+            xi = x[r, i]
+            for o in range(wt.shape[1]):
+                out[r, o] += xi * wt[i, o]
+        for o in range(wt.shape[1]):
+            out[r, o] += b[o]
+    return out
+
+
+@njit(cache=True, inline="always")
+def _linear_blas(x, wt, b):
+    """x wt + b as one BLAS product (numba's np.dot): for PairNet's K N pair rows it outruns the loop, and
+    rows rounded apart there matter not (copies of slot 0 are ruled out by their logit's COPY_LOGIT)."""
     out = np.dot(np.ascontiguousarray(x), wt)
     out += b
     return out
@@ -37,12 +53,28 @@ def _encode(x, w1, b1, w2, b2):
 
 
 @njit(cache=True, inline="always")
-def _attend(e, w3, b3, w4, b4):
-    """a = Sigmoid(W4 Tanh(W3 E)) [R]: one attention weight per row (heural.agent.network._attention);
-    Sigmoid(z) = (tanh(z / 2) + 1) / 2, which stays finite for any z."""
-    z = _linear(np.tanh(_linear(e, w3, b3)), w4, b4)[:, 0]
+def _encode_blas(x, w1, b1, w2, b2):
+    """`_encode` through `_linear_blas`."""
+    return _linear_blas(np.maximum(_linear_blas(x, w1, b1), np.float32(0.0)), w2, b2)
+
+
+@njit(cache=True, inline="always")
+def _sigmoid(z):
+    """Sigmoid(z) = (tanh(z / 2) + 1) / 2, which stays finite for any z."""
     half = np.float32(0.5)
     return half * (np.tanh(half * z) + np.float32(1.0))
+
+
+@njit(cache=True, inline="always")
+def _attend(e, w3, b3, w4, b4):
+    """a = Sigmoid(W4 Tanh(W3 E)) [R]: one attention weight per row (heural.agent.network._attention)."""
+    return _sigmoid(_linear(np.tanh(_linear(e, w3, b3)), w4, b4)[:, 0])
+
+
+@njit(cache=True, inline="always")
+def _attend_blas(e, w3, b3, w4, b4):
+    """`_attend` through `_linear_blas`."""
+    return _sigmoid(_linear_blas(np.tanh(_linear_blas(e, w3, b3)), w4, b4)[:, 0])
 
 
 @njit(cache=True)
@@ -85,8 +117,8 @@ def pair_logits(pairs, slots, real, copy_logit, pw1, pb1, pw2, pb2, aw1, ab1, aw
         for j in range(n):
             per_pair[i * n + j, :p] = pairs[i, j]
             per_pair[i * n + j, p:] = slots[i]
-    h = _encode(per_pair, pw1, pb1, pw2, pb2)
-    a = _attend(h, aw1, ab1, aw2, ab2)
+    h = _encode_blas(per_pair, pw1, pb1, pw2, pb2)
+    a = _attend_blas(h, aw1, ab1, aw2, ab2)
     per_slot = np.empty((k, 2 * hidden + s), dtype=np.float32)
     for i in range(k):
         a_sum = np.float32(0.0)

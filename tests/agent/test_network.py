@@ -228,3 +228,20 @@ def test_numpy_inference_gives_the_torch_logits(robot_features, heuristic):
         got = net.inference().logits(obs)
         np.testing.assert_allclose(got, expected.numpy(), rtol=1e-5, atol=1e-6)
         assert got.dtype == np.float32 and int(np.argmax(got)) == int(torch.argmax(expected))
+
+
+def test_the_compiled_logits_of_copies_of_slot_0_are_equal_so_greedy_takes_slot_0(net4):
+    """The LA pads itself with copies of slot 0: the same row gives the same logit, and a tie goes to slot 0."""
+    rng = np.random.default_rng(4)
+    fast = net4.inference()
+    for la_size in (1, 2, 4):
+        tasks = rng.random((5, 6), dtype=np.float32)
+        tasks[la_size:] = tasks[0]
+        obs = {"tasks": tasks, "robots": rng.random((10, 4), dtype=np.float32), "robot_mask": np.ones(10, np.float32)}
+        logits = fast.logits(obs)
+        assert (logits[la_size:] == logits[0]).all()
+        with torch.no_grad():
+            expected, _ = net4({k: torch.from_numpy(v) for k, v in obs.items()})
+        np.testing.assert_allclose(logits, expected.numpy(), rtol=1e-5, atol=1e-6)
+        if la_size == 1:
+            assert int(np.argmax(logits)) == 0
