@@ -22,59 +22,77 @@ PAIR_LOGIT_LAYERS = tuple(f"{block}.{i}" for block in ("pair_encoder", "robot_at
                           for i in (0, 2))
 
 
-@njit(cache=True, inline="always")
-def _linear(x, wt, b):
-    """x wt + b for rows x [R, I], wt [I, O] (the weight transposed), in float32, row by row: each output
-    summed over i in order, so equal rows give equal outputs (a BLAS product may round them apart)."""
+# Activation codes of `_dense`.
+IDENTITY, RELU, TANH = 0, 1, 2
+
+
+@njit(cache=True)
+def _dense(x, wt, b, activation):
+    """activation(x wt + b) for rows x [R, I], wt [I, O] (the weight transposed), in float32, row by row:
+    each output summed over i in order, so equal rows give equal outputs (a BLAS product may round them
+    apart), the loop over the outputs innermost so that it runs along wt's rows in SIMD lanes."""
     out = np.zeros((x.shape[0], wt.shape[1]), dtype=np.float32)
     for r in range(x.shape[0]):
         for i in range(x.shape[1]):
             xi = x[r, i]
             for o in range(wt.shape[1]):
                 out[r, o] += xi * wt[i, o]
-        for o in range(wt.shape[1]):
-            out[r, o] += b[o]
-    return out
+    return _activate(out, b, activation)
 
 
-@njit(cache=True, inline="always")
-def _linear_blas(x, wt, b):
-    """x wt + b as one BLAS product (numba's np.dot): for PairNet's K N pair rows it outruns the loop, and
+@njit(cache=True)
+def _dense_blas(x, wt, b, activation):
+    """`_dense` as one BLAS product (numba's np.dot): for PairNet's K N pair rows it outruns the loop, and
     rows rounded apart there matter not (copies of slot 0 are ruled out by their logit's COPY_LOGIT)."""
-    out = np.dot(np.ascontiguousarray(x), wt)
-    out += b
+    return _activate(np.dot(np.ascontiguousarray(x), wt), b, activation)
+
+
+@njit(cache=True)
+def _activate(out, b, activation):
+    """out <- activation(out + b), row by row, in place; returns out."""
+    for r in range(out.shape[0]):
+        for o in range(out.shape[1]):
+            v = out[r, o] + b[o]
+            if activation == RELU:
+                v = max(v, np.float32(0.0))
+            elif activation == TANH:
+                v = np.tanh(v)
+            out[r, o] = v
     return out
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _encode(x, w1, b1, w2, b2):
     """E = W2 ReLU(W1 F): an embedding block (heural.agent.network._encoder)."""
-    return _linear(np.maximum(_linear(x, w1, b1), np.float32(0.0)), w2, b2)
+    return _dense(_dense(x, w1, b1, RELU), w2, b2, IDENTITY)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _encode_blas(x, w1, b1, w2, b2):
-    """`_encode` through `_linear_blas`."""
-    return _linear_blas(np.maximum(_linear_blas(x, w1, b1), np.float32(0.0)), w2, b2)
+    """`_encode` through `_dense_blas`."""
+    return _dense_blas(_dense_blas(x, w1, b1, RELU), w2, b2, IDENTITY)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _sigmoid(z):
-    """Sigmoid(z) = (tanh(z / 2) + 1) / 2, which stays finite for any z."""
+    """Sigmoid of z [R, 1] as [R]: (tanh(z / 2) + 1) / 2, which stays finite for any z."""
+    out = np.empty(z.shape[0], dtype=np.float32)
     half = np.float32(0.5)
-    return half * (np.tanh(half * z) + np.float32(1.0))
+    for r in range(z.shape[0]):
+        out[r] = half * (np.tanh(half * z[r, 0]) + np.float32(1.0))
+    return out
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _attend(e, w3, b3, w4, b4):
     """a = Sigmoid(W4 Tanh(W3 E)) [R]: one attention weight per row (heural.agent.network._attention)."""
-    return _sigmoid(_linear(np.tanh(_linear(e, w3, b3)), w4, b4)[:, 0])
+    return _sigmoid(_dense(_dense(e, w3, b3, TANH), w4, b4, IDENTITY))
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _attend_blas(e, w3, b3, w4, b4):
-    """`_attend` through `_linear_blas`."""
-    return _sigmoid(_linear_blas(np.tanh(_linear_blas(e, w3, b3)), w4, b4)[:, 0])
+    """`_attend` through `_dense_blas`."""
+    return _sigmoid(_dense_blas(_dense_blas(e, w3, b3, TANH), w4, b4, IDENTITY))
 
 
 @njit(cache=True)
@@ -84,14 +102,14 @@ def heural_logits(tasks, robots, mask, rw1, rb1, rw2, rb2, raw1, rab1, raw2, rab
     [N, F], robot_mask m [N] (HeuralNet's docstring): float32 [K]."""
     e_r = _encode(robots, rw1, rb1, rw2, rb2)
     e_p = _encode(tasks, tw1, tb1, tw2, tb2)
-    a_r = _attend(e_r, raw1, rab1, raw2, rab2) * mask
+    a_r = _attend(e_r, raw1, rab1, raw2, rab2)
     a_p = _attend(e_p, taw1, tab1, taw2, tab2)
     k, hidden = e_p.shape
     per_slot = np.empty((k, 3 * hidden), dtype=np.float32)
     for h in range(hidden):
         robot_sum = np.float32(0.0)
         for j in range(e_r.shape[0]):
-            robot_sum += a_r[j] * e_r[j, h]
+            robot_sum += a_r[j] * mask[j] * e_r[j, h]
         task_sum = np.float32(0.0)
         for i in range(k):
             task_sum += a_p[i] * e_p[i, h]
@@ -99,7 +117,7 @@ def heural_logits(tasks, robots, mask, rw1, rb1, rw2, rb2, raw1, rab1, raw2, rab
             per_slot[i, h] = robot_sum
             per_slot[i, hidden + h] = task_sum
             per_slot[i, 2 * hidden + h] = e_p[i, h]
-    return _linear(np.maximum(_linear(per_slot, sw1, sb1), np.float32(0.0)), sw2, sb2)[:, 0]
+    return _dense(_dense(per_slot, sw1, sb1, RELU), sw2, sb2, IDENTITY)[:, 0]
 
 
 @njit(cache=True)
