@@ -1,14 +1,14 @@
 """`EpisodeWriter`: the one writer of an episode's MCAP file (docs/model.md, The MCAP record schema)."""
 
 import json
-import sys
+from itertools import accumulate
 from pathlib import Path
 
 import numpy as np
-from mcap.writer import CompressionType, Writer
 
 from heural.errors import ConfigError
 from heural.record import schema
+from heural.record.mcap_file import McapFile
 
 _NS_PER_STEP = 10**9
 # A robot state's code and its JSON text.
@@ -76,10 +76,7 @@ class EpisodeWriter:
         self._path = Path(path)
         self._path.parent.mkdir(parents=True, exist_ok=True)
         self._file = open(self._path, "wb")
-        # sys.maxsize: the mcap Writer never cuts a chunk by itself (see _add).
-        self._mcap = Writer(self._file, chunk_size=sys.maxsize, compression=CompressionType.ZSTD,
-                            enable_data_crcs=True)
-        self._mcap.start(profile="", library="heural")
+        self._mcap = McapFile(self._file, profile="", library="heural")
         self._chunk_size = chunk_size
         self._max_bytes = max_bytes
         self._pending = 0
@@ -88,14 +85,9 @@ class EpisodeWriter:
         self._cells, self._soc, self._tasks = _Texts(_encode), _Texts(_encode), _Texts(_task_text)
         self._channels = {}
         for topic, topic_schema in schema.SCHEMAS.items():
-            schema_id = self._mcap.register_schema(
-                name=topic.lstrip("/"),
-                encoding="jsonschema",
-                data=json.dumps(topic_schema).encode(),
-            )
-            self._channels[topic] = self._mcap.register_channel(
-                topic=topic, message_encoding="json", schema_id=schema_id
-            )
+            schema_id = self._mcap.schema(name=topic.lstrip("/"), encoding="jsonschema",
+                                          data=json.dumps(topic_schema).encode())
+            self._channels[topic] = self._mcap.channel(topic=topic, message_encoding="json", schema_id=schema_id)
 
     def _write(self, topic: str, t, message: dict) -> None:
         """Add one message at step t, encoded as JSON."""
@@ -103,16 +95,32 @@ class EpisodeWriter:
 
     def _add(self, topic: str, t, data: bytes) -> None:
         """Add one message's JSON at step t; write and flush the chunk once it is big enough."""
-        self._t = int(t)
-        time = self._t * _NS_PER_STEP
-        self._mcap.add_message(self._channels[topic], log_time=time, data=data, publish_time=time)
-        self._pending += len(data)
-        if self._pending >= self._chunk_size:
+        self.add_many([topic], [int(t)], [data])
+
+    def add_many(self, topics: list[str], steps: list[int], datas: list[bytes]) -> None:
+        """Add messages in order, message k's JSON `datas[k]` on `topics[k]` at step `steps[k]`: what as
+        many `_add` calls would write, the chunks cut after the same messages, each chunk's part packed at once."""
+        ids = [self._channels[topic] for topic in topics]
+        times = [t * _NS_PER_STEP for t in steps]
+        # sent[k]: the bytes of messages 0..k; the chunk is cut after the first message that brings
+        # the pending bytes to chunk_size.
+        sent = np.cumsum(np.fromiter(map(len, datas), np.int64, len(datas)))
+        start, before = 0, 0
+        while start < len(datas):
+            last = int(np.searchsorted(sent, self._chunk_size - self._pending + before))
+            if last >= len(datas):
+                self._mcap.add(ids[start:], times[start:], datas[start:])
+                self._t = int(steps[-1])
+                self._pending += int(sent[-1]) - before
+                return
+            self._mcap.add(ids[start:last + 1], times[start:last + 1], datas[start:last + 1])
+            self._t = int(steps[last])
             self._flush()
+            start, before = last + 1, int(sent[last])
 
     def _flush(self) -> None:
-        """Write the chunk in progress to disk (mcap's flush also flushes the file)."""
-        self._mcap.flush()
+        """Write the chunk in progress to disk and flush the file."""
+        self._mcap.cut()
         self._pending = 0
         self._guard()
 

@@ -7,14 +7,14 @@ space-time A* when it starts (the paper's set-ups), and `heural.sim.stepwise.Ste
 every robot one step at a time with a step-wise solver such as PIBT (fleets of hundreds).
 `Setup.motion` picks one by the run's `planner`; a third planner is a new class that keeps
 this protocol, built as `Motion(setup, fleet, ledger, schedule, metrics)` over the episode's
-parts (heural.sim.warehouse), and is told of its observer through the `observer` attribute.
+parts (heural.sim.warehouse), and writes its plans to the episode's event log, its `log` attribute.
 It sees the run's `heural.sim.setup.Setup` as a `MotionSetup`: the setup module imports the
 motions to pick one, so they name only what they read of it, and the imports run one way.
 
 How the warehouse drives it, step by step: robots' events come from the `schedule` (the
 motion schedules each robot's arrival, found when it is planned or when it happens); at each
 event the warehouse may start a robot's next leg (`start_leg`); when nothing more happens at
-step t it asks for the next step (`next_step`), has the observer write the steps up to it,
+step t it asks for the next step (`next_step`), has the log's observer take the steps up to it,
 then lets the robots move there (`move`).
 """
 
@@ -37,7 +37,7 @@ class Stuck(RuntimeError):
 class Motion(Protocol):
     """The interface `Warehouse` moves robots through (module docstring)."""
 
-    observer: object
+    log: object
 
     def place(self, j: int, cell: int, t: int) -> None:
         """Robot j stands on `cell` from step t on (episode start)."""
@@ -62,7 +62,7 @@ class Motion(Protocol):
         """The step after t at which robots must next be looked at, given the next event's step (NONE: none)."""
 
     def move(self, t: int, until: int) -> None:
-        """Robots move on from step t to step `until` (the observer has written the steps before it)."""
+        """Robots move on from step t to step `until` (the observer has taken the steps before it)."""
 
     def copy(self, fleet, ledger, schedule, metrics) -> Motion:
         """An independent copy over copies of the episode's parts, unwatched, continuing bit for bit the same."""

@@ -41,7 +41,7 @@ from heural.sim.fleet import CHARGING, IDLE, NONE, STATE_NAMES, TASK_LEGS, TO_DO
 from heural.sim.ledger import Ledger
 from heural.sim.metrics import EpisodeMetrics
 from heural.sim.motion import MotionSetup, Stuck
-from heural.sim.observer import NULL
+from heural.sim.events import UNLOGGED
 from heural.sim.schedule import Schedule
 
 _after_moves = njit(cache=True)(_battery.after_moves)
@@ -61,7 +61,7 @@ class Stepwise:
         self.stuck_bound, self.service_steps = p.planner.stuck_bound, p.service_steps
         self.battery, self.charging = p.battery, p.charging
         self.fleet, self.ledger, self.schedule, self.metrics = fleet, ledger, schedule, metrics
-        self.observer = NULL
+        self.log = UNLOGGED
         self.solver = setup.solver.fork()
         self.solver.reset(fleet.cell, p.planner.seed)
         for name in _ROBOT_ARRAYS:
@@ -209,7 +209,7 @@ class Stepwise:
         new.stuck_bound, new.service_steps = self.stuck_bound, self.service_steps
         new.battery, new.charging = self.battery, self.charging
         new.fleet, new.ledger, new.schedule, new.metrics = fleet, ledger, schedule, metrics
-        new.observer = NULL
+        new.log = UNLOGGED
         new.solver, new._scratch = self.solver.fork(), _scratch(fleet.n)
         for name in (*_ROBOT_ARRAYS, "owner"):
             setattr(new, name, getattr(self, name).copy())

@@ -35,7 +35,7 @@ from heural.sim.fleet import ASIDE, NONE, STATE_NAMES, TASK_LEGS, TO_DOCK, Fleet
 from heural.sim.ledger import Ledger
 from heural.sim.metrics import EpisodeMetrics
 from heural.sim.motion import MotionSetup, Stuck
-from heural.sim.observer import NULL
+from heural.sim.events import UNLOGGED
 from heural.sim.schedule import Schedule
 
 
@@ -43,7 +43,7 @@ class Traffic:
     """The reservation table, the goal and dock queues and the back-off of one episode.
 
     It moves the episode's robots (`fleet`), schedules their next events (`schedule`),
-    counts their waiting (`metrics`), and tells `observer` of every plan; an idle robot it
+    counts their waiting (`metrics`), and logs every plan (`log`); an idle robot it
     sends aside is free, in the `ledger`, where its aside ends.
     """
 
@@ -53,7 +53,7 @@ class Traffic:
         self.max_backoff, self.stuck_bound = p.planner.max_backoff, p.planner.stuck_bound
         self.service_steps = p.service_steps
         self.fleet, self.ledger, self.schedule, self.metrics = fleet, ledger, schedule, metrics
-        self.observer = NULL
+        self.log = UNLOGGED
         self.table = self.planner.new_table()
         self.goal_queue: dict[int, deque] = {}
         self.dock_queue: list[deque] = [deque() for _ in setup.layout.docks]
@@ -84,7 +84,7 @@ class Traffic:
         if state in TASK_LEGS and self.service_steps:
             leg = self.extend(leg, self.service_steps)
         f.start_leg(j, leg)
-        self.observer.plan(leg, state)
+        self.log.plan(leg, state)
         self.schedule.at(leg.t_end, j)
         return True
 
@@ -133,7 +133,7 @@ class Traffic:
         self._stop_waiting(k, t)
         f.state[k] = ASIDE
         f.start_leg(k, leg)
-        self.observer.plan(leg, ASIDE)
+        self.log.plan(leg, ASIDE)
         self.schedule.at(leg.t_end, k)
         self.wake(self.left(int(leg.cells[0])), t)
 
@@ -210,7 +210,7 @@ class Traffic:
         new.setup, new.planner, new.xy = self.setup, self.planner, self.xy
         new.max_backoff, new.stuck_bound, new.service_steps = self.max_backoff, self.stuck_bound, self.service_steps
         new.fleet, new.ledger, new.schedule, new.metrics = fleet, ledger, schedule, metrics
-        new.observer = NULL
+        new.log = UNLOGGED
         new.table = ReservationTable.rebuilt(self.table.cells, self.table.ring, fleet.legs())
         new.goal_queue = {goal: deque(q) for goal, q in self.goal_queue.items()}
         new.dock_queue = [deque(q) for q in self.dock_queue]

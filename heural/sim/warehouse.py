@@ -17,7 +17,7 @@ arrivals into the buffer and the LA, then decisions while one is due (docs/model
         view = wh.view()
         wh.decide(policy.choose(view).slot, view)
 
-An `Observer` (the MCAP recorder) is told of everything as it happens.
+What happens is written to the event log, which an `Observer` (the MCAP recorder) drains.
 """
 
 from typing import NamedTuple
@@ -28,6 +28,7 @@ from heural.sim.fleet import ASIDE, CHARGING, IDLE, NONE, TO_DEST, TO_DOCK, TO_O
 from heural.sim.ledger import Ledger
 from heural.sim.look_ahead import LookAhead
 from heural.sim.metrics import EpisodeMetrics
+from heural.sim.events import ARRIVED, ASSIGNED, DELIVERED, LA_ENTER, PICKED, UNLOGGED, EventLog
 from heural.sim.observer import NULL, Observer
 from heural.sim.reward import StepCost, step_cost
 from heural.sim.schedule import Schedule
@@ -77,8 +78,8 @@ class Warehouse:
         self.watch(observer or NULL)
 
     def watch(self, observer: Observer) -> None:
-        """From now on, tell `observer` what happens (a fork starts unwatched)."""
-        self.observer = self.traffic.observer = observer
+        """From now on, log what happens for `observer` (heural.sim.events; a fork starts unwatched)."""
+        self.log = self.traffic.log = UNLOGGED if observer is NULL else EventLog(observer)
         observer.reset(self)
 
     @property
@@ -99,7 +100,7 @@ class Warehouse:
                 self._finish()
                 return False
             nxt = self._next_time()
-            self.observer.advance(self, nxt)
+            self.log.advance(self, nxt)
             self.traffic.move(self.t, nxt)
             self.t = nxt
 
@@ -128,8 +129,8 @@ class Warehouse:
         self.outstanding += 1
         self.ledger.assign(j, est, slot, int(self.tasks.dest[task]))
         decision = Decision(self.t, tuple(view.slots.tolist()), int(slot), int(task), j, cost)
-        self.observer.task(self.t, task, "assigned", j)
-        self.observer.decision(decision, probs)
+        self.log.task(self.t, task, ASSIGNED, j)
+        self.log.decision(decision, probs)
         if self.fleet.state[j] == IDLE and not self.fleet.waiting[j]:
             self._next_job(j)
         self._fill_la()
@@ -171,10 +172,10 @@ class Warehouse:
         self._end_leg(j)
         task = int(f.task[j])
         if st == TO_ORIGIN:
-            self.observer.task(self.t, task, "picked", j)
+            self.log.task(self.t, task, PICKED, j)
             self._start_leg(j, TO_DEST, int(self.tasks.dest[task]))
         elif st == TO_DEST:
-            self.observer.task(self.t, task, "delivered", j)
+            self.log.task(self.t, task, DELIVERED, j)
             f.task[j] = NONE
             self.outstanding -= 1
             self.delivered += 1
@@ -268,14 +269,14 @@ class Warehouse:
         tail = self.la.tail
         if tail < self.n_tasks and self.tasks.t_gen[tail] <= self.t:
             for task in self.la.arrive(self.tasks.arrived(self.t)):
-                self.observer.task(self.t, task, "arrived", NONE)
+                self.log.task(self.t, task, ARRIVED, NONE)
         self._fill_la()
 
     def _fill_la(self) -> None:
         la = self.la
         if la.head < la.tail and len(la.tasks) < la.k:
             for task in la.fill(self.t):
-                self.observer.task(self.t, task, "la_enter", NONE)
+                self.log.task(self.t, task, LA_ENTER, NONE)
 
     def _finish(self) -> None:
         """Count what legs still under way did up to the makespan, and tell the observer."""
@@ -285,8 +286,8 @@ class Warehouse:
                 moves = f.moves_until(j, self.t)
                 m.moves += moves
                 m.wait_steps += min(self.t - t0, len(cells) - 1) - moves
-        self.observer.advance(self, self.t + 1)
-        self.observer.finish(self)
+        self.log.advance(self, self.t + 1)
+        self.log.finish(self)
 
     # ----------------------------------------------------------------- forks and saving
     def fork(self, information: str = "full", sampler=None) -> "Warehouse":
@@ -307,7 +308,7 @@ class Warehouse:
         new.schedule, new.metrics = self.schedule.copy(), self.metrics.copy()
         new.traffic = self.traffic.copy(new.fleet, new.ledger, new.schedule, new.metrics)
         new.t, new.outstanding, new.delivered = self.t, self.outstanding, self.delivered
-        new.observer = NULL
+        new.log = UNLOGGED
         if information == "arrived":
             new.tasks.keep(self.la.tail)
         elif information == "la_only":
@@ -340,4 +341,4 @@ class Warehouse:
         self.traffic = self.setup.motion(self.setup, self.fleet, self.ledger, self.schedule, self.metrics)
         self.traffic.load_state_dict(state["traffic"])
         self.t, self.outstanding, self.delivered = state["t"], state["outstanding"], state["delivered"]
-        self.observer = NULL
+        self.log = UNLOGGED

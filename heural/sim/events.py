@@ -1,0 +1,144 @@
+"""`EventLog`: what happens in an episode, written as rows of a numpy array that observers drain.
+
+The simulator writes each event as one row of a preallocated structured array (`ROW`), at the
+cost of one row assignment, instead of calling every observer: a plan's cells and a decision's
+LA and probabilities go to flat buffers the row points into. The log grows by doubling when
+full. At `advance` (every step before `until` is final) and at `finish` the log hands its
+rows to its observer (`heural.sim.observer.Observer`) as one `Events` block and starts
+empty again, so an observer such as the MCAP recorder builds its messages in bulk. The
+arrays are plain numbers, so a compiled simulator can write them as well.
+
+An unwatched episode (training, a rollout's fork) has `UNLOGGED`, which writes nothing.
+"""
+
+from typing import NamedTuple
+
+import numpy as np
+
+# What a row is: a task event (the task's event names, in their codes' order), a plan or a decision.
+TASK_EVENTS = ("arrived", "la_enter", "assigned", "picked", "delivered")
+ARRIVED, LA_ENTER, ASSIGNED, PICKED, DELIVERED = range(len(TASK_EVENTS))
+PLAN, DECISION = len(TASK_EVENTS), len(TASK_EVENTS) + 1
+
+ROW = np.dtype([
+    ("t", np.int64),         # the step: of the task event, the leg's first step, the decision
+    ("kind", np.int8),       # a task event's code, PLAN or DECISION
+    ("task", np.int64),      # the task (task events, decisions)
+    ("robot", np.int64),     # the robot (-1 for a task not yet assigned)
+    ("state", np.int8),      # a plan's RobotState
+    ("action", np.int64),    # a decision's LA slot
+    ("lo", np.int64),        # ints[lo:hi]: a plan's cells, a decision's LA task ids
+    ("hi", np.int64),
+    ("plo", np.int64),       # floats[plo:phi]: a decision's probabilities; phi < plo when it has none
+    ("phi", np.int64),
+    ("trto", np.float64),    # a decision's equation 1 figures
+    ("ttgt", np.float64),
+    ("penalty", np.float64),
+    ("cost", np.float64),
+])
+
+
+class Events(NamedTuple):
+    """The rows logged since the last drain, and the buffers they point into (valid during the call)."""
+
+    rows: np.ndarray
+    ints: np.ndarray
+    floats: np.ndarray
+
+
+def _grown(array: np.ndarray, need: int) -> np.ndarray:
+    """`array` copied into one twice as long (or longer, until `need` entries fit)."""
+    size = len(array)
+    while size < need:
+        size *= 2
+    new = np.empty(size, array.dtype)
+    new[:len(array)] = array
+    return new
+
+
+class EventLog:
+    """The event log of one watched episode, drained into `observer` at every advance and at the finish."""
+
+    def __init__(self, observer, rows: int = 1024, ints: int = 16384):
+        self.observer = observer
+        self.rows = np.zeros(rows, ROW)
+        self.ints = np.zeros(ints, np.int64)
+        self.floats = np.zeros(rows, np.float64)
+        self.n = self.n_ints = self.n_floats = 0
+
+    def _row(self) -> int:
+        """The index of the next row, growing the array when it is full."""
+        i = self.n
+        if i == len(self.rows):
+            self.rows = _grown(self.rows, i + 1)
+        self.n = i + 1
+        return i
+
+    def _ints(self, values) -> tuple[int, int]:
+        """Copy `values` to the int buffer: their (lo, hi)."""
+        lo = self.n_ints
+        hi = lo + len(values)
+        if hi > len(self.ints):
+            self.ints = _grown(self.ints, hi)
+        self.ints[lo:hi] = values
+        self.n_ints = hi
+        return lo, hi
+
+    def task(self, t: int, task: int, kind: int, robot: int) -> None:
+        """Task `task` had event `kind` (a TASK_EVENTS code) at step t; `robot` is -1 until it is assigned."""
+        self.rows[self._row()] = (t, kind, task, robot, 0, 0, 0, 0, 0, -1, 0.0, 0.0, 0.0, 0.0)
+
+    def plan(self, leg, state: int) -> None:
+        """A leg was planned (heural.planning.planner.Leg) for a robot in RobotState `state`: its cells are copied."""
+        lo, hi = self._ints(leg.cells)
+        self.rows[self._row()] = (leg.t0, PLAN, -1, leg.robot, state, 0, lo, hi, 0, -1, 0.0, 0.0, 0.0, 0.0)
+
+    def decision(self, decision, probs) -> None:
+        """A decision was taken (heural.sim.warehouse.Decision); `probs` is the policy's, or None."""
+        lo, hi = self._ints(decision.la)
+        plo, phi = self.n_floats, -1
+        if probs is not None:
+            phi = plo + len(probs)
+            if phi > len(self.floats):
+                self.floats = _grown(self.floats, phi)
+            self.floats[plo:phi] = probs
+            self.n_floats = phi
+        cost = decision.cost
+        self.rows[self._row()] = (decision.t, DECISION, decision.task, decision.robot, 0, decision.action, lo, hi,
+                                  plo, phi, cost.trto, cost.ttgt, cost.penalty, cost.total)
+
+    def drain(self) -> Events:
+        """The rows logged since the last drain; the log starts empty again."""
+        events = Events(self.rows[:self.n], self.ints[:self.n_ints], self.floats[:self.n_floats])
+        self.n = self.n_ints = self.n_floats = 0
+        return events
+
+    def advance(self, wh, until: int) -> None:
+        """The episode moves on to step `until`: the observer gets the events so far."""
+        self.observer.advance(wh, self.drain(), until)
+
+    def finish(self, wh) -> None:
+        """The last task was delivered (the warehouse advanced past its step just before)."""
+        self.observer.finish(wh)
+
+
+class Unlogged:
+    """The log of an unwatched episode: it writes nothing and has nobody to tell."""
+
+    def task(self, t: int, task: int, kind: int, robot: int) -> None:
+        """Nothing is logged."""
+
+    def plan(self, leg, state: int) -> None:
+        """Nothing is logged."""
+
+    def decision(self, decision, probs) -> None:
+        """Nothing is logged."""
+
+    def advance(self, wh, until: int) -> None:
+        """Nobody watches."""
+
+    def finish(self, wh) -> None:
+        """Nobody watches."""
+
+
+UNLOGGED = Unlogged()
