@@ -16,17 +16,33 @@ import zlib
 from collections import defaultdict
 from typing import BinaryIO
 
+import numpy as np
 import zstandard
 from mcap.data_stream import RecordBuilder
 from mcap.opcode import Opcode
-from mcap.records import (Channel, Chunk, ChunkIndex, DataEnd, Footer, Header, MessageIndex, Schema, Statistics,
-                          SummaryOffset)
+from mcap.records import Channel, Chunk, ChunkIndex, DataEnd, Footer, Header, Schema, Statistics, SummaryOffset
 from mcap.writer import MCAP0_MAGIC
 
-# A message record's opcode, length, channel id, sequence, log time and publish time.
-_MESSAGE_HEAD = struct.Struct("<BQHIQQ")
-_MESSAGE_FIELDS = _MESSAGE_HEAD.size - 1 - 8
+# A message record's head: opcode, length, channel id, sequence, log time and publish time.
+_HEAD = np.dtype([("opcode", "u1"), ("length", "<u8"), ("channel", "<u2"), ("sequence", "<u4"), ("log_time", "<u8"),
+                  ("publish_time", "<u8")])
+# The length counts the fields after opcode and length: the four, then the data.
+_MESSAGE_FIELDS = _HEAD.itemsize - 1 - 8
+# A message index record's head: opcode, length, channel id, the byte length of its (log time, offset) pairs.
+_INDEX_HEAD = struct.Struct("<BQHI")
 _COMPRESSION = "zstd"
+
+
+def _in_order_of_appearance(values: np.ndarray) -> list[int]:
+    """The distinct values, in the order of their first entry."""
+    distinct, first = np.unique(values, return_index=True)
+    return distinct[np.argsort(first)].tolist()
+
+
+def _message_index(channel: int, times: np.ndarray, offsets: np.ndarray) -> bytes:
+    """The message index record of a channel's messages in a chunk: each one's log time and offset."""
+    pairs = np.column_stack([times, offsets]).astype("<u8").tobytes()
+    return _INDEX_HEAD.pack(Opcode.MESSAGE_INDEX, 2 + 4 + len(pairs), channel, len(pairs)) + pairs
 
 
 class McapFile:
@@ -56,7 +72,8 @@ class McapFile:
     def _open_chunk(self) -> None:
         self._parts: list[bytes] = []
         self._size = 0
-        self._index: dict[int, list] = {}
+        # Per channel, in the order of its first message in the chunk: the messages' log times and offsets.
+        self._index: dict[int, tuple[list, list]] = {}
         self._chunk_start = self._chunk_end = 0
         self._chunk_messages = 0
 
@@ -83,23 +100,29 @@ class McapFile:
         self._record(channel)
         return channel.id
 
-    def add(self, channels: list[int], times: list[int], datas: list[bytes]) -> None:
-        """Add messages to the open chunk, in order: message k on `channels[k]` at log and publish time
-        `times[k]` (ns), holding `datas[k]`."""
+    def add(self, channels: np.ndarray, times: np.ndarray, datas: list[bytes]) -> None:
+        """Add messages to the open chunk, in order: message k on channel `channels[k]` at log and publish
+        time `times[k]` (ns, int64), holding `datas[k]`."""
         if not datas:
             return
-        pack, parts, offset = _MESSAGE_HEAD.pack, self._parts, self._size
-        for channel, time, data in zip(channels, times, datas):
-            entries = self._index.get(channel)
-            if entries is None:
-                entries = self._index[channel] = []
-            entries.append((time, offset))
-            parts.append(pack(Opcode.MESSAGE, _MESSAGE_FIELDS + len(data), channel, 0, time, time))
-            parts.append(data)
-            offset += _MESSAGE_HEAD.size + len(data)
-            self._counts[channel] += 1
-        self._size = offset
-        low, high = min(times), max(times)
+        sizes = np.fromiter(map(len, datas), np.int64, len(datas))
+        heads = np.zeros(len(datas), _HEAD)
+        heads["opcode"], heads["length"], heads["channel"] = Opcode.MESSAGE, _MESSAGE_FIELDS + sizes, channels
+        heads["log_time"] = heads["publish_time"] = times
+        packed, width = heads.tobytes(), _HEAD.itemsize
+        parts = [None] * (2 * len(datas))
+        parts[0::2] = [packed[k:k + width] for k in range(0, len(packed), width)]
+        parts[1::2] = datas
+        self._parts += parts
+        offsets = self._size + np.cumsum(width + sizes) - (width + sizes)
+        self._size = int(offsets[-1] + width + sizes[-1])
+        for channel in _in_order_of_appearance(channels):
+            mine = channels == channel
+            entries = self._index.setdefault(channel, ([], []))
+            entries[0].append(times[mine])
+            entries[1].append(offsets[mine])
+            self._counts[channel] += int(np.count_nonzero(mine))
+        low, high = int(times.min()), int(times.max())
         if self._messages == 0:
             self._start = low
         self._start, self._end = min(self._start, low), max(self._end, high)
@@ -124,11 +147,13 @@ class McapFile:
             self._write(builder.end())
             index_start = self._file.tell()
             offsets = {}
-            for channel, entries in self._index.items():
-                offsets[channel] = index_start + builder.count
-                MessageIndex(channel_id=channel, records=entries).write(builder)
-            index_length = builder.count
-            self._write(builder.end())
+            indexes = []
+            for channel, (times, positions) in self._index.items():
+                offsets[channel] = index_start + sum(map(len, indexes))
+                indexes.append(_message_index(channel, np.concatenate(times), np.concatenate(positions)))
+            data_indexes = b"".join(indexes)
+            index_length = len(data_indexes)
+            self._write(data_indexes)
             self._chunk_indexes.append(ChunkIndex(
                 message_start_time=self._chunk_start, message_end_time=self._chunk_end,
                 chunk_start_offset=chunk_start, chunk_length=chunk_length, message_index_offsets=offsets,

@@ -26,30 +26,62 @@ def _float_texts(values) -> list[str]:
     return [repr(v) if v - v == 0 else _encode(v) for v in values]
 
 
-def _float_text(value: float) -> str:
-    return _float_texts([value])[0]
+class IntTexts:
+    """The text of every integer from -1 (json's null, for no robot or task) up to the largest seen so far."""
 
-
-class Texts(dict):
-    """The JSON text of each value seen so far: a column's values repeat from step to step."""
-
-    def __init__(self, encode):
-        super().__init__()
-        self._encode = encode
-
-    def __missing__(self, value) -> str:
-        text = self[value] = self._encode(value)
-        return text
+    def __init__(self):
+        self.table = np.array(["null"], object)
 
     def of(self, values: np.ndarray) -> list:
-        """The text of every entry of `values`, as nested lists of its shape."""
-        distinct, where = np.unique(values, return_inverse=True)
-        table = np.array([self[v] for v in distinct.tolist()], object)
-        return table[where.reshape(values.shape)].tolist()
+        """The text of every entry of `values` (ints >= -1), as nested lists of its shape."""
+        top = int(values.max(initial=-1))
+        if top + 1 >= len(self.table):
+            size = max(2 * len(self.table), top + 2)
+            self.table = np.array(["null", *map(str, range(size - 1))], object)
+        return self.table[values + 1].tolist()
 
 
-def _task_text(task: int) -> str:
-    return "null" if task < 0 else str(task)
+class SocTexts:
+    """The text of each SOC to 0.001 %, kept by its count of thousandths, made the first time it is seen.
+
+    `np.round(soc, 3)` is the float rint(soc x 1000) / 1000, so the count of thousandths
+    indexes a table of texts, and a batch of columns costs a few array operations.
+    """
+
+    def __init__(self):
+        self.low, self.table = 0, np.empty(0, object)
+
+    def _cover(self, low: int, high: int) -> None:
+        """Grow the table to hold the thousandths low..high."""
+        low, high = min(low, self.low), max(high, self.low + len(self.table) - 1)
+        if low == self.low and high < self.low + len(self.table):
+            return
+        table = np.full(high - low + 1, None, object)
+        table[self.low - low:self.low - low + len(self.table)] = self.table
+        self.low, self.table = low, table
+
+    def of(self, socs: np.ndarray) -> list:
+        """The text of every entry of `socs` (in %) rounded to 0.001, as nested lists of its shape;
+        one that rounds to -0.0 is 0.0."""
+        counts = np.rint(socs * 1000).astype(np.int64)
+        self._cover(int(counts.min()), int(counts.max()))
+        at = counts - self.low
+        texts = self.table[at]
+        new = np.unique(at[texts == None])  # noqa: E711 (elementwise: entries not made yet)
+        if len(new):
+            self.table[new] = _float_texts(((new + self.low) / 1000).tolist())
+            texts = self.table[at]
+        return texts.tolist()
+
+
+def _spans(lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, list, list]:
+    """Ranges lo[k]:hi[k] of a buffer gathered one after the other (empty where hi < lo): the
+    gather's index, and each range's start and end in it."""
+    lengths = np.maximum(hi - lo, 0)
+    ends = np.cumsum(lengths)
+    starts = ends - lengths
+    index = np.repeat(lo - starts, lengths) + np.arange(int(ends[-1]) if len(ends) else 0)
+    return index, starts.tolist(), ends.tolist()
 
 
 class MessageTexts:
@@ -57,9 +89,8 @@ class MessageTexts:
 
     def __init__(self, xy: np.ndarray):
         self.xy = xy
-        self.numbers = Texts(_encode)
-        self.socs = Texts(_float_text)
-        self.tasks = Texts(_task_text)
+        self.ints = IntTexts()
+        self.socs = SocTexts()
         self.cells = np.array([f"[{x},{y}]" for x, y in xy.tolist()], object)
 
     def robots(self, steps: np.ndarray, cells: np.ndarray, socs: np.ndarray, state: np.ndarray,
@@ -67,9 +98,8 @@ class MessageTexts:
         """/robots at each of `steps`: row k of the [T, N] columns (cells, SOC in %, state codes, task ids)."""
         join = ",".join
         xy = self.xy[cells]
-        # + 0.0: a SOC that rounds to -0.0 is written 0.0.
-        columns = (self.numbers.of(xy[..., 0]), self.numbers.of(xy[..., 1]), self.socs.of(np.round(socs, 3) + 0.0),
-                   _STATE_TEXT[state].tolist(), self.tasks.of(task))
+        columns = (self.ints.of(xy[..., 0]), self.ints.of(xy[..., 1]), self.socs.of(socs),
+                   _STATE_TEXT[state].tolist(), self.ints.of(task))
         return [f'{{"t":{t},"x":[{join(x)}],"y":[{join(y)}],"soc":[{join(s)}],"state":[{join(q)}],'
                 f'"task":[{join(k)}]}}'.encode() for t, x, y, s, q, k in zip(steps.tolist(), *columns)]
 
@@ -77,23 +107,28 @@ class MessageTexts:
         """/tasks of the event log's task rows; `origin`, `dest` each task's cells."""
         tasks = rows["task"]
         o, d = self.cells[origin[tasks]].tolist(), self.cells[dest[tasks]].tolist()
-        robots = [_task_text(r) for r in rows["robot"].tolist()]
+        robots = self.ints.of(rows["robot"])
         return [f'{{"t":{t},"task":{k},"event":{_EVENT_TEXT[e]},"robot":{r},"origin":{a},"dest":{b}}}'.encode()
                 for t, k, e, r, a, b in zip(rows["t"].tolist(), tasks.tolist(), rows["kind"].tolist(), robots, o, d)]
 
     def plans(self, rows: np.ndarray, ints: np.ndarray) -> list[bytes]:
         """/plans of the event log's plan rows; each leg's cells are `ints[lo:hi]`."""
-        cells, join = self.cells[ints].tolist(), ",".join
-        return [f'{{"t":{t},"robot":{r},"leg":{_LEG_TEXT[s]},"path":[{join(cells[lo:hi])}]}}'.encode()
-                for t, r, s, lo, hi in zip(*(rows[f].tolist() for f in ("t", "robot", "state", "lo", "hi")))]
+        index, starts, ends = _spans(rows["lo"], rows["hi"])
+        cells, join = self.cells[ints[index]].tolist(), ",".join
+        return [f'{{"t":{t},"robot":{r},"leg":{_LEG_TEXT[s]},"path":[{join(cells[a:b])}]}}'.encode()
+                for t, r, s, a, b in zip(rows["t"].tolist(), rows["robot"].tolist(), rows["state"].tolist(), starts, ends)]
 
     def decisions(self, rows: np.ndarray, ints: np.ndarray, floats: np.ndarray) -> list[bytes]:
         """/decisions of the event log's decision rows: the LA is `ints[lo:hi]`, the probabilities
         `floats[plo:phi]` (null when phi < plo)."""
-        la, probs, join = [str(i) for i in ints.tolist()], _float_texts(floats.tolist()), ",".join
-        figures = zip(*(_float_texts(rows[f].tolist()) for f in ("trto", "ttgt", "penalty", "cost")))
-        return [f'{{"t":{t},"la":[{join(la[lo:hi])}],"action":{a},"task":{k},"robot":{r},"trto":{c[0]},'
-                f'"ttgt":{c[1]},"penalty":{c[2]},"cost":{c[3]},'
-                f'"probs":{"null" if phi < plo else "[" + join(probs[plo:phi]) + "]"}}}'.encode()
-                for t, a, k, r, lo, hi, plo, phi, c in zip(
-                    *(rows[f].tolist() for f in ("t", "action", "task", "robot", "lo", "hi", "plo", "phi")), figures)]
+        index, la_starts, la_ends = _spans(rows["lo"], rows["hi"])
+        la = self.ints.of(ints[index])
+        index, p_starts, p_ends = _spans(rows["plo"], rows["phi"])
+        probs, join = _float_texts(floats[index].tolist()), ",".join
+        probs = ["null" if phi < plo else f"[{join(probs[a:b])}]"
+                 for plo, phi, a, b in zip(rows["plo"].tolist(), rows["phi"].tolist(), p_starts, p_ends)]
+        figures = (_float_texts(rows[f].tolist()) for f in ("trto", "ttgt", "penalty", "cost"))
+        return [f'{{"t":{t},"la":[{join(la[a:b])}],"action":{s},"task":{k},"robot":{r},"trto":{c0},'
+                f'"ttgt":{c1},"penalty":{c2},"cost":{c3},"probs":{p}}}'.encode()
+                for t, s, k, r, a, b, c0, c1, c2, c3, p in zip(
+                    *(rows[f].tolist() for f in ("t", "action", "task", "robot")), la_starts, la_ends, *figures, probs)]

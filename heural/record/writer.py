@@ -88,6 +88,7 @@ class EpisodeWriter:
             schema_id = self._mcap.schema(name=topic.lstrip("/"), encoding="jsonschema",
                                           data=json.dumps(topic_schema).encode())
             self._channels[topic] = self._mcap.channel(topic=topic, message_encoding="json", schema_id=schema_id)
+        self._channel_of = np.array([self._channels[topic] for topic in schema.TOPICS], np.int64)
 
     def _write(self, topic: str, t, message: dict) -> None:
         """Add one message at step t, encoded as JSON."""
@@ -95,13 +96,14 @@ class EpisodeWriter:
 
     def _add(self, topic: str, t, data: bytes) -> None:
         """Add one message's JSON at step t; write and flush the chunk once it is big enough."""
-        self.add_many([topic], [int(t)], [data])
+        self.add_many(np.array([schema.TOPICS.index(topic)]), np.array([t], np.int64), [data])
 
-    def add_many(self, topics: list[str], steps: list[int], datas: list[bytes]) -> None:
-        """Add messages in order, message k's JSON `datas[k]` on `topics[k]` at step `steps[k]`: what as
-        many `_add` calls would write, the chunks cut after the same messages, each chunk's part packed at once."""
-        ids = [self._channels[topic] for topic in topics]
-        times = [t * _NS_PER_STEP for t in steps]
+    def add_many(self, topics: np.ndarray, steps: np.ndarray, datas: list[bytes]) -> None:
+        """Add messages in order, message k's JSON `datas[k]` on topic `schema.TOPICS[topics[k]]` at step
+        `steps[k]` (int64 arrays): what as many `_add` calls would write, the chunks cut after the same
+        messages, each chunk's part packed at once."""
+        ids = self._channel_of[topics]
+        times = steps * _NS_PER_STEP
         # sent[k]: the bytes of messages 0..k; the chunk is cut after the first message that brings
         # the pending bytes to chunk_size.
         sent = np.cumsum(np.fromiter(map(len, datas), np.int64, len(datas)))

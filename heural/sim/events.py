@@ -22,10 +22,10 @@ PLAN, DECISION = len(TASK_EVENTS), len(TASK_EVENTS) + 1
 
 ROW = np.dtype([
     ("t", np.int64),         # the step: of the task event, the leg's first step, the decision
-    ("kind", np.int8),       # a task event's code, PLAN or DECISION
+    ("kind", np.int64),      # a task event's code, PLAN or DECISION
     ("task", np.int64),      # the task (task events, decisions)
     ("robot", np.int64),     # the robot (-1 for a task not yet assigned)
-    ("state", np.int8),      # a plan's RobotState
+    ("state", np.int64),     # a plan's RobotState
     ("action", np.int64),    # a decision's LA slot
     ("lo", np.int64),        # ints[lo:hi]: a plan's cells, a decision's LA task ids
     ("hi", np.int64),
@@ -36,6 +36,10 @@ ROW = np.dtype([
     ("penalty", np.float64),
     ("cost", np.float64),
 ])
+# Every field is 8 bytes, so rows are also a plain int64 table (`joined`; the floats' bits copy unchanged).
+_WIDTH = len(ROW.names)
+_INTS = slice(ROW.names.index("lo"), ROW.names.index("hi") + 1)
+_FLOATS = slice(ROW.names.index("plo"), ROW.names.index("phi") + 1)
 
 
 class Events(NamedTuple):
@@ -44,6 +48,22 @@ class Events(NamedTuple):
     rows: np.ndarray
     ints: np.ndarray
     floats: np.ndarray
+
+    def copy(self) -> "Events":
+        """A copy that stays valid after the log moves on."""
+        return Events(self.rows.copy(), self.ints.copy(), self.floats.copy())
+
+
+def joined(blocks: list[Events]) -> Events:
+    """Blocks drained one after the other as one block, each row's offsets moved to where its block's
+    buffers land in the joined ones."""
+    rows = np.concatenate([b.rows.view(np.int64) for b in blocks]).reshape(-1, _WIDTH)
+    sizes = np.array([(len(b.rows), len(b.ints), len(b.floats)) for b in blocks], np.int64)
+    starts = np.cumsum(sizes, axis=0) - sizes
+    rows[:, _INTS] += np.repeat(starts[:, 1], sizes[:, 0])[:, None]
+    rows[:, _FLOATS] += np.repeat(starts[:, 2], sizes[:, 0])[:, None]
+    return Events(rows.view(ROW).reshape(-1), np.concatenate([b.ints for b in blocks]),
+                  np.concatenate([b.floats for b in blocks]))
 
 
 def _grown(array: np.ndarray, need: int) -> np.ndarray:
@@ -57,9 +77,10 @@ def _grown(array: np.ndarray, need: int) -> np.ndarray:
 
 
 class EventLog:
-    """The event log of one watched episode, drained into `observer` at every advance and at the finish."""
+    """The event log of one watched episode, drained into `observer` at every advance and at the finish
+    (an observer's own log of what it gathered, such as the recorder's batch, has none)."""
 
-    def __init__(self, observer, rows: int = 1024, ints: int = 16384):
+    def __init__(self, observer=None, rows: int = 1024, ints: int = 16384):
         self.observer = observer
         self.rows = np.zeros(rows, ROW)
         self.ints = np.zeros(ints, np.int64)
@@ -73,6 +94,16 @@ class EventLog:
             self.rows = _grown(self.rows, i + 1)
         self.n = i + 1
         return i
+
+    def _floats(self, values) -> tuple[int, int]:
+        """Copy `values` to the float buffer: their (lo, hi)."""
+        lo = self.n_floats
+        hi = lo + len(values)
+        if hi > len(self.floats):
+            self.floats = _grown(self.floats, hi)
+        self.floats[lo:hi] = values
+        self.n_floats = hi
+        return lo, hi
 
     def _ints(self, values) -> tuple[int, int]:
         """Copy `values` to the int buffer: their (lo, hi)."""
@@ -96,13 +127,7 @@ class EventLog:
     def decision(self, decision, probs) -> None:
         """A decision was taken (heural.sim.warehouse.Decision); `probs` is the policy's, or None."""
         lo, hi = self._ints(decision.la)
-        plo, phi = self.n_floats, -1
-        if probs is not None:
-            phi = plo + len(probs)
-            if phi > len(self.floats):
-                self.floats = _grown(self.floats, phi)
-            self.floats[plo:phi] = probs
-            self.n_floats = phi
+        plo, phi = (self.n_floats, -1) if probs is None else self._floats(probs)
         cost = decision.cost
         self.rows[self._row()] = (decision.t, DECISION, decision.task, decision.robot, 0, decision.action, lo, hi,
                                   plo, phi, cost.trto, cost.ttgt, cost.penalty, cost.total)
