@@ -43,7 +43,7 @@ class Recorder(Observer):
     def _keep(self, events: Events, steps: np.ndarray) -> None:
         """Add `events` and the robots' columns at `steps` to the batch."""
         if len(events.rows):
-            self._events.append(events.copy())
+            self._events.append(events.packed())
         if len(steps):
             wh = self.wh
             cells, socs = wh.fleet.at(steps, wh.params.battery, wh.params.charging)

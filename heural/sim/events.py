@@ -49,31 +49,21 @@ class Events(NamedTuple):
     ints: np.ndarray
     floats: np.ndarray
 
-    def copy(self) -> "Events":
-        """A copy that stays valid after the log moves on."""
-        return Events(self.rows.copy(), self.ints.copy(), self.floats.copy())
+    def packed(self) -> tuple[bytes, bytes, bytes]:
+        """The block's arrays as bytes: the cheapest copy that outlives the log's buffers (`joined`)."""
+        return self.rows.tobytes(), self.ints.tobytes(), self.floats.tobytes()
 
 
-def joined(blocks: list[Events]) -> Events:
-    """Blocks drained one after the other as one block, each row's offsets moved to where its block's
-    buffers land in the joined ones."""
-    rows = np.concatenate([b.rows.view(np.int64) for b in blocks]).reshape(-1, _WIDTH)
-    sizes = np.array([(len(b.rows), len(b.ints), len(b.floats)) for b in blocks], np.int64)
+def joined(blocks: list[tuple[bytes, bytes, bytes]]) -> Events:
+    """Blocks drained one after the other (`Events.packed`) as one block, each row's offsets moved to
+    where its block's buffers land in the joined ones."""
+    rows = np.frombuffer(b"".join(b[0] for b in blocks), np.int64).reshape(-1, _WIDTH).copy()
+    sizes = np.array([[len(part) for part in b] for b in blocks], np.int64) // [ROW.itemsize, 8, 8]
     starts = np.cumsum(sizes, axis=0) - sizes
     rows[:, _INTS] += np.repeat(starts[:, 1], sizes[:, 0])[:, None]
     rows[:, _FLOATS] += np.repeat(starts[:, 2], sizes[:, 0])[:, None]
-    return Events(rows.view(ROW).reshape(-1), np.concatenate([b.ints for b in blocks]),
-                  np.concatenate([b.floats for b in blocks]))
-
-
-def _grown(array: np.ndarray, need: int) -> np.ndarray:
-    """`array` copied into one twice as long (or longer, until `need` entries fit)."""
-    size = len(array)
-    while size < need:
-        size *= 2
-    new = np.empty(size, array.dtype)
-    new[:len(array)] = array
-    return new
+    return Events(rows.view(ROW).reshape(-1), np.frombuffer(b"".join(b[1] for b in blocks), np.int64),
+                  np.frombuffer(b"".join(b[2] for b in blocks), np.float64))
 
 
 class EventLog:
