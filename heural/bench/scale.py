@@ -53,7 +53,7 @@ class DockUse(Observer):
     def __init__(self):
         self.waiting = self.charging = 0
 
-    def advance(self, wh, until: int) -> None:
+    def advance(self, wh, events, until: int) -> None:
         f, span = wh.fleet, until - wh.t
         self.waiting += span * int(np.count_nonzero((f.state == TO_DOCK) & f.waiting))
         self.charging += span * int(np.count_nonzero(f.state == CHARGING))

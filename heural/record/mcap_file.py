@@ -58,6 +58,8 @@ class McapFile:
         self._counts: dict[int, int] = defaultdict(int)
         self._chunks = 0
         self._crc = 0
+        # One compressor for every chunk: zstandard.compress, which mcap's Writer calls, makes one a call.
+        self._zstd = zstandard.ZstdCompressor()
         self._write(MCAP0_MAGIC)
         builder = RecordBuilder()
         Header(profile, library).write(builder)
@@ -137,7 +139,7 @@ class McapFile:
         if self._chunk_messages:
             self._chunks += 1
             data = b"".join(self._parts)
-            compressed = zstandard.compress(data)
+            compressed = self._zstd.compress(data)
             chunk_start = self._file.tell()
             builder = RecordBuilder()
             Chunk(compression=_COMPRESSION, data=compressed, message_start_time=self._chunk_start,

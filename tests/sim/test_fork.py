@@ -144,23 +144,18 @@ def test_an_la_only_fork_keeps_the_la_and_redraws_the_rest(default):
 
 
 class Legal(Observer):
-    """Checks the fleet's fields against Fleet's table at every step and decision."""
+    """Checks the fleet's fields against Fleet's table at every step (`advance`) and, called by the
+    loop, after every decision."""
 
     def __init__(self):
         self.checks = 0
 
-    def reset(self, wh):
-        self.wh = wh
-
-    def _check(self):
-        assert self.wh.fleet.violations() == []
+    def check(self, wh):
+        assert wh.fleet.violations() == []
         self.checks += 1
 
-    def decision(self, decision, probs):
-        self._check()
-
-    def advance(self, wh, until):
-        self._check()
+    def advance(self, wh, events, until):
+        self.check(wh)
 
 
 @pytest.mark.parametrize("layout, fleet", [("open64", 30), ("sorting64", 30)])
@@ -168,9 +163,13 @@ def test_the_fleet_fields_stay_legal_at_every_step(compose_cfg, layout, fleet):
     cfg = compose_cfg(f"layout={layout}", f"fleet={fleet}", "tasks=200")
     setup = build(cfg).setup
     dataset = generate(load_option("dataset", "gauss"), 200, setup.layout, fleet, True, 4)
-    legal = Legal()
-    summary = run_episode(setup, aging(), dataset, legal)
-    assert summary["delivered"] == 200 and legal.checks > 400
+    legal, policy, wh = Legal(), aging(), Warehouse(setup)
+    wh.reset(dataset, legal)
+    while wh.next_decision():
+        view = wh.view()
+        wh.decide(policy.choose(view).slot, view)
+        legal.check(wh)
+    assert wh.summary()["delivered"] == 200 and legal.checks > 400
 
 
 def test_a_stale_view_is_refused(default):

@@ -20,6 +20,7 @@ from heural.policies.baselines import Random
 from heural.sim.battery import Battery
 from heural.sim.datasets import generate
 from heural.sim.distances import DistanceTable
+from heural.sim.events import PLAN, TASK_EVENTS
 from heural.sim.fleet import CHARGING, IDLE, TO_DOCK
 from heural.sim.grid import Grid
 from heural.sim.layout import Layout
@@ -53,15 +54,20 @@ class Trace(Observer):
     the fleet's fields are legal."""
 
     def __init__(self):
-        self.frames, self.events, self.t = [], [], 0
+        self.frames, self.events, self.t, self.wh = [], [], 0, None
 
     def reset(self, wh):
-        self.t = wh.t
+        if self.wh is not None:  # a fork takes over: the events its original logged since its last advance
+            self._take(self.wh.log.drain())
+        self.wh, self.t = wh, wh.t
 
-    def task(self, t, task, event, robot):
-        self.events.append((t, task, event, robot))
+    def _take(self, events):
+        rows = events.rows[events.rows["kind"] < PLAN]
+        self.events += [(t, task, TASK_EVENTS[kind], robot) for t, task, kind, robot in
+                        zip(*(rows[name].tolist() for name in ("t", "task", "kind", "robot")))]
 
-    def advance(self, wh, until):
+    def advance(self, wh, events, until):
+        self._take(events)
         assert wh.fleet.violations() == []
         cells, socs = wh.fleet.at(np.arange(self.t, until), wh.params.battery, wh.params.charging)
         self.frames += [(c.tolist(), s.tolist()) for c, s in zip(cells, socs)]
