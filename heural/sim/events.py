@@ -66,6 +66,16 @@ def joined(blocks: list[tuple[bytes, bytes, bytes]]) -> Events:
                   np.frombuffer(b"".join(b[2] for b in blocks), np.float64))
 
 
+def _grown(array: np.ndarray, need: int) -> np.ndarray:
+    """`array` copied into one twice as long (or longer, until `need` entries fit)."""
+    size = len(array)
+    while size < need:
+        size *= 2
+    new = np.empty(size, array.dtype)
+    new[:len(array)] = array
+    return new
+
+
 class EventLog:
     """The event log of one watched episode, drained into `observer` at every advance and at the finish
     (an observer's own log of what it gathered, such as the recorder's batch, has none)."""
@@ -107,19 +117,21 @@ class EventLog:
 
     def task(self, t: int, task: int, kind: int, robot: int) -> None:
         """Task `task` had event `kind` (a TASK_EVENTS code) at step t; `robot` is -1 until it is assigned."""
-        self.rows[self._row()] = (t, kind, task, robot, 0, 0, 0, 0, 0, -1, 0.0, 0.0, 0.0, 0.0)
+        i = self._row()  # first: it may replace the array
+        self.rows[i] = (t, kind, task, robot, 0, 0, 0, 0, 0, -1, 0.0, 0.0, 0.0, 0.0)
 
     def plan(self, leg, state: int) -> None:
         """A leg was planned (heural.planning.planner.Leg) for a robot in RobotState `state`: its cells are copied."""
         lo, hi = self._ints(leg.cells)
-        self.rows[self._row()] = (leg.t0, PLAN, -1, leg.robot, state, 0, lo, hi, 0, -1, 0.0, 0.0, 0.0, 0.0)
+        i = self._row()
+        self.rows[i] = (leg.t0, PLAN, -1, leg.robot, state, 0, lo, hi, 0, -1, 0.0, 0.0, 0.0, 0.0)
 
     def decision(self, decision, probs) -> None:
         """A decision was taken (heural.sim.warehouse.Decision); `probs` is the policy's, or None."""
         lo, hi = self._ints(decision.la)
         plo, phi = (self.n_floats, -1) if probs is None else self._floats(probs)
-        cost = decision.cost
-        self.rows[self._row()] = (decision.t, DECISION, decision.task, decision.robot, 0, decision.action, lo, hi,
+        cost, i = decision.cost, self._row()
+        self.rows[i] = (decision.t, DECISION, decision.task, decision.robot, 0, decision.action, lo, hi,
                                   plo, phi, cost.trto, cost.ttgt, cost.penalty, cost.total)
 
     def drain(self) -> Events:
