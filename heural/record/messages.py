@@ -93,15 +93,19 @@ class MessageTexts:
         self.socs = SocTexts()
         self.cells = np.array([f"[{x},{y}]" for x, y in xy.tolist()], object)
 
-    def robots(self, steps: np.ndarray, cells: np.ndarray, socs: np.ndarray, state: np.ndarray,
-               task: np.ndarray) -> list[bytes]:
-        """/robots at each of `steps`: row k of the [T, N] columns (cells, SOC in %, state codes, task ids)."""
+    def robots(self, steps: np.ndarray, cells: np.ndarray, socs: np.ndarray, state: np.ndarray, task: np.ndarray,
+               repeats: np.ndarray) -> list[bytes]:
+        """/robots at each of `steps`: row k of the [T, N] columns `cells` and `socs` (in %); the state codes
+        and task ids change only at events, so `state` and `task` [B, N] hold each of B blocks of steps,
+        block b covering `repeats[b]` steps."""
         join = ",".join
         xy = self.xy[cells]
+        states = np.array([join(q) for q in _STATE_TEXT[state].tolist()], object)
+        tasks = np.array([join(k) for k in self.ints.of(task)], object)
         columns = (self.ints.of(xy[..., 0]), self.ints.of(xy[..., 1]), self.socs.of(socs),
-                   _STATE_TEXT[state].tolist(), self.ints.of(task))
-        return [f'{{"t":{t},"x":[{join(x)}],"y":[{join(y)}],"soc":[{join(s)}],"state":[{join(q)}],'
-                f'"task":[{join(k)}]}}'.encode() for t, x, y, s, q, k in zip(steps.tolist(), *columns)]
+                   np.repeat(states, repeats).tolist(), np.repeat(tasks, repeats).tolist())
+        return [f'{{"t":{t},"x":[{join(x)}],"y":[{join(y)}],"soc":[{join(s)}],"state":[{q}],"task":[{k}]}}'.encode()
+                for t, x, y, s, q, k in zip(steps.tolist(), *columns)]
 
     def tasks_events(self, rows: np.ndarray, origin: np.ndarray, dest: np.ndarray) -> list[bytes]:
         """/tasks of the event log's task rows; `origin`, `dest` each task's cells."""

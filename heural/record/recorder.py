@@ -40,21 +40,21 @@ class Recorder(Observer):
         self._frame_t = wh.t - 1
         self._events, self._frames, self._sizes, self._pending = [], [], [], 0
 
-    def _keep(self, events: Events, steps: np.ndarray) -> None:
-        """Add `events` and the robots' columns at `steps` to the batch."""
+    def _keep(self, events: Events, start: int, until: int) -> None:
+        """Add `events` and the robots' columns at steps start..until-1 to the batch."""
         if len(events.rows):
             self._events.append(events.packed())
-        if len(steps):
+        if until > start:
             wh = self.wh
-            cells, socs = wh.fleet.at(steps, wh.params.battery, wh.params.charging)
-            self._frames.append((steps, cells, socs, wh.fleet.state.copy(), wh.fleet.task.copy()))
-        self._sizes.append((len(events.rows), len(steps)))
-        self._pending += len(events.rows) + len(steps)
+            cells, socs = wh.fleet.at(np.arange(start, until), wh.params.battery, wh.params.charging)
+            self._frames.append((start, cells, socs, wh.fleet.state.copy(), wh.fleet.task.copy()))
+        self._sizes.append((len(events.rows), until - start))
+        self._pending += len(events.rows) + until - start
 
     def advance(self, wh, events: Events, until: int) -> None:
         """Keep the events drained and /robots for every step from the last one kept up to, not including, `until`."""
-        steps = np.arange(max(self._frame_t + 1, 0), until)
-        self._keep(events, steps)
+        start = max(self._frame_t + 1, 0)
+        self._keep(events, start, until)
         self._frame_t = max(self._frame_t, until - 1)
         if self._pending >= BATCH:
             self._write()
@@ -78,11 +78,12 @@ class Recorder(Observer):
             datas[~is_frame], topics[~is_frame] = self._event_texts(events)
             steps[~is_frame] = events.rows["t"]
         if frames:
-            t, cells, socs = (np.concatenate(column) for column in list(zip(*frames))[:3])
-            per_advance = [len(f[0]) for f in frames]
-            state = np.repeat(np.stack([f[3] for f in frames]), per_advance, axis=0)
-            task = np.repeat(np.stack([f[4] for f in frames]), per_advance, axis=0)
-            datas[is_frame] = self.texts.robots(t, cells, socs, state, task)
+            starts, cells, socs, state, task = zip(*frames)
+            per_advance = sizes[sizes[:, 1] > 0, 1]
+            # Each advance's steps run on from its first.
+            t = np.arange(int(per_advance.sum())) + np.repeat(np.array(starts) - (np.cumsum(per_advance) - per_advance), per_advance)
+            datas[is_frame] = self.texts.robots(t, np.concatenate(cells), np.concatenate(socs), np.stack(state),
+                                                np.stack(task), per_advance)
             steps[is_frame] = t
         self.writer.add_many(topics, steps, datas.tolist())
 

@@ -135,7 +135,7 @@ def test_the_texts_are_what_json_writes_for_the_same_messages():
          "cost": 1e-7, "probs": None})]
     socs = np.array([[100.0, 61.23449], [0.0004, 99.9996]])
     robots = texts.robots(np.array([5, 6]), np.array([[0, 2], [1, 1]]), socs, np.array([[0, 1], [2, 4]]),
-                          np.array([[-1, 3], [7, -1]]))
+                          np.array([[-1, 3], [7, -1]]), np.array([1, 1]))
     assert robots == [dumps(m).encode() for m in (
         {"t": 5, "x": [0, 12], "y": [0, 7], "soc": [100.0, 61.234], "state": ["idle", "to_origin"],
          "task": [None, 3]},
