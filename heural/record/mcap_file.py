@@ -39,19 +39,13 @@ def _in_order_of_appearance(values: np.ndarray) -> list[int]:
     return distinct[np.argsort(first)].tolist()
 
 
-def _message_index(channel: int, times: np.ndarray, offsets: np.ndarray) -> bytes:
-    """The message index record of a channel's messages in a chunk: each one's log time and offset."""
-    pairs = np.column_stack([times, offsets]).astype("<u8").tobytes()
-    return _INDEX_HEAD.pack(Opcode.MESSAGE_INDEX, 2 + 4 + len(pairs), channel, len(pairs)) + pairs
-
-
 class McapFile:
     """Writes MCAP to the open binary `file`: `schema`, `channel`, then `add` batches, `cut` chunks, `finish`."""
 
     def __init__(self, file: BinaryIO, profile: str, library: str):
         self._file = file
         self._schemas: list[Schema] = []
-        self._channels: list[Channel] = []
+        self._channel_records: list[Channel] = []
         self._chunk_indexes: list[ChunkIndex] = []
         self._messages = 0
         self._start = self._end = 0
@@ -74,10 +68,10 @@ class McapFile:
     def _open_chunk(self) -> None:
         self._parts: list[bytes] = []
         self._size = 0
-        # Per channel, in the order of its first message in the chunk: the messages' log times and offsets.
-        self._index: dict[int, tuple[list, list]] = {}
-        self._chunk_start = self._chunk_end = 0
-        self._chunk_messages = 0
+        # The chunk's messages: channel ids, log times and offsets in the chunk, a batch an entry.
+        self._ids: list[np.ndarray] = []
+        self._times: list[np.ndarray] = []
+        self._offsets: list[np.ndarray] = []
 
     def _record(self, record) -> None:
         """Put a schema or channel record into the open chunk."""
@@ -96,9 +90,9 @@ class McapFile:
 
     def channel(self, topic: str, message_encoding: str, schema_id: int) -> int:
         """Register a channel; its id."""
-        channel = Channel(id=len(self._channels) + 1, topic=topic, message_encoding=message_encoding,
+        channel = Channel(id=len(self._channel_records) + 1, topic=topic, message_encoding=message_encoding,
                           schema_id=schema_id, metadata={})
-        self._channels.append(channel)
+        self._channel_records.append(channel)
         self._record(channel)
         return channel.id
 
@@ -116,53 +110,53 @@ class McapFile:
         parts[0::2] = [packed[k:k + width] for k in range(0, len(packed), width)]
         parts[1::2] = datas
         self._parts += parts
-        offsets = self._size + np.cumsum(width + sizes) - (width + sizes)
-        self._size = int(offsets[-1] + width + sizes[-1])
-        for channel in _in_order_of_appearance(channels):
-            mine = channels == channel
-            entries = self._index.setdefault(channel, ([], []))
-            entries[0].append(times[mine])
-            entries[1].append(offsets[mine])
-            self._counts[channel] += int(np.count_nonzero(mine))
-        low, high = int(times.min()), int(times.max())
-        if self._messages == 0:
-            self._start = low
-        self._start, self._end = min(self._start, low), max(self._end, high)
-        if self._chunk_messages == 0:
-            self._chunk_start = low
-        self._chunk_start, self._chunk_end = min(self._chunk_start, low), max(self._chunk_end, high)
-        self._messages += len(datas)
-        self._chunk_messages += len(datas)
+        ends = self._size + np.cumsum(width + sizes)
+        self._offsets.append(ends - (width + sizes))
+        self._size = int(ends[-1])
+        self._ids.append(channels)
+        self._times.append(times)
 
     def cut(self) -> None:
         """Write the open chunk, if it holds a message, and its message indexes, and flush the file."""
-        if self._chunk_messages:
+        if self._ids:
+            channels, times, offsets = map(np.concatenate, (self._ids, self._times, self._offsets))
+            low, high = int(times.min()), int(times.max())
+            self._start = low if self._messages == 0 else min(self._start, low)
+            self._end = max(self._end, high)
+            self._messages += len(channels)
             self._chunks += 1
             data = b"".join(self._parts)
             compressed = self._zstd.compress(data)
             chunk_start = self._file.tell()
             builder = RecordBuilder()
-            Chunk(compression=_COMPRESSION, data=compressed, message_start_time=self._chunk_start,
-                  message_end_time=self._chunk_end, uncompressed_crc=zlib.crc32(data),
-                  uncompressed_size=len(data)).write(builder)
+            Chunk(compression=_COMPRESSION, data=compressed, message_start_time=low, message_end_time=high,
+                  uncompressed_crc=zlib.crc32(data), uncompressed_size=len(data)).write(builder)
             chunk_length = builder.count
             self._write(builder.end())
-            index_start = self._file.tell()
-            offsets = {}
-            indexes = []
-            for channel, (times, positions) in self._index.items():
-                offsets[channel] = index_start + sum(map(len, indexes))
-                indexes.append(_message_index(channel, np.concatenate(times), np.concatenate(positions)))
-            data_indexes = b"".join(indexes)
-            index_length = len(data_indexes)
-            self._write(data_indexes)
+            offsets_of, indexes = self._message_indexes(channels, times, offsets, self._file.tell())
+            self._write(indexes)
             self._chunk_indexes.append(ChunkIndex(
-                message_start_time=self._chunk_start, message_end_time=self._chunk_end,
-                chunk_start_offset=chunk_start, chunk_length=chunk_length, message_index_offsets=offsets,
-                message_index_length=index_length, compression=_COMPRESSION, compressed_size=len(compressed),
-                uncompressed_size=len(data)))
+                message_start_time=low, message_end_time=high, chunk_start_offset=chunk_start,
+                chunk_length=chunk_length, message_index_offsets=offsets_of, message_index_length=len(indexes),
+                compression=_COMPRESSION, compressed_size=len(compressed), uncompressed_size=len(data)))
             self._open_chunk()
         self._file.flush()
+
+    def _message_indexes(self, channels: np.ndarray, times: np.ndarray, offsets: np.ndarray,
+                         start: int) -> tuple[dict, bytes]:
+        """The chunk's message index records, one per channel in the order of its first message, to be
+        written at file offset `start`: where each one starts, and their bytes. The statistics count the messages."""
+        order = np.argsort(channels, kind="stable")
+        pairs = np.column_stack([times[order], offsets[order]]).astype("<u8").tobytes()
+        counts = np.bincount(channels, minlength=len(self._channel_records) + 1)
+        first = np.cumsum(counts) - counts
+        where, records = {}, []
+        for channel in _in_order_of_appearance(channels):
+            self._counts[channel] += int(counts[channel])
+            where[channel] = start + sum(map(len, records))
+            body = pairs[16 * first[channel]:16 * (first[channel] + counts[channel])]
+            records.append(_INDEX_HEAD.pack(Opcode.MESSAGE_INDEX, 2 + 4 + len(body), channel, len(body)) + body)
+        return where, b"".join(records)
 
     def finish(self) -> None:
         """Write the last chunk, the data end, the summary section (schemas, channels, statistics, chunk
@@ -174,10 +168,10 @@ class McapFile:
         summary_start = self._file.tell()
         summary, offsets = RecordBuilder(), []
         statistics = Statistics(
-            attachment_count=0, channel_count=len(self._channels), channel_message_counts=self._counts,
+            attachment_count=0, channel_count=len(self._channel_records), channel_message_counts=self._counts,
             chunk_count=self._chunks, message_count=self._messages, metadata_count=0,
             message_start_time=self._start, message_end_time=self._end, schema_count=len(self._schemas))
-        groups = ((Opcode.SCHEMA, self._schemas), (Opcode.CHANNEL, self._channels),
+        groups = ((Opcode.SCHEMA, self._schemas), (Opcode.CHANNEL, self._channel_records),
                   (Opcode.STATISTICS, [statistics]), (Opcode.CHUNK_INDEX, self._chunk_indexes),
                   (Opcode.ATTACHMENT_INDEX, []), (Opcode.METADATA_INDEX, []))
         for opcode, records in groups:

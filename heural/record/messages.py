@@ -27,18 +27,34 @@ def _float_texts(values) -> list[str]:
 
 
 class IntTexts:
-    """The text of every integer from -1 (json's null, for no robot or task) up to the largest seen so far."""
+    """The text of every integer from -1 (json's null, for no robot or task) up to the largest seen so
+    far, and the same after a comma."""
 
     def __init__(self):
-        self.table = np.array(["null"], object)
+        self.table = self.comma = np.array(["null"], object)
 
-    def of(self, values: np.ndarray) -> list:
-        """The text of every entry of `values` (ints >= -1), as nested lists of its shape."""
+    def _cover(self, values: np.ndarray) -> None:
         top = int(values.max(initial=-1))
         if top + 1 >= len(self.table):
-            size = max(2 * len(self.table), top + 2)
-            self.table = np.array(["null", *map(str, range(size - 1))], object)
-        return self.table[values + 1].tolist()
+            texts = ["null", *map(str, range(max(2 * len(self.table), top + 2) - 1))]
+            self.table, self.comma = np.array(texts, object), np.array(["," + t for t in texts], object)
+
+    def of(self, values: np.ndarray) -> np.ndarray:
+        """The text of every entry of `values` (ints >= -1)."""
+        self._cover(values)
+        return self.table[values + 1]
+
+    def rows(self, values: np.ndarray) -> np.ndarray:
+        """The texts of [T, N] `values` as list items: each row's first entry alone, the others after a comma."""
+        self._cover(values)
+        return _items(self.table, self.comma, values + 1)
+
+
+def _items(table: np.ndarray, comma: np.ndarray, at: np.ndarray) -> np.ndarray:
+    """Texts `table[at]` of [T, N] entries, the first of each row as is and the others after a comma (`comma[at]`)."""
+    texts = np.empty(at.shape, object)
+    texts[:, :1], texts[:, 1:] = table[at[:, :1]], comma[at[:, 1:]]
+    return texts
 
 
 class SocTexts:
@@ -49,29 +65,29 @@ class SocTexts:
     """
 
     def __init__(self):
-        self.low, self.table = 0, np.empty(0, object)
+        self.low, self.table, self.comma = 0, np.empty(0, object), np.empty(0, object)
 
     def _cover(self, low: int, high: int) -> None:
-        """Grow the table to hold the thousandths low..high."""
+        """Grow the tables to hold the thousandths low..high."""
         low, high = min(low, self.low), max(high, self.low + len(self.table) - 1)
         if low == self.low and high < self.low + len(self.table):
             return
-        table = np.full(high - low + 1, None, object)
-        table[self.low - low:self.low - low + len(self.table)] = self.table
-        self.low, self.table = low, table
+        at = slice(self.low - low, self.low - low + len(self.table))
+        table, comma = np.full(high - low + 1, None, object), np.full(high - low + 1, None, object)
+        table[at], comma[at] = self.table, self.comma
+        self.low, self.table, self.comma = low, table, comma
 
-    def of(self, socs: np.ndarray) -> list:
-        """The text of every entry of `socs` (in %) rounded to 0.001, as nested lists of its shape;
-        one that rounds to -0.0 is 0.0."""
+    def rows(self, socs: np.ndarray) -> np.ndarray:
+        """The texts of [T, N] `socs` (in %) rounded to 0.001 as list items (IntTexts.rows); one that rounds
+        to -0.0 is 0.0."""
         counts = np.rint(socs * 1000).astype(np.int64)
         self._cover(int(counts.min()), int(counts.max()))
         at = counts - self.low
-        texts = self.table[at]
-        new = np.unique(at[texts == None])  # noqa: E711 (elementwise: entries not made yet)
+        new = np.unique(at[self.table[at] == None])  # noqa: E711 (elementwise: entries not made yet)
         if len(new):
-            self.table[new] = _float_texts(((new + self.low) / 1000).tolist())
-            texts = self.table[at]
-        return texts.tolist()
+            texts = _float_texts(((new + self.low) / 1000).tolist())
+            self.table[new], self.comma[new] = texts, ["," + t for t in texts]
+        return _items(self.table, self.comma, at)
 
 
 def _spans(lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, list, list]:
@@ -97,21 +113,31 @@ class MessageTexts:
                repeats: np.ndarray) -> list[bytes]:
         """/robots at each of `steps`: row k of the [T, N] columns `cells` and `socs` (in %); the state codes
         and task ids change only at events, so `state` and `task` [B, N] hold each of B blocks of steps,
-        block b covering `repeats[b]` steps."""
-        join = ",".join
+        block b covering `repeats[b]` steps.
+
+        The texts are laid out as one table of pieces, a message a row, and joined at once: a
+        list per step would be a container the garbage collector tracks, and thousands of
+        them alive at a time make it sweep the whole heap often.
+        """
+        join, n = ",".join, cells.shape[1]
         xy = self.xy[cells]
-        states = np.array([join(q) for q in _STATE_TEXT[state].tolist()], object)
-        tasks = np.array([join(k) for k in self.ints.of(task)], object)
-        columns = (self.ints.of(xy[..., 0]), self.ints.of(xy[..., 1]), self.socs.of(socs),
-                   np.repeat(states, repeats).tolist(), np.repeat(tasks, repeats).tolist())
-        return [f'{{"t":{t},"x":[{join(x)}],"y":[{join(y)}],"soc":[{join(s)}],"state":[{q}],"task":[{k}]}}'.encode()
-                for t, x, y, s, q, k in zip(steps.tolist(), *columns)]
+        ends = [f'],"state":[{q}],"task":[{k}]}}\n' for q, k in zip(
+            map(join, _STATE_TEXT[state].tolist()), map(join, self.ints.of(task).tolist()))]
+        pieces = np.empty((len(steps), 3 * n + 4), object)
+        pieces[:, 0] = [f'{{"t":{t},"x":[' for t in steps.tolist()]
+        pieces[:, 1:n + 1] = self.ints.rows(xy[..., 0])
+        pieces[:, n + 1] = '],"y":['
+        pieces[:, n + 2:2 * n + 2] = self.ints.rows(xy[..., 1])
+        pieces[:, 2 * n + 2] = '],"soc":['
+        pieces[:, 2 * n + 3:3 * n + 3] = self.socs.rows(socs)
+        pieces[:, 3 * n + 3] = np.repeat(np.array(ends, object), repeats)
+        return "".join(pieces.ravel().tolist()).encode().split(b"\n")[:-1]
 
     def tasks_events(self, rows: np.ndarray, origin: np.ndarray, dest: np.ndarray) -> list[bytes]:
         """/tasks of the event log's task rows; `origin`, `dest` each task's cells."""
         tasks = rows["task"]
         o, d = self.cells[origin[tasks]].tolist(), self.cells[dest[tasks]].tolist()
-        robots = self.ints.of(rows["robot"])
+        robots = self.ints.of(rows["robot"]).tolist()
         return [f'{{"t":{t},"task":{k},"event":{_EVENT_TEXT[e]},"robot":{r},"origin":{a},"dest":{b}}}'.encode()
                 for t, k, e, r, a, b in zip(rows["t"].tolist(), tasks.tolist(), rows["kind"].tolist(), robots, o, d)]
 
@@ -126,7 +152,7 @@ class MessageTexts:
         """/decisions of the event log's decision rows: the LA is `ints[lo:hi]`, the probabilities
         `floats[plo:phi]` (null when phi < plo)."""
         index, la_starts, la_ends = _spans(rows["lo"], rows["hi"])
-        la = self.ints.of(ints[index])
+        la = self.ints.of(ints[index]).tolist()
         index, p_starts, p_ends = _spans(rows["plo"], rows["phi"])
         probs, join = _float_texts(floats[index].tolist()), ",".join
         probs = ["null" if phi < plo else f"[{join(probs[a:b])}]"

@@ -33,22 +33,37 @@ class Recorder(Observer):
         """Watch `wh` from its current step on (the start of an episode, or a fork taking over, when what
         the episode watched before logged since its last advance is written first, with the batch)."""
         if self.wh is not None and self.wh is not wh:
-            self._keep(self.wh.log.drain(), np.zeros(0, np.int64))
+            self._keep(self.wh.log.drain(), 0, 0)
             self._write()
         self.wh = wh
         self.texts = MessageTexts(wh.grid.xy)
         self._frame_t = wh.t - 1
-        self._events, self._frames, self._sizes, self._pending = [], [], [], 0
+        self._open_batch()
+
+    def _open_batch(self) -> None:
+        """An empty batch. It is flat lists of numbers, bytes and arrays, which the garbage collector does
+        not track: a tuple an advance, alive until the batch is written, would make it sweep the heap often."""
+        self._events, self._steps, self._pending = [], [], 0  # per advance: its events, its steps
+        self._rows, self._ints, self._floats = [], [], []  # per advance with events (Events.packed)
+        self._starts, self._cells, self._socs, self._state, self._task = [], [], [], [], []  # per advance with steps
 
     def _keep(self, events: Events, start: int, until: int) -> None:
         """Add `events` and the robots' columns at steps start..until-1 to the batch."""
         if len(events.rows):
-            self._events.append(events.packed())
+            rows, ints, floats = events.packed()
+            self._rows.append(rows)
+            self._ints.append(ints)
+            self._floats.append(floats)
         if until > start:
             wh = self.wh
             cells, socs = wh.fleet.at(np.arange(start, until), wh.params.battery, wh.params.charging)
-            self._frames.append((start, cells, socs, wh.fleet.state.copy(), wh.fleet.task.copy()))
-        self._sizes.append((len(events.rows), until - start))
+            self._starts.append(start)
+            self._cells.append(cells)
+            self._socs.append(socs)
+            self._state.append(wh.fleet.state.copy())
+            self._task.append(wh.fleet.task.copy())
+        self._events.append(len(events.rows))
+        self._steps.append(max(until - start, 0))
         self._pending += len(events.rows) + until - start
 
     def advance(self, wh, events: Events, until: int) -> None:
@@ -65,27 +80,26 @@ class Recorder(Observer):
 
     def _write(self) -> None:
         """Build the batch's messages, each topic's at once, and write them in order: each advance's events, then its steps."""
-        sizes, frames, blocks = np.array(self._sizes, np.int64).reshape(-1, 2), self._frames, self._events
-        self._events, self._frames, self._sizes, self._pending = [], [], [], 0
-        is_frame = np.repeat(np.tile([False, True], len(sizes)), sizes.ravel())
-        if not len(is_frame):
-            return
-        datas = np.empty(len(is_frame), object)
-        topics = np.full(len(is_frame), _ROBOTS, np.int64)
-        steps = np.empty(len(is_frame), np.int64)
-        if blocks:
-            events = joined(blocks)
-            datas[~is_frame], topics[~is_frame] = self._event_texts(events)
-            steps[~is_frame] = events.rows["t"]
-        if frames:
-            starts, cells, socs, state, task = zip(*frames)
-            per_advance = sizes[sizes[:, 1] > 0, 1]
-            # Each advance's steps run on from its first.
-            t = np.arange(int(per_advance.sum())) + np.repeat(np.array(starts) - (np.cumsum(per_advance) - per_advance), per_advance)
-            datas[is_frame] = self.texts.robots(t, np.concatenate(cells), np.concatenate(socs), np.stack(state),
-                                                np.stack(task), per_advance)
-            steps[is_frame] = t
-        self.writer.add_many(topics, steps, datas.tolist())
+        counts = np.column_stack([self._events, self._steps]).astype(np.int64).ravel()
+        is_frame = np.repeat(np.tile([False, True], len(counts) // 2), counts)
+        if len(is_frame):
+            datas = np.empty(len(is_frame), object)
+            topics = np.full(len(is_frame), _ROBOTS, np.int64)
+            steps = np.empty(len(is_frame), np.int64)
+            if self._rows:
+                events = joined(self._rows, self._ints, self._floats)
+                datas[~is_frame], topics[~is_frame] = self._event_texts(events)
+                steps[~is_frame] = events.rows["t"]
+            if self._starts:
+                per_advance = counts[1::2][counts[1::2] > 0]
+                # Each advance's steps run on from its first.
+                t = np.arange(int(per_advance.sum())) + np.repeat(
+                    np.array(self._starts) - (np.cumsum(per_advance) - per_advance), per_advance)
+                datas[is_frame] = self.texts.robots(t, np.concatenate(self._cells), np.concatenate(self._socs),
+                                                    np.stack(self._state), np.stack(self._task), per_advance)
+                steps[is_frame] = t
+            self.writer.add_many(topics, steps, datas.tolist())
+        self._open_batch()
 
     def _event_texts(self, events: Events) -> tuple[np.ndarray, np.ndarray]:
         """The messages of the logged events, in their order: their texts and topic codes."""

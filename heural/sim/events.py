@@ -54,16 +54,16 @@ class Events(NamedTuple):
         return self.rows.tobytes(), self.ints.tobytes(), self.floats.tobytes()
 
 
-def joined(blocks: list[tuple[bytes, bytes, bytes]]) -> Events:
-    """Blocks drained one after the other (`Events.packed`) as one block, each row's offsets moved to
-    where its block's buffers land in the joined ones."""
-    rows = np.frombuffer(b"".join(b[0] for b in blocks), np.int64).reshape(-1, _WIDTH).copy()
-    sizes = np.array([[len(part) for part in b] for b in blocks], np.int64) // [ROW.itemsize, 8, 8]
+def joined(rows: list[bytes], ints: list[bytes], floats: list[bytes]) -> Events:
+    """Blocks drained one after the other, each as its three arrays' bytes (`Events.packed`), as one
+    block: each row's offsets moved to where its block's buffers land in the joined ones."""
+    table = np.frombuffer(b"".join(rows), np.int64).reshape(-1, _WIDTH).copy()
+    sizes = np.array([list(map(len, part)) for part in (rows, ints, floats)], np.int64).T // [ROW.itemsize, 8, 8]
     starts = np.cumsum(sizes, axis=0) - sizes
-    rows[:, _INTS] += np.repeat(starts[:, 1], sizes[:, 0])[:, None]
-    rows[:, _FLOATS] += np.repeat(starts[:, 2], sizes[:, 0])[:, None]
-    return Events(rows.view(ROW).reshape(-1), np.frombuffer(b"".join(b[1] for b in blocks), np.int64),
-                  np.frombuffer(b"".join(b[2] for b in blocks), np.float64))
+    table[:, _INTS] += np.repeat(starts[:, 1], sizes[:, 0])[:, None]
+    table[:, _FLOATS] += np.repeat(starts[:, 2], sizes[:, 0])[:, None]
+    return Events(table.view(ROW).reshape(-1), np.frombuffer(b"".join(ints), np.int64),
+                  np.frombuffer(b"".join(floats), np.float64))
 
 
 def _grown(array: np.ndarray, need: int) -> np.ndarray:

@@ -104,7 +104,7 @@ def test_blocks_drained_one_after_the_other_join_with_their_offsets_moved():
     log.plan(Leg(1, 3, [9, 8, 7]), TO_DEST)
     log.decision(*decision(3, [8], 8, 1, probs=[1.0]))
     blocks.append(log.drain().packed())
-    events = joined(blocks)
+    events = joined(*map(list, zip(*blocks)))
     spans = [events.ints[r["lo"]:r["hi"]].tolist() for r in events.rows if r["kind"] in (PLAN, DECISION)]
     assert spans == [[1, 2], [5, 6, 7], [9, 8, 7], [8]]
     probs = [events.floats[r["plo"]:r["phi"]].tolist() for r in events.rows if r["kind"] == DECISION]
