@@ -107,7 +107,8 @@ class MessageTexts:
         self.xy = xy
         self.ints = IntTexts()
         self.socs = SocTexts()
-        self.cells = np.array([f"[{x},{y}]" for x, y in xy.tolist()], object)
+        # From the columns: xy.tolist() would make a list per cell for the garbage collector to track.
+        self.cells = np.array([f"[{x},{y}]" for x, y in zip(xy[:, 0].tolist(), xy[:, 1].tolist())], object)
 
     def robots(self, steps: np.ndarray, cells: np.ndarray, socs: np.ndarray, state: np.ndarray, task: np.ndarray,
                repeats: np.ndarray) -> list[bytes]:
