@@ -2,9 +2,10 @@
 
 `EpisodeWriter`'s per-message methods encode a dict with json; the recorder has thousands of
 messages of a few fixed shapes, so it writes each shape's text from its columns: a look-up
-of each value's text (`Texts`, made once per distinct value), one f-string per message. The
-text is the one json writes for the same message (the keys in the same order, no spaces,
-floats as repr, -1 robots and tasks as null), so a file reads back the same either way.
+of each value's text in a table (`IntTexts`, `SocTexts`, each text made once), one f-string
+per event message, one join for a batch of /robots. The text is the one json writes for the
+same message (the keys in the same order, no spaces, floats as repr, -1 robots and tasks as
+null), so a file reads back the same either way (tests/record/test_recorder.py).
 """
 
 import json

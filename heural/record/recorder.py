@@ -18,8 +18,8 @@ _ROBOTS, _TASKS, _PLANS, _DECISIONS = (schema.TOPICS.index(t) for t in
 class Recorder(Observer):
     """Writes every task event, decision and plan, and where every robot stands at every step.
 
-    At each advance it keeps a copy of the events drained and the robots' columns of the steps now final (one compiled look-up, Fleet.at: states and tasks
-    do not change between events). Once a batch holds `BATCH` messages, or the episode ends,
+    At each advance it keeps a copy of the events drained and the robots' columns of the steps
+    now final (one compiled look-up, Fleet.at: states and tasks do not change between events). Once a batch holds `BATCH` messages, or the episode ends,
     it builds each topic's texts at once (heural.record.messages) and writes them in the
     order they happened: at each advance, the step's events, then the steps up to the next
     one. A run killed mid-episode loses the batch in progress as well as the writer's last chunk.

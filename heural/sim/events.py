@@ -3,10 +3,11 @@
 The simulator writes each event as one row of a preallocated structured array (`ROW`), at the
 cost of one row assignment, instead of calling every observer: a plan's cells and a decision's
 LA and probabilities go to flat buffers the row points into. The log grows by doubling when
-full. At `advance` (every step before `until` is final) and at `finish` the log hands its
-rows to its observer (`heural.sim.observer.Observer`) as one `Events` block and starts
-empty again, so an observer such as the MCAP recorder builds its messages in bulk. The
-arrays are plain numbers, so a compiled simulator can write them as well.
+full. At every `advance` (every step before `until` is final) the log hands its observer
+(`heural.sim.observer.Observer`) the rows logged since the last one as one `Events` block
+and starts empty again, so an observer such as the MCAP recorder builds its messages in
+bulk (it keeps the blocks as bytes, `Events.packed`, and joins them, `joined`). The arrays
+are plain numbers, so a compiled simulator can write them as well.
 
 An unwatched episode (training, a rollout's fork) has `UNLOGGED`, which writes nothing.
 """
