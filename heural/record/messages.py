@@ -18,6 +18,7 @@ from heural.sim.fleet import STATE_NAMES
 
 _encode = json.JSONEncoder(separators=(",", ":")).encode
 _STATE_TEXT = np.array([json.dumps(name) for name in ROBOT_STATES], object)
+_STATE_COMMA = np.array(["," + json.dumps(name) for name in ROBOT_STATES], object)
 _EVENT_TEXT = [json.dumps(name) for name in TASK_EVENTS]
 _LEG_TEXT = [json.dumps(name) for name in STATE_NAMES]
 
@@ -66,7 +67,7 @@ class SocTexts:
     """
 
     def __init__(self):
-        self.low, self.table, self.comma = 0, np.empty(0, object), np.empty(0, object)
+        self.low, self.table, self.comma, self.made = 0, np.empty(0, object), np.empty(0, object), np.empty(0, bool)
 
     def _cover(self, low: int, high: int) -> None:
         """Grow the tables to hold the thousandths low..high."""
@@ -74,9 +75,9 @@ class SocTexts:
         if low == self.low and high < self.low + len(self.table):
             return
         at = slice(self.low - low, self.low - low + len(self.table))
-        table, comma = np.full(high - low + 1, None, object), np.full(high - low + 1, None, object)
-        table[at], comma[at] = self.table, self.comma
-        self.low, self.table, self.comma = low, table, comma
+        table, comma, made = np.empty(high - low + 1, object), np.empty(high - low + 1, object), np.zeros(high - low + 1, bool)
+        table[at], comma[at], made[at] = self.table, self.comma, self.made
+        self.low, self.table, self.comma, self.made = low, table, comma, made
 
     def rows(self, socs: np.ndarray) -> np.ndarray:
         """The texts of [T, N] `socs` (in %) rounded to 0.001 as list items (IntTexts.rows); one that rounds
@@ -84,10 +85,10 @@ class SocTexts:
         counts = np.rint(socs * 1000).astype(np.int64)
         self._cover(int(counts.min()), int(counts.max()))
         at = counts - self.low
-        new = np.unique(at[self.table[at] == None])  # noqa: E711 (elementwise: entries not made yet)
-        if len(new):
+        if not self.made[at].all():
+            new = np.unique(at[~self.made[at]])
             texts = _float_texts(((new + self.low) / 1000).tolist())
-            self.table[new], self.comma[new] = texts, ["," + t for t in texts]
+            self.table[new], self.comma[new], self.made[new] = texts, ["," + t for t in texts], True
         return _items(self.table, self.comma, at)
 
 
@@ -121,18 +122,22 @@ class MessageTexts:
         list per step would be a container the garbage collector tracks, and thousands of
         them alive at a time make it sweep the whole heap often.
         """
-        join, n = ",".join, cells.shape[1]
+        n = cells.shape[1]
         xy = self.xy[cells]
-        ends = [f'],"state":[{q}],"task":[{k}]}}\n' for q, k in zip(
-            map(join, _STATE_TEXT[state].tolist()), map(join, self.ints.of(task).tolist()))]
-        pieces = np.empty((len(steps), 3 * n + 4), object)
-        pieces[:, 0] = [f'{{"t":{t},"x":[' for t in steps.tolist()]
-        pieces[:, 1:n + 1] = self.ints.rows(xy[..., 0])
-        pieces[:, n + 1] = '],"y":['
-        pieces[:, n + 2:2 * n + 2] = self.ints.rows(xy[..., 1])
-        pieces[:, 2 * n + 2] = '],"soc":['
-        pieces[:, 2 * n + 3:3 * n + 3] = self.socs.rows(socs)
-        pieces[:, 3 * n + 3] = np.repeat(np.array(ends, object), repeats)
+        # Each block's end: its state and task columns, joined the same way.
+        ends = np.empty((len(state), 2 * n + 3), object)
+        ends[:, 0], ends[:, n + 1], ends[:, 2 * n + 2] = '],"state":[', '],"task":[', "]}\n"
+        ends[:, 1:n + 1] = _items(_STATE_TEXT, _STATE_COMMA, state)
+        ends[:, n + 2:2 * n + 2] = self.ints.rows(task)
+        ends = np.array("".join(ends.ravel().tolist()).split("\n")[:-1], object)
+        pieces = np.empty((len(steps), 3 * n + 7), object)
+        pieces[:, 0], pieces[:, 1], pieces[:, 2] = '{"t":', self.ints.of(steps), ',"x":['
+        pieces[:, 3:n + 3] = self.ints.rows(xy[..., 0])
+        pieces[:, n + 3] = '],"y":['
+        pieces[:, n + 4:2 * n + 4] = self.ints.rows(xy[..., 1])
+        pieces[:, 2 * n + 4] = '],"soc":['
+        pieces[:, 2 * n + 5:3 * n + 5] = self.socs.rows(socs)
+        pieces[:, 3 * n + 5], pieces[:, 3 * n + 6] = np.repeat(ends, repeats), "\n"
         return "".join(pieces.ravel().tolist()).encode().split(b"\n")[:-1]
 
     def tasks_events(self, rows: np.ndarray, origin: np.ndarray, dest: np.ndarray) -> list[bytes]:
