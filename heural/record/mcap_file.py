@@ -33,12 +33,6 @@ _INDEX_HEAD = struct.Struct("<BQHI")
 _COMPRESSION = "zstd"
 
 
-def _in_order_of_appearance(values: np.ndarray) -> list[int]:
-    """The distinct values, in the order of their first entry."""
-    distinct, first = np.unique(values, return_index=True)
-    return distinct[np.argsort(first)].tolist()
-
-
 class McapFile:
     """Writes MCAP to the open binary `file`: `schema`, `channel`, then `add` batches, `cut` chunks, `finish`."""
 
@@ -150,8 +144,10 @@ class McapFile:
         pairs = np.column_stack([times[order], offsets[order]]).astype("<u8").tobytes()
         counts = np.bincount(channels, minlength=len(self._channel_records) + 1)
         first = np.cumsum(counts) - counts
+        # The stable sort puts each channel's first message first among its own: order by where those are.
+        present = np.flatnonzero(counts)
         where, records = {}, []
-        for channel in _in_order_of_appearance(channels):
+        for channel in present[np.argsort(order[first[present]])].tolist():
             self._counts[channel] += int(counts[channel])
             where[channel] = start + sum(map(len, records))
             body = pairs[16 * first[channel]:16 * (first[channel] + counts[channel])]
