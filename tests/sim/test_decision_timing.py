@@ -1,32 +1,29 @@
 """When decisions are due (docs/model.md, The episode loop; the paper's Algorithm 1), on the open 8 x 5 floor."""
 
+import json
+
 import numpy as np
 import pytest
 
+from heural.record.schema import TASKS, TOPICS
 from heural.sim.params import SimParams
 from heural.sim.warehouse import Warehouse
 
 
 class Log:
-    """A recorder stand-in that keeps the task events."""
+    """A writer stand-in for the recorder that keeps the task events (of the messages it is given to add)."""
 
     def __init__(self):
         self.events = []
 
-    def task(self, t, *, task, event, robot, origin, dest):
-        self.events.append((t, event, task, robot))
+    def add_many(self, topics, steps, datas):
+        for topic, data in zip(topics, datas):
+            if TOPICS[topic] == TASKS:
+                m = json.loads(data)
+                self.events.append((m["t"], m["event"], m["task"], m["robot"]))
 
     def at(self, event) -> list[int]:
         return [t for t, e, _, _ in self.events if e == event]
-
-    def decision(self, t, **fields):
-        pass
-
-    def plan(self, t, **fields):
-        pass
-
-    def robots(self, t, **columns):
-        pass
 
     def summary(self, t, summary):
         pass
