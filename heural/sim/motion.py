@@ -7,7 +7,7 @@ space-time A* when it starts (the paper's set-ups), and `heural.sim.stepwise.Ste
 every robot one step at a time with a step-wise solver such as PIBT (fleets of hundreds).
 `Setup.motion` picks one by the run's `planner`; a third planner is a new class that keeps
 this protocol, built as `Motion(setup, fleet, ledger, schedule, metrics)` over the episode's
-parts (heural.sim.warehouse), and is told of its observer through the `observer` attribute.
+parts (heural.sim.warehouse), and writes its plans to the episode's event log, its `log` attribute.
 It is an episode part (heural.sim.parts): it declares its state, which the warehouse forks,
 saves and restores with the rest, and it keeps the goal and dock queues in a
 `heural.sim.queues.Queues`, as both motions do.
@@ -17,7 +17,7 @@ motions to pick one, so they name only what they read of it, and the imports run
 How the warehouse drives it, step by step: robots' events come from the `schedule` (the
 motion schedules each robot's arrival, found when it is planned or when it happens); at each
 event the warehouse may start a robot's next leg (`start_leg`); when nothing more happens at
-step t it asks for the next step (`next_step`), has the observer write the steps up to it,
+step t it asks for the next step (`next_step`), has the log's observer take the steps up to it,
 then lets the robots move there (`move`).
 """
 
@@ -40,7 +40,7 @@ class Stuck(RuntimeError):
 class Motion(Protocol):
     """The interface `Warehouse` moves robots through (module docstring)."""
 
-    observer: object
+    log: object
 
     def place(self, j: int, cell: int, t: int) -> None:
         """Robot j stands on `cell` from step t on (episode start)."""
@@ -65,7 +65,7 @@ class Motion(Protocol):
         """The step after t at which robots must next be looked at, given the next event's step (NONE: none)."""
 
     def move(self, t: int, until: int) -> None:
-        """Robots move on from step t to step `until` (the observer has written the steps before it)."""
+        """Robots move on from step t to step `until` (the observer has taken the steps before it)."""
 
 
 class MotionSetup(Protocol):

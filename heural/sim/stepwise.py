@@ -39,7 +39,7 @@ from heural.sim.fleet import CHARGING, IDLE, NONE, STATE_NAMES, TASK_LEGS, TO_DO
 from heural.sim.ledger import Ledger
 from heural.sim.metrics import EpisodeMetrics
 from heural.sim.motion import MotionSetup, Stuck
-from heural.sim.observer import NULL
+from heural.sim.events import UNLOGGED
 from heural.sim.queues import Queues, Queuing
 from heural.sim.schedule import Schedule
 
@@ -62,7 +62,7 @@ class Stepwise(Queuing):
         self.stuck_bound, self.service_steps = p.planner.stuck_bound, p.service_steps
         self.battery, self.charging = p.battery, p.charging
         self.fleet, self.ledger, self.schedule, self.metrics = fleet, ledger, schedule, metrics
-        self.observer = NULL
+        self.log = UNLOGGED
         self.solver = setup.solver.fork()
         self.solver.reset(fleet.cell, p.planner.seed)
         for name in self.ARRAYS:
@@ -76,7 +76,7 @@ class Stepwise(Queuing):
         owners = np.flatnonzero(self.goal != NONE)
         self.owner[self.goal[owners]] = owners
         self._scratch = _scratch(self.fleet.n)
-        self.observer = NULL
+        self.log = UNLOGGED
 
     # ----------------------------------------------------------------- legs
     def start_leg(self, j: int, state: int, goal: int, t: int) -> bool:

@@ -31,7 +31,7 @@ from heural.sim.fleet import ASIDE, NONE, STATE_NAMES, TASK_LEGS, TO_DOCK, Fleet
 from heural.sim.ledger import Ledger
 from heural.sim.metrics import EpisodeMetrics
 from heural.sim.motion import MotionSetup, Stuck
-from heural.sim.observer import NULL
+from heural.sim.events import UNLOGGED
 from heural.sim.queues import Queues, Queuing
 from heural.sim.schedule import Schedule
 
@@ -40,7 +40,7 @@ class Traffic(Queuing):
     """The reservation table and the back-off of one episode, over its goal and dock queues.
 
     It moves the episode's robots (`fleet`), schedules their next events (`schedule`),
-    counts their waiting (`metrics`), and tells `observer` of every plan; an idle robot it
+    counts their waiting (`metrics`), and logs every plan (`log`); an idle robot it
     sends aside is free, in the `ledger`, where its aside ends.
     """
 
@@ -54,7 +54,7 @@ class Traffic(Queuing):
         self.max_backoff, self.stuck_bound = p.planner.max_backoff, p.planner.stuck_bound
         self.service_steps = p.service_steps
         self.fleet, self.ledger, self.schedule, self.metrics = fleet, ledger, schedule, metrics
-        self.observer = NULL
+        self.log = UNLOGGED
         self.table = self.planner.new_table()
         # The table's per-cell arrays: its state that the legs under way do not hold. A fork shares
         # them until `rebuild` gives its table a copy.
@@ -67,7 +67,7 @@ class Traffic(Queuing):
         """The table from its per-cell arrays and the fleet's legs; a fork or a restore starts unwatched."""
         self.table = ReservationTable.rebuilt(self.cells, self.table.ring, self.fleet.legs())
         self.cells = self.table.cells
-        self.observer = NULL
+        self.log = UNLOGGED
 
     # ----------------------------------------------------------------- moving robots
     def start_leg(self, j: int, state: int, goal: int, t: int) -> bool:
@@ -93,7 +93,7 @@ class Traffic(Queuing):
         if state in TASK_LEGS and self.service_steps:
             leg = self.extend(leg, self.service_steps)
         self._got_plan(j, f.set_off(j, leg, t))
-        self.observer.plan(leg, state)
+        self.log.plan(leg, state)
         self.schedule.at(leg.t_end, j)
         return True
 
@@ -135,7 +135,7 @@ class Traffic(Queuing):
         if not f.waiting[k]:
             self.ledger.aside(k, leg.t_end, leg.cells[-1])
         self._got_plan(k, f.send_aside(k, leg, t))
-        self.observer.plan(leg, ASIDE)
+        self.log.plan(leg, ASIDE)
         self.schedule.at(leg.t_end, k)
         self.wake(self.queues.first_for(int(leg.cells[0])), t)
 

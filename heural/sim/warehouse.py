@@ -19,7 +19,7 @@ arrivals into the buffer and the LA, then decisions while one is due (docs/model
         view = wh.view()
         wh.decide(policy.choose(view).slot, view)
 
-An `Observer` (the MCAP recorder) is told of everything as it happens.
+What happens is written to the event log, which an `Observer` (the MCAP recorder) drains.
 """
 
 from typing import NamedTuple
@@ -31,6 +31,7 @@ from heural.sim.fleet import ASIDE, CHARGING, IDLE, NONE, TO_DEST, TO_DOCK, TO_O
 from heural.sim.ledger import Ledger
 from heural.sim.look_ahead import LookAhead
 from heural.sim.metrics import EpisodeMetrics
+from heural.sim.events import ARRIVED, ASSIGNED, DELIVERED, LA_ENTER, PICKED, UNLOGGED, EventLog
 from heural.sim.observer import NULL, Observer
 from heural.sim.parts import Part
 from heural.sim.reward import StepCost, step_cost, step_costs
@@ -89,8 +90,8 @@ class Warehouse(Part):
         self.t = self.outstanding = 0
 
     def watch(self, observer: Observer) -> None:
-        """From now on, tell `observer` what happens (a fork starts unwatched)."""
-        self.observer = self.traffic.observer = observer
+        """From now on, log what happens for `observer` (heural.sim.events; a fork starts unwatched)."""
+        self.log = self.traffic.log = UNLOGGED if observer is NULL else EventLog(observer)
         observer.reset(self)
 
     @property
@@ -111,7 +112,7 @@ class Warehouse(Part):
                 self._finish()
                 return False
             nxt = self._next_time()
-            self.observer.advance(self, nxt)
+            self.log.advance(self, nxt)
             self.traffic.move(self.t, nxt)
             self.t = nxt
 
@@ -140,8 +141,8 @@ class Warehouse(Part):
         self.outstanding += 1
         self.ledger.assign(j, est, slot, int(self.tasks.dest[task]))
         decision = Decision(self.t, tuple(view.slots.tolist()), int(slot), int(task), j, cost)
-        self.observer.task(self.t, task, "assigned", j)
-        self.observer.decision(decision, probs)
+        self.log.task(self.t, task, ASSIGNED, j)
+        self.log.decision(decision, probs)
         if self.fleet.state[j] == IDLE and not self.fleet.waiting[j]:
             self._next_job(j)
         self._fill_la()
@@ -196,10 +197,10 @@ class Warehouse(Part):
         self._end_leg(j)
         task = int(f.task[j])
         if st == TO_ORIGIN:
-            self.observer.task(self.t, task, "picked", j)
+            self.log.task(self.t, task, PICKED, j)
             self._start_leg(j, TO_DEST, int(self.tasks.dest[task]))
         elif st == TO_DEST:
-            self.observer.task(self.t, task, "delivered", j)
+            self.log.task(self.t, task, DELIVERED, j)
             f.deliver(j)
             self.outstanding -= 1
             self.metrics.deliver(self.t, int(self.tasks.t_gen[task]), int(self.tasks.started[task]))
@@ -289,14 +290,14 @@ class Warehouse(Part):
         arrival = self.tasks.arrival(self.la.tail)
         if arrival != NONE and arrival <= self.t:
             for task in self.la.arrive(self.tasks.arrived(self.t)):
-                self.observer.task(self.t, task, "arrived", NONE)
+                self.log.task(self.t, task, ARRIVED, NONE)
         self._fill_la()
 
     def _fill_la(self) -> None:
         la = self.la
         if la.head < la.tail and la.size < la.k:
             for task in la.fill(self.t):
-                self.observer.task(self.t, task, "la_enter", NONE)
+                self.log.task(self.t, task, LA_ENTER, NONE)
 
     def _finish(self) -> None:
         """Count what legs still under way did up to the makespan, and tell the observer."""
@@ -304,8 +305,8 @@ class Warehouse(Part):
         for j, t0, cells in f.legs():
             if t0 < self.t:
                 self.metrics.counted(f.moves_until(j, self.t), min(self.t - t0, len(cells) - 1))
-        self.observer.advance(self, self.t + 1)
-        self.observer.finish(self)
+        self.log.advance(self, self.t + 1)
+        self.log.finish(self)
 
     # ----------------------------------------------------------------- forks and saving
     def fork(self, information: str = "full", sampler=None) -> "Warehouse":
@@ -331,7 +332,7 @@ class Warehouse(Part):
 
     def rebuild(self) -> None:
         """A forked or restored episode starts unwatched."""
-        self.observer = self.traffic.observer = NULL
+        self.log = self.traffic.log = UNLOGGED
 
     def state_dict(self) -> dict:
         """The whole running episode as plain lists and numbers (for torch.save(weights_only=True))."""
