@@ -91,49 +91,57 @@ def _best_dock(to_dock, t_avail, dock_free_at):
 
 
 @njit(cache=True)
+def _booking(dock_rows, cell, t_avail, soc, dock_free_at, bat):
+    """(dock k, the step its charge ends) of the charging detour of a robot free at `t_avail` on `cell` with `soc`.
+
+    It does not depend on the task, so `_estimate` books it once per robot, and only for a
+    robot some task would take below the threshold.
+    """
+    to_dock = dock_rows[:, cell]
+    k = _best_dock(to_dock, t_avail, dock_free_at)
+    begin = max(t_avail, dock_free_at[k]) + to_dock[k]
+    return k, begin + _charge_steps(_after_moves(soc, to_dock[k], bat[0]), bat[3], bat[1])
+
+
+@njit(cache=True)
 def _estimate(rows, row_of, origins, carry, dock_rows, now, free_at, end_cell, end_soc,
               dock_free_at, docks, charging, bat, ints, end_soc_out):
     """Fill ints = (t_exec, completion, start, trto, dock) and end_soc_out, each [K, N].
 
     `rows[row_of[i]]` holds the distances from every cell to origins[i]; `dock_rows[k]` to dock k.
+    Task i outside, robot j inside: each output row is written in order and d(., o_i) is one row.
     """
-    to_dock = np.empty(dock_rows.shape[0], dtype=np.int64)
-    for j in range(ints.shape[2]):
-        _column(rows, row_of, origins, carry, dock_rows, max(now, free_at[j]), end_cell[j], end_soc[j],
-                dock_free_at, docks, charging, bat, ints, end_soc_out, j, to_dock)
-
-
-@njit(cache=True)
-def _column(rows, row_of, origins, carry, dock_rows, t_avail, cell, soc, dock_free_at, docks, charging,
-            bat, ints, end_soc_out, j, to_dock):
-    """Column j of `_estimate`: a robot free at `t_avail` on `cell` with `soc`, against every task."""
-    rate, per_step, threshold, charge_to = bat[0], bat[1], bat[2], bat[3]
-    k = -1
-    charged = 0
+    rate, threshold, charge_to = bat[0], bat[2], bat[3]
+    n = end_cell.shape[0]
+    booked = np.full(n if charging else 0, -1, dtype=np.int64)
+    charged = np.empty_like(booked)
+    t_exec, completion, start, trto, dock = ints[0], ints[1], ints[2], ints[3], ints[4]
     for i in range(ints.shape[1]):
-        to_origin = np.int64(rows[row_of[i], cell])
-        trip = to_origin + carry[i]
-        if charging and _needs_charge(soc, trip, rate, threshold):
-            if k < 0:
-                for d in range(to_dock.shape[0]):
-                    to_dock[d] = dock_rows[d, cell]
-                k = _best_dock(to_dock, t_avail, dock_free_at)
-                begin = max(t_avail, dock_free_at[k]) + to_dock[k]
-                charged = begin + _charge_steps(_after_moves(soc, to_dock[k], rate), charge_to, per_step)
-            from_dock = dock_rows[k, origins[i]]
-            trip = from_dock + carry[i]
-            ints[0, i, j] = charged
-            ints[2, i, j] = docks[k]
-            ints[3, i, j] = from_dock
-            ints[4, i, j] = k
-            end_soc_out[i, j] = _after_moves(charge_to, trip, rate)
-        else:
-            ints[0, i, j] = t_avail
-            ints[2, i, j] = cell
-            ints[3, i, j] = to_origin
-            ints[4, i, j] = -1
-            end_soc_out[i, j] = _after_moves(soc, trip, rate)
-        ints[1, i, j] = ints[0, i, j] + trip
+        row = rows[row_of[i]]
+        o, carry_i = origins[i], carry[i]
+        for j in range(n):
+            cell, soc = end_cell[j], end_soc[j]
+            t_avail = max(now, free_at[j])
+            to_origin = np.int64(row[cell])
+            trip = to_origin + carry_i
+            if charging and _needs_charge(soc, trip, rate, threshold):
+                if booked[j] < 0:
+                    booked[j], charged[j] = _booking(dock_rows, cell, t_avail, soc, dock_free_at, bat)
+                k = booked[j]
+                from_dock = dock_rows[k, o]
+                trip = from_dock + carry_i
+                t_exec[i, j] = charged[j]
+                start[i, j] = docks[k]
+                trto[i, j] = from_dock
+                dock[i, j] = k
+                end_soc_out[i, j] = _after_moves(charge_to, trip, rate)
+            else:
+                t_exec[i, j] = t_avail
+                start[i, j] = cell
+                trto[i, j] = to_origin
+                dock[i, j] = -1
+                end_soc_out[i, j] = _after_moves(soc, trip, rate)
+            completion[i, j] = t_exec[i, j] + trip
 
 
 @njit(cache=True)
@@ -141,9 +149,12 @@ def _fold(rows, row_of, origins, carry, dests, dock_rows, t, cell, soc, dock_fre
     """(free time, cell, SOC) after a robot free at `t` on `cell` with `soc` does tasks i in order."""
     ints = np.empty((5, 1, 1), dtype=np.int64)
     end_soc_out = np.empty((1, 1))
-    to_dock = np.empty(dock_rows.shape[0], dtype=np.int64)
+    free_at = np.empty(1, dtype=np.int64)
+    end_cell = np.empty(1, dtype=np.int64)
+    end_soc = np.empty(1)
     for i in range(origins.shape[0]):
-        _column(rows, row_of[i:i + 1], origins[i:i + 1], carry[i:i + 1], dock_rows, t, cell, soc,
-                dock_free_at, docks, charging, bat, ints, end_soc_out, 0, to_dock)
+        free_at[0], end_cell[0], end_soc[0] = t, cell, soc
+        _estimate(rows, row_of[i:i + 1], origins[i:i + 1], carry[i:i + 1], dock_rows, t, free_at, end_cell,
+                  end_soc, dock_free_at, docks, charging, bat, ints, end_soc_out)
         t, cell, soc = ints[1, 0, 0], dests[i], end_soc_out[0, 0]
     return t, cell, soc
