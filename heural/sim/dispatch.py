@@ -45,7 +45,9 @@ class Dispatcher:
     def __init__(self, distances, docks: np.ndarray, battery: Battery, charging: bool):
         self.distances = distances
         self.docks = np.asarray(docks, dtype=np.int64)
-        self.dock_rows = np.stack([distances.row(int(k)) for k in self.docks]).astype(np.int64)
+        # dock_rows[k, cell] = d(cell, dock k), stored cell by cell (a transposed view): the distances
+        # from one cell to every dock, which `_best_dock` scans, are adjacent in memory.
+        self.dock_rows = np.stack([distances.row(int(k)) for k in self.docks], axis=1).astype(np.int64).T
         self.battery = battery
         self.charging = charging
         self._bat = np.array([battery.discharge_per_move, battery.charge_per_step,
