@@ -9,6 +9,7 @@ fleet up to the N it was built for; the paper's own trick (absent robots present
 huge wait) goes through the same code with mask 1.
 """
 
+import numpy as np
 import torch
 import torch.nn.functional as F
 from torch import Tensor, nn
@@ -84,8 +85,8 @@ def linear_layers(module: nn.Module, blocks: tuple[str, ...]) -> dict[str, tuple
 
 
 def numpy_layers(layers: dict[str, tuple[Tensor, Tensor]]) -> dict:
-    """A numpy copy of `linear_layers`, each weight transposed as the compiled kernels take it
-    (heural.agent.compiled)."""
+    """A numpy copy of `linear_layers`, each weight transposed as NUMPY_OPS' linear and the compiled
+    kernel (heural.agent.compiled) take it."""
     with torch.no_grad():
         return {key: (w.numpy().T.copy(), b.numpy().copy()) for key, (w, b) in layers.items()}
 
@@ -109,6 +110,9 @@ class Ops:
 
 TORCH_OPS = Ops(F.linear, torch.relu, torch.tanh, torch.sigmoid, lambda xs: torch.cat(xs, dim=-1),
                 torch.broadcast_to)
+# numpy's linear takes the weight already transposed (numpy_layers stores it so): PairNet's decisions.
+NUMPY_OPS = Ops(lambda x, wt, b: x @ wt + b, lambda x: np.maximum(x, 0), np.tanh,
+                lambda x: 0.5 * (np.tanh(0.5 * x) + 1), lambda xs: np.concatenate(xs, axis=-1), np.broadcast_to)
 
 
 def heural_forward(ops: Ops, layers: dict, tasks, robots, mask):

@@ -13,16 +13,17 @@ that. PairNet's input is one row per (slot i, robot j) built from select_robot's
   policy spreads over distinct tasks; the value W10 ReLU(W9 c).
 
 It is a function of the set of robots (any fleet size, no padding) and permutes with the
-LA's slots. `pair_forward` is the torch forward training runs; a decision is taken by its
-slot logits compiled for one observation (heural.agent.compiled.pair_logits), which for one
-decision costs a fraction of torch's, or numpy's, per-operation overhead.
+LA's slots. `pair_forward` is written once for torch (training) and numpy (deciding: for one
+decision numpy is some 10 x faster than torch's per-operation overhead); its features are
+filled by compiled kernels (`fill_pair_features`, `fill_slot_features`), to the bit as numpy
+computed them.
 """
 
 import numpy as np
 from numba import njit
 from torch import Tensor, nn
 
-from heural.agent.network import TORCH_OPS, Ops, batched, linear_layers, numpy_layers, parameter_count
+from heural.agent.network import NUMPY_OPS, TORCH_OPS, Ops, batched, linear_layers, numpy_layers, parameter_count
 from heural.sim.view import DecisionView
 
 # Columns of `pair_features` and `slot_features`.
@@ -206,13 +207,22 @@ class PairNet(nn.Module):
         return batched(lambda *x: pair_forward(TORCH_OPS, self._layers, *x),
                        (obs["pairs"], obs["slots"], obs["real"]), item_dims=3)
 
-    def inference(self) -> "CompiledPairNet":
-        """The slot logits for one decision at a time, compiled (heural.agent.compiled; a copy of the weights
-        as they are now)."""
-        from heural.agent.compiled import CompiledPairNet
-
-        return CompiledPairNet(numpy_layers(self._layers), COPY_LOGIT)
+    def inference(self) -> "NumpyPairNet":
+        """The slot logits in numpy for one decision at a time (a copy of the weights as they are now)."""
+        return NumpyPairNet(numpy_layers(self._layers))
 
     def describe(self) -> str:
         """One line for the trainer's log."""
         return f"PairNet: {parameter_count(self):,} parameters (hidden {self.hidden}, head {self.head})"
+
+
+class NumpyPairNet:
+    """PairNet's slot logits for one observation, in numpy (PairNet.inference)."""
+
+    def __init__(self, layers: dict):
+        self.layers = layers
+
+    def logits(self, obs: dict[str, np.ndarray]) -> np.ndarray:
+        """float32 [K] from one `observe_pairs` observation."""
+        logits, _ = pair_forward(NUMPY_OPS, self.layers, obs["pairs"][None], obs["slots"][None], obs["real"][None])
+        return logits[0]

@@ -157,8 +157,9 @@ def report(figures: dict, did: dict, trees: list[str], rounds: int) -> str:
     lines.append("")
     for setting in SETTINGS:
         ours, theirs = did[setting, this], did[setting, base]
-        for what in ("costs", "train.csv"):
-            same = "the same in both trees" if ours[what] == theirs[what] else "DIFFER between the trees"
-            aside = " (timing columns aside)" if what == "train.csv" else ""
-            lines.append(f"- {setting}: {what}{aside}: {same}")
+        differ = [name for name in RUNS if ours["costs"][name] != theirs["costs"][name]]
+        lines.append(f"- {setting}: costs: " + (f"DIFFER between the trees, in the {', '.join(differ)} runs" if differ
+                                                 else "the same in both trees"))
+        same = "the same in both trees" if ours["train.csv"] == theirs["train.csv"] else "DIFFER between the trees"
+        lines.append(f"- {setting}: train.csv (timing columns aside): {same}")
     return "\n".join(lines)

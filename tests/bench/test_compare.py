@@ -58,11 +58,11 @@ def test_report_gives_each_ratio_as_times_faster_and_says_when_the_trees_did_dif
         figures[s, base]["fifo ms / task"] = [0.1]
         figures[s, this]["training decisions / s"] = [3000.0]
         figures[s, base]["training decisions / s"] = [1000.0]
-    same = {"costs": {"train": [1.0]}, "train.csv": {"cost": [1.0]}}
+    same = {"costs": {name: [1.0] for name in compare.RUNS}, "train.csv": {"cost": [1.0]}}
     did = {(s, t): same for s in compare.SETTINGS for t in (this, base)}
-    did["charging off", base] = {"costs": {"train": [1.5]}, "train.csv": {"cost": [1.0]}}
+    did["charging off", base] = {"costs": {**same["costs"], "pairnet": [1.5]}, "train.csv": {"cost": [1.0]}}
     text = compare.report(figures, did, [this, base], 3)
     assert "| charging off | fifo ms / task | 0.025 | 0.1 | 4.00 x |" in text
     assert "| charging off | training decisions / s | 3000 | 1000 | 3.00 x |" in text
-    assert "- charging off: costs: DIFFER between the trees" in text
+    assert "- charging off: costs: DIFFER between the trees, in the pairnet runs" in text
     assert "- charging on, 0.2 %: costs: the same in both trees" in text
