@@ -77,6 +77,15 @@ def _grown(array: np.ndarray, need: int) -> np.ndarray:
     return new
 
 
+def _put(buffer: np.ndarray, n: int, values) -> tuple[np.ndarray, int]:
+    """`values` written into `buffer` from entry n on, grown if they do not fit: (the buffer, n + len(values))."""
+    hi = n + len(values)
+    if hi > len(buffer):
+        buffer = _grown(buffer, hi)
+    buffer[n:hi] = values
+    return buffer, hi
+
+
 class EventLog:
     """The event log of one watched episode, drained into `observer` at every advance and at the finish
     (an observer's own log of what it gathered, such as the recorder's batch, has none)."""
@@ -96,26 +105,6 @@ class EventLog:
         self.n = i + 1
         return i
 
-    def _floats(self, values) -> tuple[int, int]:
-        """Copy `values` to the float buffer: their (lo, hi)."""
-        lo = self.n_floats
-        hi = lo + len(values)
-        if hi > len(self.floats):
-            self.floats = _grown(self.floats, hi)
-        self.floats[lo:hi] = values
-        self.n_floats = hi
-        return lo, hi
-
-    def _ints(self, values) -> tuple[int, int]:
-        """Copy `values` to the int buffer: their (lo, hi)."""
-        lo = self.n_ints
-        hi = lo + len(values)
-        if hi > len(self.ints):
-            self.ints = _grown(self.ints, hi)
-        self.ints[lo:hi] = values
-        self.n_ints = hi
-        return lo, hi
-
     def task(self, t: int, task: int, kind: int, robot: int) -> None:
         """Task `task` had event `kind` (a TASK_EVENTS code) at step t; `robot` is -1 until it is assigned."""
         i = self._row()  # first: it may replace the array
@@ -123,17 +112,22 @@ class EventLog:
 
     def plan(self, leg, state: int) -> None:
         """A leg was planned (heural.planning.planner.Leg) for a robot in RobotState `state`: its cells are copied."""
-        lo, hi = self._ints(leg.cells)
+        lo = self.n_ints
+        self.ints, self.n_ints = _put(self.ints, lo, leg.cells)
         i = self._row()
-        self.rows[i] = (leg.t0, PLAN, -1, leg.robot, state, 0, lo, hi, 0, -1, 0.0, 0.0, 0.0, 0.0)
+        self.rows[i] = (leg.t0, PLAN, -1, leg.robot, state, 0, lo, self.n_ints, 0, -1, 0.0, 0.0, 0.0, 0.0)
 
     def decision(self, decision, probs) -> None:
         """A decision was taken (heural.sim.warehouse.Decision); `probs` is the policy's, or None."""
-        lo, hi = self._ints(decision.la)
-        plo, phi = (self.n_floats, -1) if probs is None else self._floats(probs)
+        lo, plo = self.n_ints, self.n_floats
+        self.ints, self.n_ints = _put(self.ints, lo, decision.la)
+        phi = -1
+        if probs is not None:
+            self.floats, self.n_floats = _put(self.floats, plo, probs)
+            phi = self.n_floats
         cost, i = decision.cost, self._row()
-        self.rows[i] = (decision.t, DECISION, decision.task, decision.robot, 0, decision.action, lo, hi,
-                                  plo, phi, cost.trto, cost.ttgt, cost.penalty, cost.total)
+        self.rows[i] = (decision.t, DECISION, decision.task, decision.robot, 0, decision.action, lo, self.n_ints,
+                        plo, phi, cost.trto, cost.ttgt, cost.penalty, cost.total)
 
     def drain(self) -> Events:
         """The rows logged since the last drain; the log starts empty again."""
