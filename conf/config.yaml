@@ -10,11 +10,11 @@
 defaults:
   # The schema of the run's keys and nodes (heural/schema.py RunConfig): unknown keys and wrong types are refused.
   - run_schema
-  # Arrival distribution of the training task lists (heural/sim/settings.py): gauss | uniform | gauss_moderate.
+  # Arrival distribution of the training task lists (heural/sim/world/settings.py): gauss | uniform | gauss_moderate.
   - dataset: gauss
-  # Warehouse floor (map, docks, stations; heural/sim/settings.py LayoutConfig): open64 | sorting64 | movingai (layout.map=PATH).
+  # Warehouse floor (map, docks, stations; heural/sim/world/settings.py LayoutConfig): open64 | sorting64 | movingai (layout.map=PATH).
   - layout: open64
-  # Battery model (heural/sim/battery.py Battery); it applies when charging is true.
+  # Battery model (heural/sim/rules/battery.py Battery); it applies when charging is true.
   - battery: default
   # How robots move (heural/planning/settings.py): astar (space-time A* per leg, the paper's set-ups) | pibt (every robot a step at a time, large fleets).
   - planner: astar

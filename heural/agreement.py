@@ -19,7 +19,7 @@ from heural.errors import exit_code
 from heural.evaluate import eval_sets
 from heural.policies import Policy, make_policy
 from heural.sim.setup import Setup
-from heural.sim.warehouse import Warehouse
+from heural.sim.episode.warehouse import Warehouse
 
 COMPARED = ("fifo", "lifo", "bruteforce", "greedy_cost", "bruteforce_aging")
 

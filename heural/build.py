@@ -16,12 +16,12 @@ from omegaconf import DictConfig, OmegaConf
 from heural.config import checked, plain
 from heural.errors import ConfigError
 from heural.schema import RunConfig
-from heural.sim.battery import Battery
-from heural.sim.datasets import generate
-from heural.sim.distances import UNREACHABLE, DistanceTable
-from heural.sim.layout import Layout, load_layout
-from heural.sim.params import SimParams
-from heural.sim.settings import check_arrivals
+from heural.sim.rules.battery import Battery
+from heural.sim.world.datasets import generate
+from heural.sim.world.distances import UNREACHABLE, DistanceTable
+from heural.sim.world.layout import Layout, load_layout
+from heural.sim.rules.params import SimParams
+from heural.sim.world.settings import check_arrivals
 from heural.sim.setup import Setup
 
 # First entropy word of the validation lists' seeds; the test lists' is eval.test_seed (7357).

@@ -23,7 +23,7 @@ from heural.errors import ConfigError
 from heural.planning.settings import PLANNERS
 from heural.policies.settings import RULES
 from heural.schema import RUN_SCHEMA, RunConfig
-from heural.sim.settings import dataset_from, from_mapping
+from heural.sim.world.settings import dataset_from, from_mapping
 
 # The packaged configs' folder on disk, for Hydra's compose API (initialize_config_dir) in the tests and the bench.
 CONF_DIR = Path(str(resources.files(CONF_PACKAGE)))

@@ -14,7 +14,7 @@ override grammar. `make_env(cfg)` builds the same env from a config already comp
 from heural.agent.settings import AgentSpec
 from heural.build import build
 from heural.compose import compose
-from heural.sim.env import WarehouseEnv
+from heural.sim.env.environment import WarehouseEnv
 
 ENV_ID = "heural/Warehouse-v0"
 

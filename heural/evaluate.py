@@ -24,7 +24,7 @@ from heural.policies.base import TrainedOn
 from heural.policies.episode import run_episode
 from heural.progress import Progress
 from heural.record import EpisodeWriter, Recorder, load_episode
-from heural.sim.datasets import Dataset, generate
+from heural.sim.world.datasets import Dataset, generate
 from heural.sim.setup import Setup
 
 log = logging.getLogger(__name__)

@@ -10,7 +10,7 @@ exit codes:
 - 1: a sweep with a failed job (`heural.sweep.SweepReport` lists them), or a bug (a traceback);
 - 2: bad input, in one line on stderr: the command line (`heural.cli`), a config value, a
   map, a dataset file, an output folder that cannot be written;
-- 3: a robot stuck past `planner.stuck_bound` (`heural.sim.motion.Stuck`), in one line
+- 3: a robot stuck past `planner.stuck_bound` (`heural.sim.motion.protocol.Stuck`), in one line
   naming the step, the robot and its cells: the layout lets robots block each other for good.
 
 In a sweep (`-m`) a job that fails records why in its job.json (`bad input: ...`,
@@ -58,7 +58,7 @@ def _hydra_main(cfg: DictConfig) -> None:
     # The work's modules (torch, numba, the simulator), now that the command line has passed its check.
     from heural.job import run
     from heural.progress import show_bars
-    from heural.sim.motion import Stuck
+    from heural.sim.motion.protocol import Stuck
 
     hydra_cfg = HydraConfig.get()
     out_dir = Path(hydra_cfg.runtime.output_dir)

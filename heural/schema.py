@@ -9,11 +9,11 @@ when heural.config turns the composed config into objects (`checked`).
 | config node | dataclass | options |
 |---|---|---|
 | the run's own keys (fleet, la, charging, tasks, seed, resume) | `RunConfig` | conf/config.yaml extends it |
-| `reward` | `heural.sim.reward.RewardParams` | |
+| `reward` | `heural.sim.rules.reward.RewardParams` | |
 | `sim` | `Rules` | |
-| `dataset` | `heural.sim.settings.GaussDataset`, `UniformDataset`, `GaussModerateDataset` | conf/dataset/ (each extends `schema/dataset/KIND`) |
-| `layout` | `heural.sim.settings.LayoutConfig` | conf/layout/ |
-| `battery` | `heural.sim.battery.Battery` | `battery=default` |
+| `dataset` | `heural.sim.world.settings.GaussDataset`, `UniformDataset`, `GaussModerateDataset` | conf/dataset/ (each extends `schema/dataset/KIND`) |
+| `layout` | `heural.sim.world.settings.LayoutConfig` | conf/layout/ |
+| `battery` | `heural.sim.rules.battery.Battery` | `battery=default` |
 | `planner` | `heural.planning.settings.AStar`; `Pibt` | `astar`; `pibt` |
 | `trainer` | `heural.agent.settings.Trainer` (PPOConfig, Budget); `DaggerConfig` | `ppo`; `dagger` |
 | `policy` | `heural.agent.settings.AgentSpec`; `PairSpec`; `heural.policies.settings.Rule`; `AgingRule`; `RolloutConfig` | `ppo`; `pairnet`; `fifo`, `lifo`, `bruteforce`, `random`, `greedy_cost`; `bruteforce_aging`; `rollout` (conf/policy/rollout_la_only.yaml extends it) |
@@ -39,10 +39,10 @@ from heural.agent.settings import AgentSpec, DaggerConfig, PairSpec, TensorBoard
 from heural.checks import boolean, integer
 from heural.planning.settings import PLANNERS
 from heural.policies.settings import NAMED_RULES, AgingRule, RolloutConfig, Rule
-from heural.sim.battery import Battery
-from heural.sim.params import SimParams
-from heural.sim.reward import RewardParams
-from heural.sim.settings import DATASETS, LayoutConfig
+from heural.sim.rules.battery import Battery
+from heural.sim.rules.params import SimParams
+from heural.sim.rules.reward import RewardParams
+from heural.sim.world.settings import DATASETS, LayoutConfig
 
 # The name conf/config.yaml's defaults list extends.
 RUN_SCHEMA = "run_schema"

@@ -15,14 +15,14 @@ import pytest
 from hydra import compose, initialize_config_dir
 
 from heural.config import CONF_DIR
-from heural.sim.datasets import Dataset
-from heural.sim.distances import DistanceTable
-from heural.sim.grid import Grid
-from heural.sim.layout import Layout
-from heural.sim.params import SimParams
+from heural.sim.world.datasets import Dataset
+from heural.sim.world.distances import DistanceTable
+from heural.sim.world.grid import Grid
+from heural.sim.world.layout import Layout
+from heural.sim.rules.params import SimParams
 from heural.record import Recorder
 from heural.sim.setup import Setup
-from heural.sim.warehouse import Warehouse
+from heural.sim.episode.warehouse import Warehouse
 
 # A run small enough for a test: the overrides come first, so a test's own win. The policy is
 # fifo, not the default ppo, which would train 300 episodes: a test that trains says policy=ppo.

@@ -8,7 +8,7 @@ from gymnasium.wrappers import RecordEpisodeStatistics
 
 import heural
 from heural.errors import ConfigError
-from heural.sim.env import WarehouseEnv
+from heural.sim.env.environment import WarehouseEnv
 
 # A small episode: 4 robots, 20 tasks.
 SMALL = dict(layout="open64", fleet=4, la=5, charging=True, tasks=20, dataset="gauss")

@@ -187,7 +187,7 @@ def test_no_module_outgrows_one_job():
     assert not long, f"modules over {MAX_LINES} lines: {long}"
 
 
-# The simulator and the path planning take typed options (heural.sim.settings, heural.planning.settings):
+# The simulator and the path planning take typed options (heural.sim.world.settings, heural.planning.settings):
 # the config library stays above them, in heural.config and heural.build.
 CONFIG_LIBRARIES = ("omegaconf", "hydra")
 

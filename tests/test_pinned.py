@@ -10,7 +10,7 @@ from heural.build import build, list_seed
 from heural.config import load_option
 from heural.policies.episode import run_episode
 from heural.policies import make_policy
-from heural.sim.datasets import generate
+from heural.sim.world.datasets import generate
 
 # (policy, charging) -> episode cost x 10^3 on open64, 10 robots, LA 5, 505 tasks, gauss list 0.
 PINNED = {

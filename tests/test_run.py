@@ -25,9 +25,9 @@ from heural.schema import RunConfig
 from heural.sim.setup import Setup
 from heural.record import load_episode
 from heural.run import main, run
-from heural.sim.datasets import Dataset, generate, save_parquet
-from heural.sim.layout import load_layout
-from heural.sim.settings import GaussDataset, layout_from
+from heural.sim.world.datasets import Dataset, generate, save_parquet
+from heural.sim.world.layout import load_layout
+from heural.sim.world.settings import GaussDataset, layout_from
 from tests.commandline import assert_one_line, main_in_process, subprocess_env, write_map
 
 # The figures of eval.parquet a table needs (docs/model.md, The evaluation protocol), beyond the run's own keys.
@@ -281,7 +281,7 @@ BAD_INPUTS = [
     ("dataset_not_parquet", [*POCKET_RUN, "dataset.file={d}/csv.parquet"], "not a readable Parquet file"),
     ("dataset_not_found", [*POCKET_RUN, "dataset.file={d}/nothere.parquet"], "file not found"),
     ("dataset_other_size", [*POCKET_RUN, "tasks=11", "dataset.file={d}/good.parquet"], "holds 10 tasks but tasks=11"),
-    # Arrivals at 2^40 s would record an episode forever (heural.sim.datasets.t_gen_bound).
+    # Arrivals at 2^40 s would record an episode forever (heural.sim.world.datasets.t_gen_bound).
     ("dataset_t_gen_absurd", [*POCKET_RUN, "dataset.file={d}/late.parquet"],
      "task 9 arrives at t_gen=1099511627776 s; allowed <= 4200 s for 10 tasks (3600 + 60 s a task, at most 2^24)"),
     ("generator_t_gen_absurd", ["dataset.mean=1099511627776"],

@@ -19,15 +19,15 @@ from heural.config import CONF_DIR, checked
 from heural.errors import ConfigError
 from heural.rl.config import PPOConfig
 from heural.schema import EvalConfig, Rules, RunConfig
-from heural.sim.battery import Battery
-from heural.sim.params import SimParams
-from heural.sim.reward import RewardParams
+from heural.sim.rules.battery import Battery
+from heural.sim.rules.params import SimParams
+from heural.sim.rules.reward import RewardParams
 from heural.planning.planner import Planner
 from heural.planning.settings import AStar, Pibt
 from heural.policies.baselines import BruteforceAging
 from heural.policies.rollout import Rollout
 from heural.policies.settings import AgingRule, RolloutConfig, Rule, Teacher
-from heural.sim.settings import GaussDataset, GaussModerateDataset, LayoutConfig, UniformDataset
+from heural.sim.world.settings import GaussDataset, GaussModerateDataset, LayoutConfig, UniformDataset
 
 
 def test_the_default_config_is_the_dataclasses_defaults():
@@ -175,7 +175,7 @@ def test_every_key_of_an_option_dataclass_says_what_it_is(kind):
 @pytest.mark.parametrize("module", ["heural.schema", "heural.config"])
 def test_the_schema_and_the_check_load_no_torch_numba_pandas_or_simulator(module):
     code = (f"import sys; import {module}; "
-            "print(sorted(m for m in ('torch', 'numba', 'pandas', 'heural.sim.warehouse', 'heural.agent.train') "
+            "print(sorted(m for m in ('torch', 'numba', 'pandas', 'heural.sim.episode.warehouse', 'heural.agent.train') "
             "if m in sys.modules))")
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120, check=True)
     assert done.stdout.strip() == "[]"

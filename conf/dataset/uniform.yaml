@@ -1,5 +1,5 @@
 # The paper's uniform arrivals: t_gen ~ U[0, 1200), floored to whole seconds.
-# Its keys, their defaults and ranges: heural/sim/settings.py UniformDataset.
+# Its keys, their defaults and ranges: heural/sim/world/settings.py UniformDataset.
 defaults:
   - /schema/dataset/uniform@_here_
   - _self_

@@ -109,5 +109,5 @@ class CompiledPolicy:
         self.weights = tuple(np.ascontiguousarray(a, dtype=np.float32) for key in LOGIT_LAYERS for a in layers[key])
 
     def logits(self, obs: dict[str, np.ndarray]) -> np.ndarray:
-        """float32 [K] from one observation of `heural.sim.observation.observe`."""
+        """float32 [K] from one observation of `heural.sim.env.observation.observe`."""
         return heural_logits(obs["tasks"], obs["robots"], obs["robot_mask"], *self.weights)

@@ -41,10 +41,10 @@ from heural.agent.training import TrainingJob, TrainingRun
 from heural.policies import Policy
 from heural.policies.rollout import Rollout
 from heural.policies.settings import Teacher
-from heural.sim.datasets import generate
-from heural.sim.settings import DatasetConfig
+from heural.sim.world.datasets import generate
+from heural.sim.world.settings import DatasetConfig
 from heural.sim.setup import Setup
-from heural.sim.warehouse import Warehouse
+from heural.sim.episode.warehouse import Warehouse
 
 # First entropy word of the training lists' seeds: validation lists use 2, test lists eval.test_seed.
 TRAIN_STREAM = 1

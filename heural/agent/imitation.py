@@ -22,7 +22,7 @@ from torch import Tensor
 from heural.agent.pairnet import PAIR_FEATURES, SLOT_FEATURES, observe_pairs
 from heural.policies.base import Policy
 from heural.policies.rollout import Rollout
-from heural.sim.warehouse import Warehouse
+from heural.sim.episode.warehouse import Warehouse
 
 KEYS = ("pairs", "slots", "real", "scores")
 

@@ -12,7 +12,7 @@ from heural.agent.settings import AgentSpec, PairSpec
 from heural.errors import ConfigError
 from heural.policies.base import Choice, Policy, TrainedOn
 from heural.sim.setup import Setup
-from heural.sim.view import DecisionView
+from heural.sim.episode.view import DecisionView
 
 
 class Learned(Policy):

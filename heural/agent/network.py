@@ -14,7 +14,7 @@ import torch
 import torch.nn.functional as F
 from torch import Tensor, nn
 
-from heural.sim.observation import task_features
+from heural.sim.env.observation import task_features
 
 
 def _encoder(features: int, hidden: int) -> nn.Sequential:

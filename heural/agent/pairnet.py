@@ -24,7 +24,7 @@ from numba import njit
 from torch import Tensor, nn
 
 from heural.agent.network import NUMPY_OPS, TORCH_OPS, Ops, batched, linear_layers, numpy_layers, parameter_count
-from heural.sim.view import DecisionView
+from heural.sim.episode.view import DecisionView
 
 # Columns of `pair_features` and `slot_features`.
 PAIR_FEATURES = 13

@@ -15,16 +15,16 @@ from heural.checks import boolean, integer, number, one_of
 from heural.errors import ConfigError
 from heural.policies.settings import Teacher
 from heural.rl.config import PPOConfig
-from heural.sim.settings import ABSENT_MODES, DatasetConfig
+from heural.sim.world.settings import ABSENT_MODES, DatasetConfig
 
 if TYPE_CHECKING:
     import numpy as np
 
     from heural.agent.network import HeuralNet
     from heural.agent.pairnet import PairNet
-    from heural.sim.env import WarehouseEnv
+    from heural.sim.env.environment import WarehouseEnv
     from heural.sim.setup import Setup
-    from heural.sim.view import DecisionView
+    from heural.sim.episode.view import DecisionView
 
 # The task rows of the observation: the paper's 6 features, or those and select_robot's estimates.
 TASK_FEATURE_SETS = ("paper", "heuristic")
@@ -110,13 +110,13 @@ class AgentSpec:
 
     def observe(self, view: DecisionView, rows: int) -> dict[str, np.ndarray]:
         """The network's input for one decision, with `rows` robot rows."""
-        from heural.sim.observation import observe
+        from heural.sim.env.observation import observe
 
         return observe(view, rows, self.time_scale, self.absent, self.heuristic)
 
     def env(self, setup: Setup, dataset_cfg: DatasetConfig) -> WarehouseEnv:
         """The warehouse env as this agent sees it: its robot rows, time scale, absent rows and task features."""
-        from heural.sim.env import WarehouseEnv
+        from heural.sim.env.environment import WarehouseEnv
 
         return WarehouseEnv(setup, dataset_cfg, max_robots=self.rows(setup.fleet), time_scale=self.time_scale,
                             absent=self.absent, heuristic=self.heuristic)

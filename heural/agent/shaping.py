@@ -13,7 +13,7 @@ report equation 1's cost.
 import gymnasium as gym
 import numpy as np
 
-from heural.sim.reward import equation1
+from heural.sim.rules.reward import equation1
 
 
 class AccruedWaiting(gym.Wrapper):

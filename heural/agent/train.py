@@ -24,7 +24,7 @@ from heural.agent.shaping import AccruedWaiting
 from heural.agent.settings import AgentSpec, Trainer
 from heural.agent.training import TrainingJob, TrainingRun
 from heural.rl.ppo import PPOTrainer
-from heural.sim.settings import DatasetConfig
+from heural.sim.world.settings import DatasetConfig
 from heural.sim.setup import Setup
 
 COLUMNS = ["episode", "update", "return", "cost", "trto", "ttgt", "penalty", "makespan", "policy_loss",

@@ -42,7 +42,7 @@ from heural.files import atomic_write_bytes
 from heural.policies.base import TrainedOn
 from heural.policies.episode import run_episode
 from heural.progress import Progress
-from heural.sim.settings import DatasetConfig
+from heural.sim.world.settings import DatasetConfig
 from heural.sim.setup import Setup
 
 # Keys a resumed run may change: how long it trains, and how it is evaluated afterwards.

@@ -4,7 +4,8 @@ The bench (heural.bench.compare) runs this file from a scratch folder, with the 
 first on the path, so the heural it imports is that tree's, whichever revision it is. It
 therefore touches only names every revision since the agent landed has: `Policy` (whose
 subclasses' `choose` it times), `run_episode` (the start of each episode played through the
-common loop) and `Warehouse.fork`. Written to OUT as JSON:
+common loop) and `Warehouse.fork` (in heural.sim.episode.warehouse, or heural.sim.warehouse before
+sim/ had subpackages). Written to OUT as JSON:
 
 - `episodes`: per episode, the policy that chose in it, its decisions, and the seconds spent
   in the policy's `choose` alone, outside the simulator (calls made inside another `choose`,
@@ -22,7 +23,10 @@ import time
 def _instrument(episodes: list[dict], forks: list[float]) -> None:
     import heural.policies.base as base
     import heural.policies.episode as episode
-    import heural.sim.warehouse as warehouse
+    try:
+        import heural.sim.episode.warehouse as warehouse
+    except ImportError:  # a revision before sim/ was laid out in subpackages
+        import heural.sim.warehouse as warehouse
 
     depth = [0]
 

@@ -36,8 +36,8 @@ import numpy as np
 
 from heural.bench import scale_report
 from heural.errors import ConfigError, OneLineParser
-from heural.sim.fleet import CHARGING, TO_DOCK
-from heural.sim.observer import Observer
+from heural.sim.episode.fleet import CHARGING, TO_DOCK
+from heural.sim.episode.observer import Observer
 
 FLEETS = (100, 200, 400, 800, 1600)
 PLANNERS = ("astar", "pibt", "solver")
@@ -73,8 +73,8 @@ def run_one(planner: str, fleet: int, tasks_per_robot: int, overrides: list[str]
     from heural.config import CONF_DIR, load_option
     from heural.policies import make_policy
     from heural.policies.episode import run_episode
-    from heural.sim.datasets import generate
-    from heural.sim.motion import Stuck
+    from heural.sim.world.datasets import generate
+    from heural.sim.motion.protocol import Stuck
 
     tasks = tasks_per_robot * fleet
     with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):

@@ -16,9 +16,9 @@ import numpy as np
 from heural.errors import ConfigError
 from heural.planning.pibt import PIBT
 from heural.planning.settings import Pibt
-from heural.sim.distances import DistanceTable
-from heural.sim.layout import load_layout
-from heural.sim.settings import LayoutConfig
+from heural.sim.world.distances import DistanceTable
+from heural.sim.world.layout import load_layout
+from heural.sim.world.settings import LayoutConfig
 
 WARM_UP_STEPS = 50
 

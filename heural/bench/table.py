@@ -29,7 +29,7 @@ from heural.evaluate import episode_header
 from heural.policies.episode import run_episode
 from heural.policies import make_policy
 from heural.record import EpisodeWriter, Recorder
-from heural.sim.datasets import generate
+from heural.sim.world.datasets import generate
 
 # The paper's Table 1, charging: seconds per task.
 PAPER_S_PER_TASK = {"fifo": 0.15, "bruteforce": 0.88}

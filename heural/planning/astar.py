@@ -21,7 +21,7 @@ from numba import njit
 
 from heural.planning.reservation import ALWAYS, _edge_blocked, _vertex_blocked
 
-# d(cell, goal) where no path joins them: the distance rows' sentinel (heural.sim.distances).
+# d(cell, goal) where no path joins them: the distance rows' sentinel (heural.sim.world.distances).
 UNREACHABLE = 65535
 # The small seen-state index: 2^10 slots (4 KiB), for up to 512 states.
 _INDEX_BITS = 10

@@ -42,7 +42,7 @@ from heural.planning.swap import NO_ROBOT, pull_partner, swap_partner
 
 
 class GoalDistances(Protocol):
-    """d(cell, goal) rows for a batch of goals (heural.sim.distances.DistanceTable is one)."""
+    """d(cell, goal) rows for a batch of goals (heural.sim.world.distances.DistanceTable is one)."""
 
     def rows_for(self, goals: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(rows, index) with rows[index[i]][a] = d(a, goals[i]), UNREACHABLE if none."""

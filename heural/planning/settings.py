@@ -53,7 +53,7 @@ class AStar:
 
 @dataclass
 class Pibt:
-    """PIBT, every robot one step at a time (heural.planning.pibt, heural.sim.stepwise): fleets of hundreds.
+    """PIBT, every robot one step at a time (heural.planning.pibt, heural.sim.motion.stepwise): fleets of hundreds.
     python -m heural.run planner=pibt layout=movingai layout.map=warehouse-10-20-10-2-1.map fleet=800 ..."""
 
     # The planner (astar | pibt); it names the motion part that moves the robots (heural.sim.setup.MOTIONS).
@@ -74,7 +74,7 @@ class Pibt:
 
     @property
     def leg_width(self) -> int:
-        """Cells a robot's leg starts with room for: it grows a step at a time (heural.sim.fleet widens it)."""
+        """Cells a robot's leg starts with room for: it grows a step at a time (heural.sim.episode.fleet widens it)."""
         return AStar.ring
 
 

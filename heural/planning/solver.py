@@ -2,7 +2,7 @@
 
 A `Solver` moves every robot one step per call and knows nothing of warehouses: no tasks,
 batteries or docks. The simulator owns those rules and speaks to the solver in three arrays
-over free-cell indices (heural.sim.grid): where each robot stands, where it should go, and
+over free-cell indices (heural.sim.world.grid): where each robot stands, where it should go, and
 which robots must stay put this step. Whatever the solver keeps between steps (priorities,
 committed paths, a reservation table) is its own state, which `state_dict` exports as plain
 arrays and numbers, so that an episode using it can be forked and saved.

@@ -15,7 +15,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from heural.sim.view import DecisionView
+from heural.sim.episode.view import DecisionView
 
 
 class Choice(NamedTuple):

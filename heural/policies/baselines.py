@@ -12,8 +12,8 @@ import numpy as np
 
 from heural.policies.base import Choice, Policy
 from heural.policies.settings import AgingRule
-from heural.sim.reward import step_costs
-from heural.sim.view import DecisionView
+from heural.sim.rules.reward import step_costs
+from heural.sim.episode.view import DecisionView
 
 
 def _bruteforce_slot(completion: np.ndarray) -> int:
@@ -67,7 +67,7 @@ class Random(Policy):
 class GreedyCost(Policy):
     """The slot with the lowest step cost of equation 1, given the robot select_robot would pick.
 
-    Equation 1 (heural.sim.reward.step_costs) for all slots at once; ties go to the lower slot.
+    Equation 1 (heural.sim.rules.reward.step_costs) for all slots at once; ties go to the lower slot.
     """
 
     name = "greedy_cost"

@@ -3,9 +3,9 @@
 import time
 
 from heural.policies.base import Policy
-from heural.sim.observer import Observer
+from heural.sim.episode.observer import Observer
 from heural.sim.setup import Setup
-from heural.sim.warehouse import Warehouse
+from heural.sim.episode.warehouse import Warehouse
 
 
 def run_episode(setup: Setup, policy: Policy, dataset, observer: Observer | None = None) -> dict:

@@ -9,7 +9,7 @@ it were started now, alpha x its age (t - t_stamp) plus beta x p once past t_thr
 Without that charge a fork would gain by leaving old tasks waiting past its horizon. The
 cheapest slot is taken, ties to the lower one.
 
-What a fork knows of the tasks to come is `information` (heural.sim.warehouse.Warehouse.fork):
+What a fork knows of the tasks to come is `information` (heural.sim.episode.warehouse.Warehouse.fork):
 `full` every task, `arrived` those that have arrived (the buffer behind the LA included), and
 `la_only` only the LA's, as the agent does: the buffer and the future are redrawn by
 `ListTail`, and each slot's score is the mean over `samples` draws, the same draws for every
@@ -24,9 +24,9 @@ from heural.errors import ConfigError
 from heural.policies.base import Choice, Policy, build_policy
 from heural.policies.baselines import BASELINES
 from heural.policies.settings import Teacher, rule_options
-from heural.sim.datasets import draw_tasks
-from heural.sim.settings import DatasetConfig
-from heural.sim.view import DecisionView
+from heural.sim.world.datasets import draw_tasks
+from heural.sim.world.settings import DatasetConfig
+from heural.sim.episode.view import DecisionView
 
 
 class ListTail:

@@ -9,7 +9,7 @@ from dataclasses import dataclass
 
 from heural.checks import integer, one_of
 from heural.errors import ConfigError
-from heural.sim.settings import INFORMATION
+from heural.sim.world.settings import INFORMATION
 
 # The rules whose option is their name alone.
 NAMED_RULES = ("fifo", "lifo", "bruteforce", "random", "greedy_cost")

@@ -13,8 +13,8 @@ import json
 import numpy as np
 
 from heural.record.schema import ROBOT_STATES
-from heural.sim.events import TASK_EVENTS
-from heural.sim.fleet import STATE_NAMES
+from heural.sim.episode.events import TASK_EVENTS
+from heural.sim.episode.fleet import STATE_NAMES
 
 _encode = json.JSONEncoder(separators=(",", ":")).encode
 _STATE_TEXT = np.array([json.dumps(name) for name in ROBOT_STATES], object)

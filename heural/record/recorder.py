@@ -5,8 +5,8 @@ import numpy as np
 from heural.record import schema
 from heural.record.messages import MessageTexts
 from heural.record.writer import EpisodeWriter
-from heural.sim.events import DECISION, PLAN, Events, joined
-from heural.sim.observer import Observer
+from heural.sim.episode.events import DECISION, PLAN, Events, joined
+from heural.sim.episode.observer import Observer
 
 # The messages a batch gathers before they are built and written: a few of the writer's chunks.
 BATCH = 512

@@ -10,7 +10,7 @@ every older version, so that old files stay readable:
   `{"t", "x": [...], "y": [...], "soc": [...], "state": [...], "task": [...]}`, all of one length.
 """
 
-from heural.sim.fleet import STATE_NAMES
+from heural.sim.episode.fleet import STATE_NAMES
 
 SCHEMA_VERSION = 2
 VERSIONS = (1, 2)

@@ -8,15 +8,15 @@ import numpy as np
 from heural.planning.pibt import PIBT
 from heural.planning.planner import Planner
 from heural.planning.solver import Solver
-from heural.sim.dispatch import Dispatcher
-from heural.sim.distances import DistanceTable
-from heural.sim.layout import Layout
-from heural.sim.params import SimParams
-from heural.sim.stepwise import Stepwise
-from heural.sim.traffic import Traffic
+from heural.sim.rules.dispatch import Dispatcher
+from heural.sim.world.distances import DistanceTable
+from heural.sim.world.layout import Layout
+from heural.sim.rules.params import SimParams
+from heural.sim.motion.stepwise import Stepwise
+from heural.sim.motion.traffic import Traffic
 
 # The planners behind `params.planner.name` (heural.planning.settings): the part that moves the robots with each
-# (a heural.sim.motion.Motion). A step-wise planner's solver is built by `Setup.solver`.
+# (a heural.sim.motion.protocol.Motion). A step-wise planner's solver is built by `Setup.solver`.
 MOTIONS = {"astar": Traffic, "pibt": Stepwise}
 
 

@@ -9,7 +9,7 @@ import torch
 
 from heural.agent.imitation import imitation_loss, label_episode, soft_targets
 from heural.policies import make_policy
-from heural.sim.params import SimParams
+from heural.sim.rules.params import SimParams
 from heural.policies.settings import rule_options
 
 # An episode on the tiny floor: 3 robots, charging, arrivals over 40 steps (as in the rollout tests).

@@ -15,13 +15,13 @@ import yaml
 from heural.agent.network import HeuralNet, describe, parameter_count
 from heural.agent.settings import AgentSpec
 from heural.rl.rollout import obs_to_tensor as obs_to_tensors
-from heural.sim.distances import DistanceTable
-from heural.sim.env import WarehouseEnv
-from heural.sim.layout import load_layout
-from heural.sim.observation import ABSENT_WAIT
-from heural.sim.params import SimParams
+from heural.sim.world.distances import DistanceTable
+from heural.sim.env.environment import WarehouseEnv
+from heural.sim.world.layout import load_layout
+from heural.sim.env.observation import ABSENT_WAIT
+from heural.sim.rules.params import SimParams
 from heural.sim.setup import Setup
-from heural.sim.settings import layout_from
+from heural.sim.world.settings import layout_from
 from heural.config import load_option
 
 # The paper's network: AgentSpec's sizes (the one place they are written), on the paper's task features.

@@ -10,7 +10,7 @@ import torch
 
 from heural.agent.settings import PairSpec
 from heural.agent.pairnet import COPY_LOGIT, PairNet, observe_pairs, pair_features, slot_features
-from heural.sim.params import SimParams
+from heural.sim.rules.params import SimParams
 
 # PairSpec's sizes (the one place they are written).
 SIZES = dict(hidden=PairSpec.hidden, head=PairSpec.head)

@@ -5,12 +5,12 @@ import yaml
 
 from heural.config import CONF_DIR, load_option
 from heural.agent.shaping import AccruedWaiting
-from heural.sim.distances import DistanceTable
-from heural.sim.env import WarehouseEnv
-from heural.sim.layout import load_layout
-from heural.sim.params import SimParams
+from heural.sim.world.distances import DistanceTable
+from heural.sim.env.environment import WarehouseEnv
+from heural.sim.world.layout import load_layout
+from heural.sim.rules.params import SimParams
 from heural.sim.setup import Setup
-from heural.sim.settings import layout_from
+from heural.sim.world.settings import layout_from
 
 
 def env(shaped: bool, charging: bool):

@@ -15,8 +15,8 @@ from heural.planning.settings import AStar
 from heural.planning.planner import Planner
 from heural.planning.reservation import ALWAYS, ReservationTable
 from heural.planning.validator import validate_trace
-from heural.sim.distances import UNREACHABLE, DistanceTable
-from heural.sim.grid import Grid
+from heural.sim.world.distances import UNREACHABLE, DistanceTable
+from heural.sim.world.grid import Grid
 
 N_ROBOTS = 8
 RING = 256

@@ -11,8 +11,8 @@ import pytest
 from heural.planning.pibt import PIBT
 from heural.planning.solver import Solver
 from heural.planning.validator import validate_trace
-from heural.sim.distances import DistanceTable
-from heural.sim.grid import Grid
+from heural.sim.world.distances import DistanceTable
+from heural.sim.world.grid import Grid
 
 SEEDS = range(5)
 

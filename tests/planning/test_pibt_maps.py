@@ -9,10 +9,10 @@ from heural.bench.solver import lifelong
 from heural.config import load_option
 from heural.planning.pibt import PIBT
 from heural.planning.validator import validate_trace
-from heural.sim.distances import UNREACHABLE, DistanceTable
-from heural.sim.grid import Grid
-from heural.sim.layout import load_layout
-from heural.sim.settings import LayoutConfig
+from heural.sim.world.distances import UNREACHABLE, DistanceTable
+from heural.sim.world.grid import Grid
+from heural.sim.world.layout import load_layout
+from heural.sim.world.settings import LayoutConfig
 
 SEEDS = range(5)
 LAYOUTS = {name: load_layout(load_option("layout", name)) for name in ("open64", "sorting64")}

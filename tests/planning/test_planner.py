@@ -10,8 +10,8 @@ from heural.planning.settings import AStar
 from heural.planning.planner import Leg, Planner
 from heural.planning.reservation import ReservationTable
 from heural.planning.validator import validate_trace
-from heural.sim.distances import DistanceTable
-from heural.sim.grid import Grid
+from heural.sim.world.distances import DistanceTable
+from heural.sim.world.grid import Grid
 
 NO_DOCKS = np.array([], dtype=np.int32)
 

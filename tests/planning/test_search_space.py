@@ -12,8 +12,8 @@ import pytest
 from heural.planning.astar import _INDEX_STATES, _MARK_MAX, SearchSpace, space_time_astar
 from heural.planning.pibt import PIBT
 from heural.planning.reservation import ALWAYS, ReservationTable
-from heural.sim.distances import DistanceTable
-from heural.sim.grid import Grid
+from heural.sim.world.distances import DistanceTable
+from heural.sim.world.grid import Grid
 
 RING = 256
 

@@ -14,13 +14,13 @@ import yaml
 
 from heural.planning.validator import validate_episode, validate_trace
 from heural.record import EpisodeWriter, Recorder, RobotFrames, load_episode
-from heural.sim.datasets import generate
-from heural.sim.distances import DistanceTable
-from heural.sim.layout import load_layout
-from heural.sim.params import SimParams
+from heural.sim.world.datasets import generate
+from heural.sim.world.distances import DistanceTable
+from heural.sim.world.layout import load_layout
+from heural.sim.rules.params import SimParams
 from heural.sim.setup import Setup
-from heural.sim.warehouse import Warehouse
-from heural.sim.settings import layout_from
+from heural.sim.episode.warehouse import Warehouse
+from heural.sim.world.settings import layout_from
 from heural.config import load_option
 
 CONF = Path(__file__).resolve().parents[2] / "conf"

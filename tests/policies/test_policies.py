@@ -11,12 +11,12 @@ from heural.config import load_option, typed
 from heural.errors import ConfigError
 from heural.policies import POLICIES, RULES, Choice, Policy, make_policy
 from heural.policies.settings import AgingRule, rule_options
-from heural.sim.dispatch import Estimates
-from heural.sim.grid import Grid
-from heural.sim.params import SimParams
-from heural.sim.reward import RewardParams, step_cost
-from heural.sim.view import Robots, WarehouseView
-from heural.sim.warehouse import Warehouse
+from heural.sim.rules.dispatch import Estimates
+from heural.sim.world.grid import Grid
+from heural.sim.rules.params import SimParams
+from heural.sim.rules.reward import RewardParams, step_cost
+from heural.sim.episode.view import Robots, WarehouseView
+from heural.sim.episode.warehouse import Warehouse
 
 
 

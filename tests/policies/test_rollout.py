@@ -17,11 +17,11 @@ from heural.errors import ConfigError
 from heural.policies import Choice, make_policy
 from heural.policies.rollout import ListTail, Rollout
 from heural.run import main, run
-from heural.sim.datasets import draw_tasks
-from heural.sim.params import SimParams
-from heural.sim.reward import RewardParams
+from heural.sim.world.datasets import draw_tasks
+from heural.sim.rules.params import SimParams
+from heural.sim.rules.reward import RewardParams
 from heural.policies.settings import Teacher, rule_options
-from heural.sim.settings import UniformDataset
+from heural.sim.world.settings import UniformDataset
 
 # Three tasks at t = 0 for one robot at (2, 0): (t_gen, ox, oy, dx, dy).
 A, B, C = (0, 1, 0, 0, 0), (0, 3, 0, 1, 1), (0, 7, 4, 6, 4)

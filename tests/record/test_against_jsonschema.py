@@ -29,7 +29,7 @@ from heural.policies.episode import run_episode
 from heural.record import EpisodeWriter, Recorder, read_messages
 from heural.record.check import checker
 from heural.record.schema import LEGS, ROBOT_STATES, TASK_EVENTS, VERSIONS, schemas
-from heural.sim.datasets import generate
+from heural.sim.world.datasets import generate
 
 DATA = Path(__file__).parent / "data"
 EXACT = validators.extend(

@@ -18,7 +18,7 @@ from heural.record import (
     ROBOT_STATES, SCHEMAS, TOPICS, EpisodeWriter, RecordingTooLarge, RobotFrames, load_episode, read_messages,
 )
 from heural.record.schema import schemas
-from heural.sim.fleet import RobotState
+from heural.sim.episode.fleet import RobotState
 
 DATA = Path(__file__).parent / "data"
 

@@ -24,11 +24,11 @@ from heural.policies.episode import run_episode
 from heural.record import EpisodeWriter, Recorder, read_messages
 from heural.record.mcap_file import McapFile
 from heural.record.messages import MessageTexts
-from heural.sim.datasets import generate
-from heural.sim.events import ASSIGNED, DECISION, PLAN, UNLOGGED, EventLog, joined
-from heural.sim.fleet import TO_DEST, TO_ORIGIN
-from heural.sim.reward import StepCost
-from heural.sim.warehouse import Decision, Warehouse
+from heural.sim.world.datasets import generate
+from heural.sim.episode.events import ASSIGNED, DECISION, PLAN, UNLOGGED, EventLog, joined
+from heural.sim.episode.fleet import TO_DEST, TO_ORIGIN
+from heural.sim.rules.reward import StepCost
+from heural.sim.episode.warehouse import Decision, Warehouse
 
 HEADER = dict(config={}, seed=0, policy="fifo", layout="open64", width=64, height=64, obstacles=[], docks=[],
               stations=None)

@@ -7,9 +7,9 @@ test says otherwise.
 
 import pytest
 
-from heural.sim.battery import Battery
-from heural.sim.fleet import CHARGING, IDLE, TO_DOCK
-from heural.sim.params import SimParams
+from heural.sim.rules.battery import Battery
+from heural.sim.episode.fleet import CHARGING, IDLE, TO_DOCK
+from heural.sim.rules.params import SimParams
 
 BATTERY = Battery(discharge_per_move=0.2)
 

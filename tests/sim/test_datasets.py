@@ -12,9 +12,9 @@ import pytest
 import yaml
 
 from heural.errors import ConfigError
-from heural.sim.datasets import Dataset, generate, load_parquet, save_parquet, t_gen_bound
-from heural.sim.layout import load_layout
-from heural.sim.settings import (GaussDataset, GaussModerateDataset, UniformDataset, check_arrivals, dataset_from,
+from heural.sim.world.datasets import Dataset, generate, load_parquet, save_parquet, t_gen_bound
+from heural.sim.world.layout import load_layout
+from heural.sim.world.settings import (GaussDataset, GaussModerateDataset, UniformDataset, check_arrivals, dataset_from,
                                  layout_from)
 from heural.config import load_option
 

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from heural.record.schema import TASKS, TOPICS
-from heural.sim.params import SimParams
-from heural.sim.warehouse import Warehouse
+from heural.sim.rules.params import SimParams
+from heural.sim.episode.warehouse import Warehouse
 
 
 class Log:

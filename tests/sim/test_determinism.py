@@ -6,14 +6,14 @@ import pytest
 import yaml
 
 from heural.policies import RULES, make_policy
-from heural.sim.datasets import generate
-from heural.sim.distances import DistanceTable
-from heural.sim.layout import load_layout
-from heural.sim.params import SimParams
+from heural.sim.world.datasets import generate
+from heural.sim.world.distances import DistanceTable
+from heural.sim.world.layout import load_layout
+from heural.sim.rules.params import SimParams
 from heural.sim.setup import Setup
-from heural.sim.warehouse import Warehouse
+from heural.sim.episode.warehouse import Warehouse
 from heural.policies.settings import rule_options
-from heural.sim.settings import layout_from
+from heural.sim.world.settings import layout_from
 from heural.config import load_option
 
 CONF = Path(__file__).resolve().parents[2] / "conf"

@@ -7,12 +7,12 @@ hand; the default is 0.15), charging 16 x 0.2 = 3.2 % per step, threshold 30 %, 
 import numpy as np
 import pytest
 
-from heural.sim.battery import Battery
-from heural.sim.dispatch import Dispatcher
-from heural.sim.distances import DistanceTable
-from heural.sim.grid import Grid
-from heural.sim.fleet import RobotState
-from heural.sim.params import SimParams
+from heural.sim.rules.battery import Battery
+from heural.sim.rules.dispatch import Dispatcher
+from heural.sim.world.distances import DistanceTable
+from heural.sim.world.grid import Grid
+from heural.sim.episode.fleet import RobotState
+from heural.sim.rules.params import SimParams
 
 GRID = Grid.from_passable(np.ones((5, 8), bool))
 DIST = DistanceTable(GRID)

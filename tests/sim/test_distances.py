@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
-from heural.sim.distances import UNREACHABLE, DistanceTable
-from heural.sim.grid import Grid, load_map
-from heural.sim.settings import MAPS_DIR as MAPS
+from heural.sim.world.distances import UNREACHABLE, DistanceTable
+from heural.sim.world.grid import Grid, load_map
+from heural.sim.world.settings import MAPS_DIR as MAPS
 
 WAREHOUSE = MAPS / "warehouse-10-20-10-2-1.map"
 

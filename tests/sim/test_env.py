@@ -7,13 +7,13 @@ import pytest
 import yaml
 from gymnasium.utils.env_checker import check_env
 
-from heural.sim.distances import DistanceTable
-from heural.sim.env import WarehouseEnv
-from heural.sim.layout import load_layout
-from heural.sim.observation import ABSENT_WAIT
-from heural.sim.params import SimParams
+from heural.sim.world.distances import DistanceTable
+from heural.sim.env.environment import WarehouseEnv
+from heural.sim.world.layout import load_layout
+from heural.sim.env.observation import ABSENT_WAIT
+from heural.sim.rules.params import SimParams
 from heural.sim.setup import Setup
-from heural.sim.settings import layout_from
+from heural.sim.world.settings import layout_from
 from heural.config import load_option
 
 CONF = Path(__file__).resolve().parents[2] / "conf"

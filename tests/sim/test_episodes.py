@@ -21,11 +21,11 @@ from heural.policies.episode import run_episode
 from heural.planning.validator import validate_episode
 from heural.policies import make_policy
 from heural.record import EpisodeWriter, Recorder, load_episode
-from heural.sim.datasets import generate
-from heural.sim.distances import DistanceTable
-from heural.sim.layout import load_layout
-from heural.sim.traffic import Stuck
-from heural.sim.warehouse import Warehouse
+from heural.sim.world.datasets import generate
+from heural.sim.world.distances import DistanceTable
+from heural.sim.world.layout import load_layout
+from heural.sim.motion.traffic import Stuck
+from heural.sim.episode.warehouse import Warehouse
 
 # The Moving AI warehouse map (shipped in heural/maps); at 0.2 % a move a full charge may not cover
 # a task across its 161 columns (heural.build.check_battery_covers_trips), so charging runs use 0.1 %.

@@ -14,12 +14,12 @@ from hydra import compose, initialize_config_dir
 from heural.build import build, list_seed
 from heural.config import CONF_DIR, load_option
 from heural.policies import make_policy
-from heural.sim.battery import Battery
-from heural.sim.datasets import generate
-from heural.sim.dispatch import Dispatcher
-from heural.sim.distances import DistanceTable
-from heural.sim.grid import Grid
-from heural.sim.warehouse import Warehouse
+from heural.sim.rules.battery import Battery
+from heural.sim.world.datasets import generate
+from heural.sim.rules.dispatch import Dispatcher
+from heural.sim.world.distances import DistanceTable
+from heural.sim.world.grid import Grid
+from heural.sim.episode.warehouse import Warehouse
 
 FIELDS = ("t_exec", "completion", "start", "trto", "end_soc", "dock", "carry")
 

@@ -14,9 +14,9 @@ from heural.policies import make_policy
 from heural.policies.baselines import Random
 from heural.policies.episode import run_episode
 from heural.record import EpisodeWriter, Recorder, read_messages
-from heural.sim.datasets import generate
-from heural.sim.observer import Observer
-from heural.sim.warehouse import Warehouse
+from heural.sim.world.datasets import generate
+from heural.sim.episode.observer import Observer
+from heural.sim.episode.warehouse import Warehouse
 from heural.policies.settings import rule_options
 
 

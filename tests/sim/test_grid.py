@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from heural.errors import ConfigError
-from heural.sim.grid import Grid, load_map
+from heural.sim.world.grid import Grid, load_map
 
 HEADER = "type octile\nheight 3\nwidth 4\nmap\n"
 

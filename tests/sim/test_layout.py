@@ -8,10 +8,10 @@ import yaml
 
 from heural.config import load_option
 from heural.errors import ConfigError
-from heural.sim.distances import UNREACHABLE, DistanceTable
-from heural.sim.layout import load_layout
-from heural.sim.settings import MAPS_DIR
-from heural.sim.settings import LayoutConfig, layout_from
+from heural.sim.world.distances import UNREACHABLE, DistanceTable
+from heural.sim.world.layout import load_layout
+from heural.sim.world.settings import MAPS_DIR
+from heural.sim.world.settings import LayoutConfig, layout_from
 
 CONF = Path(__file__).resolve().parents[2] / "conf" / "layout"
 WAREHOUSE = MAPS_DIR / "warehouse-10-20-10-2-1.map"

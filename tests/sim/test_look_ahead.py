@@ -4,15 +4,15 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from heural.sim.datasets import Dataset
-from heural.sim.distances import DistanceTable
-from heural.sim.grid import Grid
-from heural.sim.layout import Layout
-from heural.sim import parts
-from heural.sim.look_ahead import LookAhead
-from heural.sim.params import SimParams
+from heural.sim.world.datasets import Dataset
+from heural.sim.world.distances import DistanceTable
+from heural.sim.world.grid import Grid
+from heural.sim.world.layout import Layout
+from heural.sim.episode import parts
+from heural.sim.episode.look_ahead import LookAhead
+from heural.sim.rules.params import SimParams
 from heural.sim.setup import Setup
-from heural.sim.warehouse import Warehouse
+from heural.sim.episode.warehouse import Warehouse
 
 
 def test_fills_in_arrival_order_up_to_k_and_stamps_the_entry_step():

@@ -1,6 +1,6 @@
 """Every piece of episode state has one owner, which alone writes it; forks and saves cover all of it.
 
-The owner of a field is the module of the part that declares it (heural.sim.parts): other
+The owner of a field is the module of the part that declares it (heural.sim.episode.parts): other
 modules ask the part by the rule (`fleet.begin_charge(j, t, end)`) and never assign into its
 arrays or numbers. The scan reads every module of the package for assignments (`=`, `+=`, ...)
 to such a field of a part reached by the name it is held under (`wh.fleet.state[j] = ...`),
@@ -20,21 +20,21 @@ import pytest
 import heural
 import heural.sim
 from heural.planning.settings import AStar, Pibt
-from heural.sim import parts
-from heural.sim.battery import Battery
-from heural.sim.fleet import Fleet
-from heural.sim.params import SimParams
-from heural.sim.parts import Part
-from heural.sim.queues import Queues
+from heural.sim.episode import parts
+from heural.sim.rules.battery import Battery
+from heural.sim.episode.fleet import Fleet
+from heural.sim.rules.params import SimParams
+from heural.sim.episode.parts import Part
+from heural.sim.motion.queues import Queues
 
 PACKAGE = Path(heural.__file__).resolve().parent
 
 
 def part_classes() -> list[type]:
-    """Every Part class defined in heural.sim's modules."""
+    """Every Part class defined in heural.sim's modules, in its subpackages too."""
     found = {}
-    for info in pkgutil.iter_modules(heural.sim.__path__):
-        module = importlib.import_module(f"heural.sim.{info.name}")
+    for info in pkgutil.walk_packages(heural.sim.__path__, "heural.sim."):
+        module = importlib.import_module(info.name)
         for _, cls in inspect.getmembers(module, inspect.isclass):
             if issubclass(cls, Part) and cls is not Part and cls.__module__ == module.__name__:
                 found[cls.__qualname__] = cls

@@ -4,10 +4,10 @@ import pytest
 
 import numpy as np
 
-from heural.sim.battery import Battery
-from heural.sim.reward import RewardParams, StepCost, equation1, step_cost, step_costs
-from heural.sim.params import SimParams
-from heural.sim.warehouse import Warehouse
+from heural.sim.rules.battery import Battery
+from heural.sim.rules.reward import RewardParams, StepCost, equation1, step_cost, step_costs
+from heural.sim.rules.params import SimParams
+from heural.sim.episode.warehouse import Warehouse
 
 
 def run(wh: Warehouse, slot=0) -> list:

@@ -1,4 +1,4 @@
-"""PIBT in the simulator (heural.sim.stepwise, `planner=pibt`).
+"""PIBT in the simulator (heural.sim.motion.stepwise, `planner=pibt`).
 
 The goal and dock queues, parking, loading and charging on the open 8 x 5 floor of
 `tiny_warehouse`, with figures worked by hand (d is the Manhattan distance, one dock at
@@ -17,18 +17,18 @@ from heural.build import build, list_seed
 from heural.config import load_option
 from heural.planning.validator import validate_trace
 from heural.policies.baselines import Random
-from heural.sim.battery import Battery
-from heural.sim.datasets import generate
-from heural.sim.distances import DistanceTable
-from heural.sim.events import PLAN, TASK_EVENTS
-from heural.sim.fleet import CHARGING, IDLE, TO_DOCK
-from heural.sim.grid import Grid
-from heural.sim.layout import Layout
-from heural.sim.motion import Stuck
-from heural.sim.observer import Observer
+from heural.sim.rules.battery import Battery
+from heural.sim.world.datasets import generate
+from heural.sim.world.distances import DistanceTable
+from heural.sim.episode.events import PLAN, TASK_EVENTS
+from heural.sim.episode.fleet import CHARGING, IDLE, TO_DOCK
+from heural.sim.world.grid import Grid
+from heural.sim.world.layout import Layout
+from heural.sim.motion.protocol import Stuck
+from heural.sim.episode.observer import Observer
 from heural.planning.settings import Pibt
-from heural.sim.params import SimParams
-from heural.sim.warehouse import Warehouse
+from heural.sim.rules.params import SimParams
+from heural.sim.episode.warehouse import Warehouse
 from tests.conftest import warehouse_on
 
 SEEDS = range(3)

@@ -6,12 +6,12 @@ import gymnasium as gym
 from gymnasium import spaces
 
 from heural.errors import ConfigError
-from heural.sim.datasets import generate
-from heural.sim.observation import observation_space, observe
-from heural.sim.settings import ABSENT_MODES, DatasetConfig
+from heural.sim.world.datasets import generate
+from heural.sim.env.observation import observation_space, observe
+from heural.sim.world.settings import ABSENT_MODES, DatasetConfig
 from heural.sim.setup import Setup
-from heural.sim.view import WarehouseView
-from heural.sim.warehouse import Warehouse
+from heural.sim.episode.view import WarehouseView
+from heural.sim.episode.warehouse import Warehouse
 
 
 class WarehouseEnv(gym.Env):
@@ -32,7 +32,7 @@ class WarehouseEnv(gym.Env):
 
     ## Observation Space
 
-    A `Dict` (see `heural.sim.observation`), N = `max_robots`:
+    A `Dict` (see `heural.sim.env.observation`), N = `max_robots`:
 
     | Key          | Shape            | Features                                                            |
     |--------------|------------------|---------------------------------------------------------------------|
@@ -41,7 +41,7 @@ class WarehouseEnv(gym.Env):
     | `robot_mask` | (N,)             | 1 for a robot of the fleet, 0 for a padding row                     |
 
     With `heuristic=True` `tasks` has 3 more columns, `select_robot`'s estimates for the
-    task (start wait, delivery time, TRTO; see `heural.sim.observation`).
+    task (start wait, delivery time, TRTO; see `heural.sim.env.observation`).
 
     With `absent="wait"` padding rows are present robots (mask 1) at (0, 0) with SOC 1
     and a wait of `ABSENT_WAIT`, the paper's way to run a smaller fleet.
@@ -56,14 +56,14 @@ class WarehouseEnv(gym.Env):
 
     Terminated when every task has been delivered, after the last decision; the final
     observation repeats the last decision's. Never truncated: a robot stuck past
-    `params.planner.stuck_bound` raises `heural.sim.traffic.Stuck` instead.
+    `params.planner.stuck_bound` raises `heural.sim.motion.traffic.Stuck` instead.
 
     ## Info
 
     Every step: `trto`, `ttgt`, `penalty`, `cost` (this step's cost, -reward), `t`,
     `task`, `robot`; the last step also `summary`, `Warehouse.summary()` (not `episode`,
     which Gymnasium's RecordEpisodeStatistics writes). `view` is the decision due now (the
-    `heural.sim.view.WarehouseView` the observation was made from), for wrappers.
+    `heural.sim.episode.view.WarehouseView` the observation was made from), for wrappers.
 
     ## Arguments
 
@@ -89,7 +89,7 @@ class WarehouseEnv(gym.Env):
 
     * `setup`: the run's floor, distances, rules (`SimParams`: K, charging, reward constants,
       battery), fleet size and tasks per episode (`heural.sim.setup.Setup`).
-    * `dataset_cfg`: the `dataset` option the task lists are drawn from (heural.sim.settings).
+    * `dataset_cfg`: the `dataset` option the task lists are drawn from (heural.sim.world.settings).
     * `max_robots`: robot rows of the observation (default `fleet`), so one network can
       run any fleet up to it.
     * `time_scale`: seconds per unit of the time features.

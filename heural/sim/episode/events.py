@@ -4,7 +4,7 @@ The simulator writes each event as one row of a preallocated structured array (`
 cost of one row assignment, instead of calling every observer: a plan's cells and a decision's
 LA and probabilities go to flat buffers the row points into. The log grows by doubling when
 full. At every `advance` (every step before `until` is final) the log hands its observer
-(`heural.sim.observer.Observer`) the rows logged since the last one as one `Events` block
+(`heural.sim.episode.observer.Observer`) the rows logged since the last one as one `Events` block
 and starts empty again, so an observer such as the MCAP recorder builds its messages in
 bulk (it keeps the blocks as bytes, `Events.packed`, and joins them, `joined`). The arrays
 are plain numbers, so a compiled simulator can write them as well.
@@ -118,7 +118,7 @@ class EventLog:
         self.rows[i] = (leg.t0, PLAN, -1, leg.robot, state, 0, lo, self.n_ints, 0, -1, 0.0, 0.0, 0.0, 0.0)
 
     def decision(self, decision, probs) -> None:
-        """A decision was taken (heural.sim.warehouse.Decision); `probs` is the policy's, or None."""
+        """A decision was taken (heural.sim.episode.warehouse.Decision); `probs` is the policy's, or None."""
         lo, plo = self.n_ints, self.n_floats
         self.ints, self.n_ints = _put(self.ints, lo, decision.la)
         phi = -1

@@ -10,7 +10,7 @@ import heapq
 
 import numpy as np
 
-from heural.sim.parts import Part
+from heural.sim.episode.parts import Part
 
 NONE = -1
 

@@ -22,8 +22,8 @@ import numpy as np
 from gymnasium import spaces
 from numba import njit
 
-from heural.sim.settings import ABSENT_MODES
-from heural.sim.view import DecisionView
+from heural.sim.world.settings import ABSENT_MODES
+from heural.sim.episode.view import DecisionView
 
 # The wait feature of an absent robot in "wait" mode, in time_scale units: 1e4 x 100 s by
 # default, far beyond any episode's makespan, so such a robot is never the one to wait for.

@@ -4,7 +4,7 @@ A dataset option is one of three kinds, each with a dataclass of its own (its ge
 parameters differ); a layout option is a `LayoutConfig`. Hydra's ConfigStore holds them
 (heural.schema): an option file extends its kind's schema, so a key it does not give takes the
 dataclass's default and a key it should not have is refused as the config is composed. What
-depends on the map (cells, docks) is checked when the layout is loaded (heural.sim.layout), what
+depends on the map (cells, docks) is checked when the layout is loaded (heural.sim.world.layout), what
 depends on the run's task count when the lists are drawn (`check_arrivals`). A plain module: the
 config check imports it before anything heavy is loaded.
 """
@@ -22,9 +22,9 @@ from heural.errors import ConfigError
 T_GEN_BASE, T_GEN_PER_TASK, T_GEN_MAX = 3600, 60, 1 << 24
 # A generator's latest arrival is taken this many standard deviations above its mean (gauss is unbounded).
 T_GEN_SIGMAS = 6
-# What a fork of an episode knows of the tasks to come (heural.sim.warehouse.Warehouse.fork).
+# What a fork of an episode knows of the tasks to come (heural.sim.episode.warehouse.Warehouse.fork).
 INFORMATION = ("full", "arrived", "la_only")
-# How observation rows beyond the fleet are shown (heural.sim.observation).
+# How observation rows beyond the fleet are shown (heural.sim.env.observation).
 ABSENT_MODES = ("mask", "wait")
 
 
@@ -74,7 +74,7 @@ class GaussDataset:
     mean: int | float
     # Standard deviation of t_gen in seconds.
     std: int | float
-    # Parquet task list to load instead of generating (written by heural.sim.datasets.save_parquet); null generates from the seed.
+    # Parquet task list to load instead of generating (written by heural.sim.world.datasets.save_parquet); null generates from the seed.
     file: str | None = None
 
     def __post_init__(self):
@@ -103,7 +103,7 @@ class UniformDataset:
     low: int | float
     # Latest arrival time t_gen in seconds (exclusive).
     high: int | float
-    # Parquet task list to load instead of generating (written by heural.sim.datasets.save_parquet); null generates from the seed.
+    # Parquet task list to load instead of generating (written by heural.sim.world.datasets.save_parquet); null generates from the seed.
     file: str | None = None
 
     def __post_init__(self):
@@ -135,7 +135,7 @@ class GaussModerateDataset:
     std: int | float
     # Half-width of the scale factors' range: factors ~ U[1 - shift, 1 + shift], allowed [0, 1).
     shift: int | float
-    # Parquet task list to load instead of generating (written by heural.sim.datasets.save_parquet); null generates from the seed.
+    # Parquet task list to load instead of generating (written by heural.sim.world.datasets.save_parquet); null generates from the seed.
     file: str | None = None
 
     def __post_init__(self):
@@ -186,7 +186,7 @@ def from_mapping(kind: type, cfg: Mapping, where: str, takes: str):
 
 
 # The Moving AI maps shipped with heural.
-MAPS_DIR = Path(__file__).parent.parent / "maps"
+MAPS_DIR = Path(__file__).parents[2] / "maps"
 
 
 def resolve_map(value, where: str) -> Path:
@@ -204,7 +204,7 @@ def resolve_map(value, where: str) -> Path:
 
 @dataclass
 class LayoutConfig:
-    """A `layout` option: a Moving AI map, its charging docks and its task stations (heural.sim.layout)."""
+    """A `layout` option: a Moving AI map, its charging docks and its task stations (heural.sim.world.layout)."""
 
     # Layout name, used in run and dataset metadata.
     name: str

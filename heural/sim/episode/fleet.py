@@ -33,8 +33,8 @@ import numpy as np
 from numba import njit
 
 from heural.planning.planner import Leg
-from heural.sim import battery as _battery
-from heural.sim.parts import Part
+from heural.sim.rules import battery as _battery
+from heural.sim.episode.parts import Part
 
 
 class RobotState(IntEnum):
@@ -320,7 +320,7 @@ def _at(steps, leg_t0, leg_len, leg_cells, leg_moves, cell, soc, on_dock, charge
 
 @njit(cache=True)
 def _push(rows, nxt, cell, soc, charging, rate):
-    """A push (heural.sim.stepwise, Moves): robots `rows` stand on nxt[j], one move on; returns how many
+    """A push (heural.sim.motion.stepwise, Moves): robots `rows` stand on nxt[j], one move on; returns how many
     of those moves their SOC did not cover."""
     empty = 0
     for j in rows:

@@ -2,15 +2,15 @@
 
 The warehouse owns the tasks, the batteries and the decisions; a motion part owns how robots
 get from cell to cell and the rules around it (who may head for a goal, the dock queues,
-waiting, giving up). Two implement it: `heural.sim.traffic.Traffic` plans each leg whole with
-space-time A* when it starts (the paper's set-ups), and `heural.sim.stepwise.Stepwise` moves
+waiting, giving up). Two implement it: `heural.sim.motion.traffic.Traffic` plans each leg whole with
+space-time A* when it starts (the paper's set-ups), and `heural.sim.motion.stepwise.Stepwise` moves
 every robot one step at a time with a step-wise solver such as PIBT (fleets of hundreds).
 `Setup.motion` picks one by the run's `planner`; a third planner is a new class that keeps
 this protocol, built as `Motion(setup, fleet, ledger, schedule, metrics)` over the episode's
-parts (heural.sim.warehouse), and writes its plans to the episode's event log, its `log` attribute.
-It is an episode part (heural.sim.parts): it declares its state, which the warehouse forks,
+parts (heural.sim.episode.warehouse), and writes its plans to the episode's event log, its `log` attribute.
+It is an episode part (heural.sim.episode.parts): it declares its state, which the warehouse forks,
 saves and restores with the rest, and it keeps the goal and dock queues in a
-`heural.sim.queues.Queues`, as both motions do.
+`heural.sim.motion.queues.Queues`, as both motions do.
 It sees the run's `heural.sim.setup.Setup` as a `MotionSetup`: the setup module imports the
 motions to pick one, so they name only what they read of it, and the imports run one way.
 
@@ -28,9 +28,9 @@ from typing import TYPE_CHECKING, Protocol
 if TYPE_CHECKING:
     from heural.planning.planner import Planner
     from heural.planning.solver import Solver
-    from heural.sim.distances import DistanceTable
-    from heural.sim.layout import Layout
-    from heural.sim.params import SimParams
+    from heural.sim.world.distances import DistanceTable
+    from heural.sim.world.layout import Layout
+    from heural.sim.rules.params import SimParams
 
 
 class Stuck(RuntimeError):

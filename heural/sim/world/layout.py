@@ -1,6 +1,6 @@
 """A layout: a Moving AI map plus the charging docks and task stations on it (docs/model.md, The world).
 
-A `layout` option (heural.sim.settings.LayoutConfig, conf/layout/*.yaml) names the map, the
+A `layout` option (heural.sim.world.settings.LayoutConfig, conf/layout/*.yaml) names the map, the
 docks (a list of [x, y] or `auto`) and the stations (`origins`, `destinations`: lists of
 [x, y], or null for any free non-dock cell). Moving AI maps can hold enclosed pockets, so docks, stations and (in
 datasets) robots are restricted to the largest connected component of free cells; the grid
@@ -15,9 +15,9 @@ import numba
 import numpy as np
 
 from heural.errors import ConfigError
-from heural.sim.distances import bfs_row
-from heural.sim.grid import Grid, load_map
-from heural.sim.settings import LayoutConfig, resolve_map
+from heural.sim.world.distances import bfs_row
+from heural.sim.world.grid import Grid, load_map
+from heural.sim.world.settings import LayoutConfig, resolve_map
 
 
 
@@ -123,7 +123,7 @@ def _cells(grid: Grid, value, key: str, where: str, component: np.ndarray) -> np
 
 
 def load_layout(cfg: LayoutConfig) -> Layout:
-    """Build a Layout from a `layout` option (heural.sim.settings), its cells checked on the map."""
+    """Build a Layout from a `layout` option (heural.sim.world.settings), its cells checked on the map."""
     where = f"layout {cfg.name}"
     grid = load_map(resolve_map(cfg.map, where))
     component = largest_component(grid)

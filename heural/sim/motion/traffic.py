@@ -6,7 +6,7 @@ gets a plan follows it, the parked robots it sends aside follow theirs, and a ro
 does not waits where it stands, where others may move it aside, until it is woken or its
 retry comes. The rules:
 
-- **Goal and dock queues** (heural.sim.queues, which PIBT shares): a robot may plan to a goal
+- **Goal and dock queues** (heural.sim.motion.queues, which PIBT shares): a robot may plan to a goal
   only when nobody queues before it, and to a dock only at the head of the dock's queue. A
   robot that finds its goal taken by a robot that cannot move starts the goal's queue; a
   robot plans its way there once it heads it, and leaves the queue when it gets a plan.
@@ -17,7 +17,7 @@ retry comes. The rules:
 
 The table is episode state: its per-cell arrays (`cells`) are saved, and a fork's or a
 restored episode's table is rebuilt from them and the fleet's legs (heural.planning.reservation).
-This is the `heural.sim.motion.Motion` of `planner=astar`: legs are planned whole, so robots move along them between events without
+This is the `heural.sim.motion.protocol.Motion` of `planner=astar`: legs are planned whole, so robots move along them between events without
 being looked at.
 """
 
@@ -27,13 +27,13 @@ import numpy as np
 
 from heural.planning.planner import Leg, PlanResult
 from heural.planning.reservation import ReservationTable
-from heural.sim.fleet import ASIDE, NONE, STATE_NAMES, TASK_LEGS, TO_DOCK, Fleet
-from heural.sim.ledger import Ledger
-from heural.sim.metrics import EpisodeMetrics
-from heural.sim.motion import MotionSetup, Stuck
-from heural.sim.events import UNLOGGED
-from heural.sim.queues import Queues, Queuing
-from heural.sim.schedule import Schedule
+from heural.sim.episode.fleet import ASIDE, NONE, STATE_NAMES, TASK_LEGS, TO_DOCK, Fleet
+from heural.sim.episode.ledger import Ledger
+from heural.sim.episode.metrics import EpisodeMetrics
+from heural.sim.motion.protocol import MotionSetup, Stuck
+from heural.sim.episode.events import UNLOGGED
+from heural.sim.motion.queues import Queues, Queuing
+from heural.sim.episode.schedule import Schedule
 
 
 class Traffic(Queuing):

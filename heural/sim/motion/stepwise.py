@@ -1,6 +1,6 @@
 """Moving robots one step at a time with a step-wise solver (PIBT): the motion of `planner=pibt`.
 
-Space-time A* (heural.sim.traffic) plans a leg whole when it starts; a step-wise solver
+Space-time A* (heural.sim.motion.traffic) plans a leg whole when it starts; a step-wise solver
 (heural.planning.solver.Solver) gives every robot its next step only, from where all stand
 and where each is going. So the warehouse steps every second while a robot is under way
 (`next_step`, `move`), and a robot's arrival is an event found when it happens. A leg is the
@@ -9,7 +9,7 @@ so positions and SOC reach the recorder and the observation as with A* (`Fleet.a
 rules the solver knows nothing of are kept here, A*'s wherever they apply:
 
 - **Goals.** A cell is the goal of one robot at a time, its owner, heading there or fixed on
-  it. A robot whose goal another owns queues for it (heural.sim.queues, A*'s goal queues),
+  it. A robot whose goal another owns queues for it (heural.sim.motion.queues, A*'s goal queues),
   parked where it stands, and the first in the queue is woken when the owner arrives (or when
   it stops loading or unloading there).
   Two robots with one goal would push each other off it in turn, and a robot aimed at a
@@ -35,13 +35,13 @@ import numpy as np
 from numba import njit
 
 from heural.planning.planner import Leg
-from heural.sim.fleet import CHARGING, IDLE, NONE, STATE_NAMES, TASK_LEGS, TO_DOCK, Fleet
-from heural.sim.ledger import Ledger
-from heural.sim.metrics import EpisodeMetrics
-from heural.sim.motion import MotionSetup, Stuck
-from heural.sim.events import UNLOGGED
-from heural.sim.queues import Queues, Queuing
-from heural.sim.schedule import Schedule
+from heural.sim.episode.fleet import CHARGING, IDLE, NONE, STATE_NAMES, TASK_LEGS, TO_DOCK, Fleet
+from heural.sim.episode.ledger import Ledger
+from heural.sim.episode.metrics import EpisodeMetrics
+from heural.sim.motion.protocol import MotionSetup, Stuck
+from heural.sim.episode.events import UNLOGGED
+from heural.sim.motion.queues import Queues, Queuing
+from heural.sim.episode.schedule import Schedule
 
 
 class Stepwise(Queuing):
@@ -109,7 +109,7 @@ class Stepwise(Queuing):
     def leave_dock(self, k: int) -> int:
         """The head of dock k's queue has charged: it gives up the dock; returns the next robot in the queue, or NONE.
 
-        Docks are never task stations (heural.sim.layout), so nobody queues for a dock's cell
+        Docks are never task stations (heural.sim.world.layout), so nobody queues for a dock's cell
         but through its dock queue.
         """
         j = self.queues.first_at_dock(k)

@@ -23,8 +23,8 @@ import pyarrow.parquet as pq
 
 from heural.files import atomic_write
 from heural.errors import ConfigError
-from heural.sim.layout import Layout
-from heural.sim.settings import DatasetConfig, check_arrivals, t_gen_allowed, t_gen_bound
+from heural.sim.world.layout import Layout
+from heural.sim.world.settings import DatasetConfig, check_arrivals, t_gen_allowed, t_gen_bound
 
 TASK_COLUMNS = ("task_id", "t_gen", "ox", "oy", "dx", "dy")
 ROBOT_COLUMNS = ("robot", "x", "y", "soc")
@@ -85,7 +85,7 @@ def draw_tasks(kind: str, params: dict, n: int, layout: Layout,
 
 
 def generate(cfg: DatasetConfig, n_tasks: int, layout: Layout, fleet: int, charging: bool, seed) -> Dataset:
-    """Draw a dataset from a `dataset` option (heural.sim.settings), or load its `file` when it is set.
+    """Draw a dataset from a `dataset` option (heural.sim.world.settings), or load its `file` when it is set.
 
     Tasks come from `draw_tasks`; robots start on distinct free non-dock cells of the main
     component with SOC U[50, 100] % (0.1 steps) when charging, 100 % otherwise.
@@ -164,7 +164,7 @@ def load_parquet(path, layout: Layout) -> Dataset:
     if missing:
         raise ConfigError(f"{source}: missing task columns {', '.join(missing)}; required {', '.join(TASK_COLUMNS)}")
     if METADATA_KEY not in (table.schema.metadata or {}):
-        raise ConfigError(f"{source}: no 'heural' schema metadata (robots, meta); write datasets with heural.sim.datasets.save_parquet")
+        raise ConfigError(f"{source}: no 'heural' schema metadata (robots, meta); write datasets with heural.sim.world.datasets.save_parquet")
     try:
         extra = json.loads(table.schema.metadata[METADATA_KEY])
         robots, meta = extra["robots"], extra["meta"]

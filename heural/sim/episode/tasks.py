@@ -10,7 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from heural.sim.parts import Part
+from heural.sim.episode.parts import Part
 
 NONE = -1
 
@@ -31,7 +31,7 @@ class Tasks(Part):
 
     @classmethod
     def of(cls, dataset, grid, distances) -> "Tasks":
-        """The tasks of a `heural.sim.datasets.Dataset` on `grid`."""
+        """The tasks of a `heural.sim.world.datasets.Dataset` on `grid`."""
         frame = dataset.tasks
         origin = grid.cell_of[frame["oy"].to_numpy(), frame["ox"].to_numpy()].astype(np.int64)
         dest = grid.cell_of[frame["dy"].to_numpy(), frame["dx"].to_numpy()].astype(np.int64)

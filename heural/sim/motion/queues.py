@@ -14,13 +14,13 @@ copies), each dock its first and last. Asking who is first and leaving are O(1);
 goal's queue walks it, a goal's queue being a few robots long. There is no container per
 queue, so a compiled core can keep them as they are.
 
-`Queuing` is what the two motions (heural.sim.traffic, heural.sim.stepwise) share over the
+`Queuing` is what the two motions (heural.sim.motion.traffic, heural.sim.motion.stepwise) share over the
 queues: waking a robot, joining and leaving a dock's queue.
 """
 
 import numpy as np
 
-from heural.sim.parts import Part
+from heural.sim.episode.parts import Part
 
 NONE = -1
 

@@ -3,8 +3,8 @@
 from dataclasses import dataclass, field
 
 from heural.planning.settings import AStar, Pibt
-from heural.sim.battery import Battery
-from heural.sim.reward import RewardParams
+from heural.sim.rules.battery import Battery
+from heural.sim.rules.reward import RewardParams
 
 
 @dataclass(frozen=True)

@@ -1,6 +1,6 @@
 """What an episode tells whoever watches it: the recorder, a checker in the tests.
 
-The simulator writes what happens to the episode's event log (heural.sim.events), and the
+The simulator writes what happens to the episode's event log (heural.sim.episode.events), and the
 log hands an `Observer` the events at every advance, as one block of rows: an observer such
 as the MCAP recorder works on many events at once, and the simulator calls nobody per event.
 `Observer` does nothing here. Observers watch and never change the episode: they are not
@@ -16,7 +16,7 @@ class Observer:
 
     def advance(self, wh, events, until: int) -> None:
         """The episode moves on to step `until`: every step before it is final. `events`
-        (heural.sim.events.Events) holds what was logged since the last advance, all at step `wh.t`,
+        (heural.sim.episode.events.Events) holds what was logged since the last advance, all at step `wh.t`,
         in order; its arrays are the log's, valid during the call only."""
 
     def finish(self, wh) -> None:

@@ -2,11 +2,11 @@
 
 `Warehouse` is the event loop over the episode's parts, each owning its data: the look-ahead
 (`LookAhead`), the robots (`Fleet`), the dispatch bookkeeping (`Ledger`), the motion and the
-goal and dock queues (`heural.sim.motion`, by the run's planner), the events (`Schedule`) and
+goal and dock queues (`heural.sim.motion.protocol`, by the run's planner), the events (`Schedule`) and
 the running figures (`EpisodeMetrics`); the floor, the distances, the planner and the rules
 are the run's `Setup`, shared. Everything that changes during an episode is in those parts,
 as arrays and numbers, so an episode can be forked (`fork`) and saved (`state_dict`) by one
-mechanism over what each part declares (heural.sim.parts). Each part alone writes its own
+mechanism over what each part declares (heural.sim.episode.parts). Each part alone writes its own
 data: the warehouse asks it by the rule (`fleet.begin_charge(j, t, end)`, `ledger.assign`, ...).
 
 It jumps from event to event (a task arrival, the end of a leg or a charge, a retry) instead
@@ -26,20 +26,20 @@ from typing import NamedTuple
 
 import numpy as np
 
-from heural.sim import parts
-from heural.sim.fleet import ASIDE, CHARGING, IDLE, NONE, TO_DEST, TO_DOCK, TO_ORIGIN, Fleet
-from heural.sim.ledger import Ledger
-from heural.sim.look_ahead import LookAhead
-from heural.sim.metrics import EpisodeMetrics
-from heural.sim.events import ARRIVED, ASSIGNED, DELIVERED, LA_ENTER, PICKED, UNLOGGED, EventLog
-from heural.sim.observer import NULL, Observer
-from heural.sim.parts import Part
-from heural.sim.reward import StepCost, step_cost, step_costs
-from heural.sim.schedule import Schedule
-from heural.sim.settings import INFORMATION
+from heural.sim.episode import parts
+from heural.sim.episode.fleet import ASIDE, CHARGING, IDLE, NONE, TO_DEST, TO_DOCK, TO_ORIGIN, Fleet
+from heural.sim.episode.ledger import Ledger
+from heural.sim.episode.look_ahead import LookAhead
+from heural.sim.episode.metrics import EpisodeMetrics
+from heural.sim.episode.events import ARRIVED, ASSIGNED, DELIVERED, LA_ENTER, PICKED, UNLOGGED, EventLog
+from heural.sim.episode.observer import NULL, Observer
+from heural.sim.episode.parts import Part
+from heural.sim.rules.reward import StepCost, step_cost, step_costs
+from heural.sim.episode.schedule import Schedule
+from heural.sim.world.settings import INFORMATION
 from heural.sim.setup import Setup
-from heural.sim.tasks import Tasks
-from heural.sim.view import Robots, WarehouseView
+from heural.sim.episode.tasks import Tasks
+from heural.sim.episode.view import Robots, WarehouseView
 
 
 class Decision(NamedTuple):
@@ -90,7 +90,7 @@ class Warehouse(Part):
         self.t = self.outstanding = 0
 
     def watch(self, observer: Observer) -> None:
-        """From now on, log what happens for `observer` (heural.sim.events; a fork starts unwatched)."""
+        """From now on, log what happens for `observer` (heural.sim.episode.events; a fork starts unwatched)."""
         self.log = self.traffic.log = UNLOGGED if observer is NULL else EventLog(observer)
         observer.reset(self)
 
@@ -117,7 +117,7 @@ class Warehouse(Part):
             self.t = nxt
 
     def view(self) -> WarehouseView:
-        """The decision due now, as policies see it (heural.sim.view)."""
+        """The decision due now, as policies see it (heural.sim.episode.view)."""
         slots = self.la.slots()
         tasks = self.tasks
         origin, dest = tasks.origin[slots], tasks.dest[slots]
@@ -277,7 +277,7 @@ class Warehouse(Part):
             self._reanchor(j)
 
     def _start_leg(self, j: int, state: int, goal: int) -> None:
-        """Robot j heads for `goal` in `state` (heural.sim.motion); once it sets off, its summary is re-anchored."""
+        """Robot j heads for `goal` in `state` (heural.sim.motion.protocol); once it sets off, its summary is re-anchored."""
         if self.traffic.start_leg(j, state, goal, self.t):
             self._reanchor(j)
 

@@ -13,10 +13,10 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from heural.sim import battery as _battery
-from heural.sim.battery import Battery
+from heural.sim.rules import battery as _battery
+from heural.sim.rules.battery import Battery
 
-# The battery rule's compiled twins (heural.sim.battery writes each once).
+# The battery rule's compiled twins (heural.sim.rules.battery writes each once).
 _after_moves = njit(cache=True)(_battery.after_moves)
 _charge_steps = njit(cache=True)(_battery.charge_steps)
 _needs_charge = njit(cache=True)(_battery.needs_charge)

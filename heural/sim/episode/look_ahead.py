@@ -15,7 +15,7 @@ to copy and to save.
 import numpy as np
 from numba import njit
 
-from heural.sim.parts import Part
+from heural.sim.episode.parts import Part
 
 NONE = -1
 

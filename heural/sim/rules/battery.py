@@ -3,7 +3,7 @@
 The arithmetic is written once, as plain functions of numbers (`after_moves`, `after_charging`,
 `charge_steps`, `needs_charge`, `moves_left`) that numba compiles as they are: the simulator
 calls them from Python through `Battery`, and the completion estimates of
-`heural.sim.dispatch` call their compiled twins inside the kernel. A change to the battery
+`heural.sim.rules.dispatch` call their compiled twins inside the kernel. A change to the battery
 rule is therefore one edit, seen by both sides.
 """
 

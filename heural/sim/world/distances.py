@@ -16,7 +16,7 @@ import numpy as np
 
 from heural.errors import ConfigError
 from heural.planning.astar import UNREACHABLE
-from heural.sim.grid import Grid
+from heural.sim.world.grid import Grid
 
 
 @numba.njit(cache=True)

@@ -1,7 +1,7 @@
 """The dispatch bookkeeping: when and where each robot will be free, and each dock's bookings.
 
 Every robot j is summarised for `select_robot` by `(free_at, end_cell, end_soc)` after
-everything it was given (heural.sim.dispatch). The summary is set from the estimate when a
+everything it was given (heural.sim.rules.dispatch). The summary is set from the estimate when a
 task is assigned, and re-anchored (`reanchor`) on the real plan when a leg is planned or a
 charge begins, since a plan may be longer than `d`: the queue of tasks still waiting for
 the robot is then folded onto that real end. `dock_free_at[k]` is when dock k's last booked
@@ -10,10 +10,10 @@ charge ends. The ledger alone writes these arrays; the other parts ask it by the
 
 import numpy as np
 
-from heural.sim.battery import Battery
-from heural.sim.dispatch import Dispatcher, Estimates
-from heural.sim.fleet import CHARGING, TO_DOCK, TO_ORIGIN
-from heural.sim.parts import Part
+from heural.sim.rules.battery import Battery
+from heural.sim.rules.dispatch import Dispatcher, Estimates
+from heural.sim.episode.fleet import CHARGING, TO_DOCK, TO_ORIGIN
+from heural.sim.episode.parts import Part
 
 
 class Ledger(Part):
@@ -70,7 +70,7 @@ class Ledger(Part):
 
         select_robot compares robots by these figures; a leg that just got planned knows its
         real end, which may be later than the estimate made when the task was assigned.
-        `leg_end(j)` is (step, moves) at the end of j's leg (heural.sim.motion.Motion.leg_end).
+        `leg_end(j)` is (step, moves) at the end of j's leg (heural.sim.motion.protocol.Motion.leg_end).
         A robot on its way to a dock, or queuing for one, is free when its booked charge ends.
         """
         st = int(fleet.state[j])

@@ -4,7 +4,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from heural.sim.parts import Part
+from heural.sim.episode.parts import Part
 
 
 @dataclass

@@ -12,9 +12,9 @@ from typing import Callable, Protocol
 
 import numpy as np
 
-from heural.sim.dispatch import Estimates
-from heural.sim.grid import Grid
-from heural.sim.params import SimParams
+from heural.sim.rules.dispatch import Estimates
+from heural.sim.world.grid import Grid
+from heural.sim.rules.params import SimParams
 
 
 @dataclass(frozen=True, eq=False)
@@ -58,7 +58,7 @@ class DecisionView(Protocol):
 
 @dataclass(frozen=True, eq=False)
 class WarehouseView:
-    """A decision of a `heural.sim.warehouse.Warehouse` (the DecisionView it builds).
+    """A decision of a `heural.sim.episode.warehouse.Warehouse` (the DecisionView it builds).
 
     Slots are the LA in entry order, padded with copies of the oldest task (the paper's rule),
     so slot i is what action i picks. `robots` and the slots' coordinates are computed on
@@ -101,7 +101,7 @@ class WarehouseView:
         return self._robots()
 
     def fork(self, information: str = "full", sampler=None):
-        """An independent copy of the episode at this decision (heural.sim.warehouse.Warehouse.fork)."""
+        """An independent copy of the episode at this decision (heural.sim.episode.warehouse.Warehouse.fork)."""
         if self._fork is None:
             raise RuntimeError("this view's episode cannot be forked")
         return self._fork(information, sampler)
