@@ -41,18 +41,20 @@ def layer(path: Path) -> str:
     return parts[0] if len(parts) > 1 else path.stem
 
 
-def imported_layers(path: Path) -> set[str]:
-    """The heural layers `path` imports (heural.X.y -> X)."""
+def imported_names(path: Path) -> set[str]:
+    """The dotted names `path` imports absolutely: `import a.b` gives a.b; `from a import b` gives a and a.b."""
     found = set()
     for node in ast.walk(ast.parse(path.read_text())):
         if isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
-            names = [node.module]
+            found |= {node.module, *(f"{node.module}.{alias.name}" for alias in node.names)}
         elif isinstance(node, ast.Import):
-            names = [alias.name for alias in node.names]
-        else:
-            continue
-        found |= {name.split(".")[1] for name in names if name.startswith("heural.")}
+            found |= {alias.name for alias in node.names}
     return found
+
+
+def imported_layers(path: Path) -> set[str]:
+    """The heural layers `path` imports (heural.X.y -> X)."""
+    return {name.split(".")[1] for name in imported_names(path) if name.startswith("heural.")}
 
 
 @pytest.mark.parametrize("path", [p for p in modules() if layer(p) in ALLOWED],
@@ -64,11 +66,50 @@ def test_imports_run_one_way(path):
                          f"layer {own} may import {sorted(ALLOWED[own])}")
 
 
+# Inside the simulator: what each of its folders (or top-level modules) may import from the others.
+SIM_ALLOWED = {
+    "world": set(),
+    "rules": set(),
+    "episode": {"world", "rules"},
+    "motion": {"episode", "rules", "world"},
+    "setup": {"motion", "episode", "rules", "world"},
+    "env": {"setup", "episode", "rules", "world"},
+}
+
+
+def sim_part(path: Path) -> str:
+    """heural/sim/episode/fleet.py -> episode; heural/sim/setup.py -> setup."""
+    parts = path.relative_to(PACKAGE / "sim").parts
+    return parts[0] if len(parts) > 1 else path.stem
+
+
+def imported_sim_parts(path: Path) -> set[str]:
+    """The simulator's folders and top-level modules `path` imports (heural.sim.X.y -> X)."""
+    return {name.split(".")[2] for name in imported_names(path) if name.startswith("heural.sim.")} & set(SIM_ALLOWED)
+
+
+@pytest.mark.parametrize("path", [p for p in modules() if layer(p) == "sim" and p.parent != PACKAGE / "sim"
+                                  or p.parent == PACKAGE / "sim" and p.stem in SIM_ALLOWED],
+                         ids=lambda p: str(p.relative_to(PACKAGE)))
+def test_the_simulators_folders_import_one_way(path):
+    own = sim_part(path)
+    against = imported_sim_parts(path) - SIM_ALLOWED[own] - {own}
+    assert not against, (f"{path.relative_to(PACKAGE)} imports sim's {sorted(against)}; "
+                         f"sim's {own} may import {sorted(SIM_ALLOWED[own])}")
+
+
+def test_every_simulator_module_is_in_a_folder_the_arrows_name():
+    loose = [p.name for p in (PACKAGE / "sim").glob("*.py") if p.stem not in (*SIM_ALLOWED, "__init__")]
+    folders = {p.name for p in (PACKAGE / "sim").iterdir() if p.is_dir() and (p / "__init__.py").exists()}
+    assert not loose and folders <= set(SIM_ALLOWED), (loose, folders - set(SIM_ALLOWED))
+
+
 def test_the_arrows_hold_no_cycle():
     # A layer allowed to import another is never imported back by it.
-    for a, below in ALLOWED.items():
-        for b in below:
-            assert a not in ALLOWED.get(b, set()), (a, b)
+    for arrows in (ALLOWED, SIM_ALLOWED):
+        for a, below in arrows.items():
+            for b in below:
+                assert a not in arrows.get(b, set()), (a, b)
 
 
 def module_name(path: Path, root: Path) -> str:

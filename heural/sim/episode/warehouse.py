@@ -37,7 +37,6 @@ from heural.sim.episode.parts import Part
 from heural.sim.rules.reward import StepCost, step_cost, step_costs
 from heural.sim.episode.schedule import Schedule
 from heural.sim.world.settings import INFORMATION
-from heural.sim.setup import Setup
 from heural.sim.episode.tasks import Tasks
 from heural.sim.episode.view import Robots, WarehouseView
 
@@ -54,12 +53,16 @@ class Decision(NamedTuple):
 
 
 class Warehouse(Part):
-    """One episode on a run's `Setup`: `reset` starts it, `next_decision` and `decide` run it."""
+    """One episode on a run's `Setup`: `reset` starts it, `next_decision` and `decide` run it.
+
+    The setup (heural.sim.setup.Setup) is taken as it comes, not imported: the setup builds on
+    the motions, which build on the episode's parts, so the episode does not import it back.
+    """
 
     NUMBERS = ("t", "outstanding")
     PARTS = ("tasks", "fleet", "ledger", "la", "schedule", "metrics", "traffic")
 
-    def __init__(self, setup: Setup):
+    def __init__(self, setup):
         self.setup = setup
         self.layout, self.grid, self.distances = setup.layout, setup.layout.grid, setup.distances
         self.params = setup.params
