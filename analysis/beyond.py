@@ -10,17 +10,23 @@ other fleet or task count evaluated, such as a 10-robot agent run on 15 robots o
 trained on).
 
 A row is one fleet, task count, charging setting, training dataset and test set, or, in an
-`all` row, every test set of that fleet, task count and charging setting. A cell's cost is the mean over the row's lists of the
-policy's mean over its seeds, ± the std over seeds of each seed's mean over the lists. Its
-comparison is the headline's: the improvement on bruteforce_aging over the lists both have,
-positive when the policy is cheaper, with the paired interval over seeds x lists.
+`all` row, every test set of that fleet, task count and charging setting, each physical list once:
+gauss/similar and uniform/different are the same gauss lists, gauss/totally_different and
+uniform/similar the same uniform lists (`analysis.cells.PHYSICAL`), so at 10 robots and 505 tasks
+the `all` row has 15 lists, not 25. There a rule's copies of a list must agree (else BadInput);
+an agent's are different agents (trained on gauss or on uniform) on that list, and the list's
+value is the mean over all of them, as over one agent's seeds. A cell's cost is the mean over
+the row's lists of the policy's mean on the list, ± the std over seeds (of one training dataset)
+of each seed's mean over the lists. Its comparison is the headline's: the improvement on
+bruteforce_aging over the lists both have, positive when the policy is cheaper, with the t-interval,
+Wilcoxon p and verdict over those lists (`analysis.stats`).
 """
 
 import math
 
 import pandas as pd
 
-from analysis.cells import LA, ORDERS, PAPER, REFERENCE, TABLE1, comparison, paired_units, rank
+from analysis.cells import LA, ORDERS, PAPER, PHYSICAL, REFERENCE, TABLE1, check_physical, comparison, paired_units, rank
 from analysis.markdown import comparison_text, cost_text
 from analysis.stats import fields
 
@@ -35,18 +41,24 @@ ALL = "all"
 
 
 def _cost(rows: pd.DataFrame) -> tuple[float, float, int]:
-    """Mean over lists of the mean over seeds, the std over seeds of each seed's mean, the seed count."""
+    """Mean over physical lists of the mean on each; the std over seeds of each seed's mean over the lists and the
+    seed count, where the seeds are of one training dataset (NaN and 0 for a rule, or agents trained on two,
+    whose means are over different lists)."""
     if not len(rows):
         return math.nan, math.nan, 0
-    per_seed = rows.groupby("sample").cost.mean()
-    return rows.groupby(["test_set", "list"]).cost.mean().mean(), per_seed.std(), len(per_seed)
+    mean = rows.groupby(PHYSICAL).cost.mean().mean()
+    seeded = rows[rows["sample"] >= 0]
+    if not len(seeded) or seeded.train_dataset.nunique() > 1:
+        return mean, math.nan, 0
+    per_seed = seeded.groupby("sample").cost.mean()
+    return mean, per_seed.std(), len(per_seed)
 
 
 def beyond_table(samples: pd.DataFrame) -> pd.DataFrame:
     """One record per ROW (and per charging setting's `all` row): the reference's cost, each policy's
     cost and its comparison with the reference (`analysis.stats.fields` columns `<policy> vs ref ...`)."""
     units = samples[samples.la == LA]
-    lists = ["train_dataset", "test_set", "list"]
+    check_physical(units)
     records = []
     groups = [(key, rows) for key, rows in units.groupby(ROW)]
     groups += [((*key, ALL, ALL), rows) for key, rows in units.groupby(SETTING)]
@@ -54,16 +66,16 @@ def beyond_table(samples: pd.DataFrame) -> pd.DataFrame:
         ref = here[here.policy == REFERENCE]
         if not len(ref):
             continue
-        record = {**dict(zip(ROW, key)), "lists": len(ref.groupby(lists)), REFERENCE: _cost(ref)[0]}
+        record = {**dict(zip(ROW, key)), "lists": len(ref.groupby(PHYSICAL)), REFERENCE: _cost(ref)[0]}
         for policy, agent in POLICIES.items():
             mine = here[(here.policy == policy) & (here.agent == agent)]
             mean, std, seeds = _cost(mine)
-            c = comparison(paired_units(mine, ref, lists), lists, ["train_dataset", "test_set"])
+            c = comparison(paired_units(mine, ref, PHYSICAL))
             record.update({policy: mean, f"{policy} std": std, f"{policy} seeds": seeds,
                            **fields(f"{policy} vs ref", c)})
         learned, planner = (here[here.policy == p] for p in AGAINST_PLANNER)
         learned = learned[learned.agent == POLICIES[AGAINST_PLANNER[0]]]
-        c = comparison(paired_units(learned, planner, lists), lists, ["train_dataset", "test_set"])
+        c = comparison(paired_units(learned, planner, PHYSICAL))
         record.update(fields(" vs ".join(AGAINST_PLANNER), c))
         records.append(record)
 
@@ -102,8 +114,11 @@ BEYOND_NOTE = (f"Cost x 10^3, lower is better, LA 5; Table 1's setting (10 robot
                "ppo: the paper's agent; "
                "pairnet: PairNet trained by DAgger on the rollout (agent=pairnet); rollout_la_only: the rollout "
                "planner seeing what the agent sees (the buffer behind the LA redrawn); rollout: the planner "
-               "seeing the arrived tasks. A learned cell: mean over the lists of the mean over seeds ± the std "
-               f"over seeds. <policy> vs {REFERENCE}: the improvement on {REFERENCE}, positive when the policy "
-               "is cheaper, over the lists both have; units: seeds x lists; pairnet vs rollout_la_only: the same, "
-               "positive when pairnet is cheaper than the planner; `all`: every test set of that "
-               "fleet, task count and charging setting, lists resampled within their test set.")
+               "seeing the arrived tasks. A seeded cell: mean over the lists of the mean over seeds ± the std "
+               "over seeds (none where the row mixes agents trained on gauss and on uniform). "
+               f"<policy> vs {REFERENCE}: the improvement on {REFERENCE}, positive when the policy is cheaper,"
+               " over the lists both have; pairnet vs rollout_la_only: the same, positive when pairnet is "
+               "cheaper than the planner. `all`: every test set of that fleet, task count and charging setting, "
+               "each physical list once (gauss/similar and uniform/different are the same gauss lists, "
+               "gauss/totally_different and uniform/similar the same uniform lists), an agent's value on a list "
+               "the mean over every agent evaluated on it.")

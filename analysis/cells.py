@@ -10,19 +10,23 @@ hold the paper's agent. Tables 1-6, the headline and Figure 3 show the paper's a
 ablations table sets every variant beside it.
 
 How cells are aggregated: a cell is one (layout, LA, fleet, tasks, trained fleet and tasks,
-charging, training dataset, test set, list, policy, agent). Baselines are deterministic on the fixed
-test lists, so each run repeats them: the rows of a baseline cell are averaged into one value
-(they are equal; a warning counts the cells where runs disagree, e.g. runs of different code).
-The agents (`ppo`, `ppo_sampled`, and the LEARNED ones) differ by training seed: the rows of one seed are averaged
-the same way, then the cell is the mean over seeds +- their sample standard deviation (ddof 1),
+charging, training dataset, test set and its source dataset, list, policy, agent). Most baselines are
+deterministic on the fixed test lists, so each run repeats them: the rows of a baseline cell are averaged
+into one value (they are equal; a warning counts the cells where runs disagree, e.g. runs of different
+code). The agents (`ppo`, `ppo_sampled`, and the LEARNED ones) differ by training seed, the RANDOMIZED
+rules by their seed: the rows of one seed are averaged the same way, then the cell is the mean over seeds +- their sample standard deviation (ddof 1),
 the mean alone for a single seed. Summary rows (run time per task, Table 2's means) are plain
 means of the cells above them. The ablations table takes, per seed, the mean over the lists
 first, then the mean +- std over seeds.
 
-How two policies are compared: `paired_units` pairs their per-seed rows unit by unit (a unit is
-one training seed on one test list; a baseline's one value per list stands for every seed),
-and `comparison` hands the units to `analysis.stats.compare`, whose docstring gives the
-interval, the test and the verdict.
+How two policies are compared: the unit is the task list. `paired_units` gives each side's
+mean over its seeds (or over its rows, for a rule) on every list both have, and `comparison`
+hands the pairs to `analysis.stats.compare`, whose docstring gives the interval, the test and the
+verdict. A list is physical: `test_dataset` (the dataset config it is drawn from) and its number
+fix its seed (`heural.build.list_seed`, with the one test stream of a run), so two test sets
+drawn from one dataset (gauss's totally_different and uniform's similar are both uniform lists)
+hold the same lists. PHYSICAL names a list so; a row pooling test sets pairs on it, and
+`check_physical` refuses a rule whose copies of one list differ.
 """
 
 import math
@@ -37,6 +41,8 @@ AGENTS = ("ppo", "ppo_sampled")
 # Learned agents beyond the paper's (PairNet, `agent=pairnet`): seeded like the paper's agent, but
 # never in Tables 1-6 or among the baselines; beyond.md compares them.
 LEARNED = ("pairnet", "pairnet_sampled")
+# Rules that draw at random: like an agent, each seed is a draw, averaged with the others on a list.
+RANDOMIZED = ("random", "rollout_la_only")
 SEEDED = AGENTS + LEARNED
 # The `agent` of the paper's agent; any other is an ablation.
 PAPER = "paper"
@@ -59,7 +65,9 @@ TEST_SET_ORDER = ("similar", "moderately_different", "totally_different", "diffe
 ORDERS = {"layout": (DEFAULT_LAYOUT,), "train_dataset": tuple(TEST_SETS), "test_set": TEST_SET_ORDER}
 
 CELL = ["layout", "la", "fleet", "tasks", "train_fleet", "train_tasks", "charging",
-        "train_dataset", "test_set", "list", "policy", "agent"]
+        "train_dataset", "test_set", "test_dataset", "list", "policy", "agent"]
+# A physical task list within one layout, fleet, task count and charging setting.
+PHYSICAL = ["test_dataset", "list"]
 VALUES = ["cost", "trto", "ttgt", "penalty", "s_per_task"]
 REQUIRED = (set(CELL) - {"train_fleet", "train_tasks", "agent"}) | {"seed"} | set(VALUES)
 # Figure 3 draws one panel per trained agent setting.
@@ -157,8 +165,9 @@ def _first_line(e: Exception) -> str:
 
 
 def seed_samples(evals: pd.DataFrame) -> pd.DataFrame:
-    """Per cell and `sample` (the agent's training seed, -1 for a baseline): its rows' mean and cost spread."""
-    sample = evals.seed.where(evals.policy.isin(SEEDED), -1)
+    """Per cell and `sample` (the training seed of an agent, the seed of a RANDOMIZED rule, -1 for a deterministic
+    rule): its rows' mean and cost spread."""
+    sample = evals.seed.where(evals.policy.isin(SEEDED + RANDOMIZED), -1)
     groups = evals.assign(sample=sample).groupby(CELL + ["sample"], sort=False)
     return groups[VALUES].mean().assign(spread=groups.cost.max() - groups.cost.min()).reset_index()
 
@@ -207,32 +216,38 @@ def baselines(frame: pd.DataFrame) -> list[str]:
 
 def paired_units(a: pd.DataFrame, b: pd.DataFrame, on: list[str], by: tuple[str, ...] = (),
                  value: str = "cost") -> pd.DataFrame:
-    """Policy a's and b's `value` per unit, from `seed_samples` rows: columns `by`, `on`, `sample`, `a`, `b`.
+    """Policy a's and b's `value` per list, from `seed_samples` rows: columns `by`, `on`, `a`, `b`, one row a list.
 
-    Units are matched on `on` (which names the test list) and, when both sides have training
-    seeds, on `sample`; a side without seeds (a baseline, sample -1) is repeated for every seed
-    of the other. `by` are more columns of a kept in the units (e.g. the agent variant). Rows of
-    one unit are averaged (a baseline's from runs of different trained settings are equal).
+    `on` names the list. Each side is averaged over its rows on the list: an agent's or a
+    RANDOMIZED rule's over its seeds (and, in a row pooling test sets, over every copy of the
+    list), a deterministic rule's over its copies, which are equal. `by` are more columns of a
+    kept apart (e.g. the agent variant); b is matched on `on` alone.
     """
-    seeded = [bool((rows["sample"] >= 0).any()) for rows in (a, b)]
-    keys = [[*by, *on, "sample"] if seeded[0] else [*by, *on], [*on, "sample"] if seeded[1] else on]
-    side_a = a.groupby(keys[0], dropna=False)[value].mean().rename("a").reset_index()
-    side_b = b.groupby(keys[1], dropna=False)[value].mean().rename("b").reset_index()
-    units = side_a.merge(side_b, on=[*on, "sample"] if all(seeded) else on).dropna(subset=["a", "b"])
-    if not any(seeded):
-        units["sample"] = -1
-    return units[[*by, *on, "sample", "a", "b"]]
+    side_a = a.groupby([*by, *on], dropna=False)[value].mean().rename("a").reset_index()
+    side_b = b.groupby(on, dropna=False)[value].mean().rename("b").reset_index()
+    units = side_a.merge(side_b, on=on).dropna(subset=["a", "b"])
+    return units[[*by, *on, "a", "b"]]
 
 
-def comparison(units: pd.DataFrame, lists: list[str], strata: list[str] = ()) -> Comparison | None:
-    """`analysis.stats.compare` on `paired_units`: a list is one value of `lists`, resampled within `strata`.
-
-    None when there is no unit.
-    """
+def comparison(units: pd.DataFrame) -> Comparison | None:
+    """`analysis.stats.compare` on `paired_units`, one list a row; None when there is no list."""
     if not len(units):
         return None
-    stratum = units.groupby(list(strata), dropna=False).ngroup() if strata else None
-    return compare(units.a, units.b, units["sample"], units.groupby(lists, dropna=False).ngroup(), stratum)
+    return compare(units.a, units.b)
+
+
+def check_physical(rows: pd.DataFrame) -> None:
+    """Raise BadInput if a deterministic rule's copies of one physical list (PHYSICAL, in one layout, LA, fleet,
+    task count and charging setting) cost differently: the same list and rule must give the same episode."""
+    rules = rows[rows["sample"] < 0]
+    key = ["layout", "la", "fleet", "tasks", "charging", *PHYSICAL, "policy", "agent"]
+    spread = rules.groupby(key, dropna=False).cost.agg(lambda c: c.max() - c.min())
+    bad = spread[spread > 1e-9]
+    if len(bad):
+        where = dict(zip(key, bad.index[0]))
+        raise BadInput(f"{where['policy']} costs {bad.iloc[0]:.3f} apart on one {where['test_dataset']} list "
+                       f"({where['list']}, charging {where['charging']}, fleet {where['fleet']}) in two test sets; "
+                       "a rule plays one list one way: point --runs at one experiment")
 
 
 def rank(value, order: tuple) -> tuple:

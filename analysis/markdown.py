@@ -9,7 +9,7 @@ import math
 import pandas as pd
 
 from analysis.cells import AGENTS
-from analysis.stats import CONFIDENCE, RESAMPLES, SEED, Comparison, fields
+from analysis.stats import ALPHA, CONFIDENCE, Comparison, can_decide, fields, min_p
 
 
 # Labels and notes
@@ -24,12 +24,28 @@ AGENT_NOTE = ("Cost x 10^3, lower is better. ppo: the agent (greedy action), mea
 
 
 # The note on every table with comparisons (and REPORT.md's).
-STATS_NOTE = (f"A comparison reads `+3.10 % [+1.20, +5.00], p = 0.004`: the improvement, its paired "
-              f"{100 * CONFIDENCE:.0f} % interval (a bootstrap over the units, one training seed on one test list, that "
-              f"resamples seeds and lists separately, percentile, {RESAMPLES:,} draws, seed {SEED}) and the "
-              "Wilcoxon signed-rank p over the units. When the interval covers 0 the difference is not "
-              "significant and is written as a tie: `tie (-0.40 % [-1.90, +1.10], p = 0.410)`; one unit gives no "
-              "interval and a tie. See analysis/stats.py for why.")
+STATS_NOTE = ("Unit: the task list; a seeded policy (an agent, a randomized rule) is averaged over its seeds within "
+              "a list, and n counts the lists. A comparison reads `+3.10 % [+1.20, +5.00], p = 0.004, n = 15`: the "
+              f"improvement, its {100 * CONFIDENCE:.0f} % t-interval over the lists (of the ratio's linearisation), "
+              f"the two-sided Wilcoxon signed-rank p over the lists, and n. Better or worse needs p < {ALPHA} and an "
+              "interval that excludes 0; anything else is written as a tie: `tie (-0.40 % [-1.90, +1.10], p = 0.410, "
+              "n = 15)`; one list gives no interval and a tie. See analysis/stats.py for why.")
+
+
+def few_lists_note(counts) -> list[str]:
+    """A note when some comparison rests on so few lists (`counts`) that its p cannot fall below ALPHA."""
+    few = sorted({int(n) for n in counts if not pd.isna(n) and n > 0 and not can_decide(int(n))})
+    if not few:
+        return []
+    n = few[-1]
+    return [f"With n = {n} lists{' or fewer' if len(few) > 1 else ''} the smallest two-sided Wilcoxon p is 2 / 2^{n} "
+            f"= {min_p(n):.4f}, above {ALPHA}: those comparisons are ties whatever their size, because {n} lists "
+            "cannot show a difference, not because the costs are equal."]
+
+
+def lists_counts(table: pd.DataFrame) -> list:
+    """Every comparison's n in `table` (its `<prefix> lists` columns)."""
+    return [n for prefix in _prefixes(table) for n in table[f"{prefix} lists"]]
 
 
 def policy_label(policy: str, charging: bool) -> str:
@@ -68,10 +84,8 @@ def comparison_text(record: dict, prefix: str) -> str:
     if pd.isna(value):
         return ""
     interval = f" [{low:+.2f}, {high:+.2f}]" if not pd.isna(low) else ""
-    units = int(record[f"{prefix} units"])
-    text = f"{value:+.2f} %{interval}, {'p < 0.001' if p < 0.001 else f'p = {p:.3f}'}"
-    if units == 1:
-        text += ", 1 unit"
+    lists = int(record[f"{prefix} lists"])
+    text = f"{value:+.2f} %{interval}, {'p < 0.001' if p < 0.001 else f'p = {p:.3f}'}, n = {lists}"
     return f"tie ({text})" if record[f"{prefix} verdict"] == "tie" else text
 
 
@@ -112,7 +126,6 @@ def headline_text(h: pd.DataFrame) -> pd.DataFrame:
     records = h.to_dict("records")
     return pd.DataFrame({
         "layout": h.layout, "policy": h.policy, "cells": h.cells,
-        "units": h["improvement units"].where(~h.policy.isin(AGENTS), ""),
         "agent cost": h["agent cost"].map(cost_text), "policy cost": h["policy cost"].map(cost_text),
         "improvement": [comparison_text(r, "improvement") for r in records], "paper %": h["paper %"].map(pct_text),
         "s/task": h["s/task"].map(seconds_text), "paper s/task": h["paper s/task"].map(seconds_text)})

@@ -42,8 +42,8 @@ def report(runs: Path, evals: pd.DataFrame, samples: pd.DataFrame, t1: pd.DataFr
             "charging) where both have a result; the agent's cell is its mean over seeds. s/task: mean "
             "over the policy's Table 1 cells (paper: mean of its charging and non-charging run times).", "",
             *markdown_lines(headline_text(head)), "",
-            f"The same definition on the paper's own Table 1 (its agent's mean over seeds per list, so the units "
-            f"are its 50 cells) gives {one_comparison_text(paper_comparison('bruteforce'))} over bruteforce and "
+            f"The same definition on the paper's own Table 1 (its agent's mean over seeds per list, so n "
+            f"counts its 50 cells) gives {one_comparison_text(paper_comparison('bruteforce'))} over bruteforce and "
             f"{one_comparison_text(paper_comparison('fifo'))} over fifo; its text says {paper.HEADLINE_PCT['bruteforce']} % and {paper.HEADLINE_PCT['fifo']} %, which "
             "no plain average of its table reproduces.", ""]
 
@@ -92,7 +92,7 @@ def report(runs: Path, evals: pd.DataFrame, samples: pd.DataFrame, t1: pd.DataFr
     if len(rules):
         text, constant = baselines_text(rules)
         out += [f"Each rule's improvement on {REFERENCE}, the strongest rule, per test set: positive when the rule is "
-                f"cheaper; the units are the test set's lists ({', '.join(constant) or 'settings as shown'}). "
+                f"cheaper; the unit is the test set's list ({', '.join(constant) or 'settings as shown'}). "
                 "The same in [baselines.md](baselines.md).", "", *markdown_lines(text.drop(columns="layout")
                                                                   if text.layout.nunique() == 1 else text), ""]
     else:
@@ -101,13 +101,11 @@ def report(runs: Path, evals: pd.DataFrame, samples: pd.DataFrame, t1: pd.DataFr
 
 
 def paper_comparison(baseline: str) -> Comparison:
-    """The headline's comparison on the paper's own Table 1 (both charging blocks; one unit per cell, its
+    """The headline's comparison on the paper's own Table 1 (both charging blocks; one value per cell, its
     agent's mean over seeds, as the paper gives no seed's cost)."""
     at = {"bruteforce": (5, 9), "fifo": (6, 10)}[baseline]
-    units = [(row[:3] + (j == 3,), row[j], row[k]) for row in paper.TABLE1 for j, k in zip((3, 7), at)]
-    cells = [u[0] for u in units]
-    return compare([u[1] for u in units], [u[2] for u in units], [0] * len(units),
-                   [cells.index(c) for c in cells], [f"{d}/{t}/{charging}" for d, t, _, charging in cells])
+    pairs = [(row[j], row[k]) for row in paper.TABLE1 for j, k in zip((3, 7), at)]
+    return compare([a for a, _ in pairs], [b for _, b in pairs])
 
 
 def _ablation_summary(abl: pd.DataFrame, summary: pd.DataFrame) -> list[str]:
@@ -122,7 +120,7 @@ def _ablation_summary(abl: pd.DataFrame, summary: pd.DataFrame) -> list[str]:
     paper_text = comparison_text(best, "paper") or "no such rows"
     return [f"Every agent variant x setting x test set is in [ablations.md](ablations.md), whose notes define its "
             f"columns. Of {len(ranked)} ablation variants, the best by its improvement on bruteforce over all its "
-            f"{best['rows']} rows (units: its seeds x the rows' lists) is `{best['variant']}` "
+            f"{best['rows']} rows (unit: a row's list, its seeds averaged) is `{best['variant']}` "
             f"({comparison_text(best, 'variant')}; the paper's agent on the same rows: {paper_text}). "
             f"Its rows, after the paper's agent's on the same settings ({', '.join(constant) or 'as shown'}):",
             "", *markdown_lines(text), ""]
@@ -153,7 +151,7 @@ def _table1_vs_paper(t1: pd.DataFrame) -> pd.DataFrame:
 
 def _table2_claim(samples: pd.DataFrame, means: pd.DataFrame) -> list[str]:
     """Our answer to the paper's Table 2 claim (bruteforce's TRTO below the agent's, its TTGT above), compared
-    over the agent's seeds x the lists."""
+    over the lists (the agent's seeds averaged within a list)."""
     units = select(samples, TABLE1, train_dataset="gauss", test_set="similar", charging=True)
     lines = []
     for layout, part in means.groupby("layout", sort=False):
@@ -165,7 +163,7 @@ def _table2_claim(samples: pd.DataFrame, means: pd.DataFrame) -> list[str]:
         said = []
         for value, name in (("trto", "TRTO"), ("ttgt", "TTGT")):
             c = comparison(paired_units(here[here.policy == "ppo"], here[here.policy == "bruteforce"], ["list"],
-                                        value=value), ["list"])
+                                        value=value))
             said.append(f"{name} {by.loc[name, 'bruteforce']:.2f} against the agent's {by.loc[name, 'ppo']:.2f} "
                         f"(the agent vs bruteforce: {one_comparison_text(c)})")
         lines.append(f"{layout}: bruteforce's {said[0]}; its {said[1]}.")

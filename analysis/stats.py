@@ -1,89 +1,77 @@
-"""Paired comparisons of two policies' costs: the % improvement, its 95 % interval, a Wilcoxon p and a verdict.
+"""Paired comparisons of two policies' costs over task lists: the % improvement, its 95 % interval, a p and a verdict.
 
-Units. A unit is one (training seed, test list) pair, and `compare` takes policy a's and
-policy b's cost on the same units. A deterministic policy has one cost per list; the caller
-repeats it for every seed of the other policy (`analysis.cells.paired_units`).
+The unit is the task list. A list is the one thing drawn independently: every policy plays the
+same lists, and a deterministic rule has one cost on each, so a (training seed, list) pair is
+not a unit; repeating the rule's cost for each of the agent's seeds and testing the pairs as if
+independent makes one list count four times (with 5 lists that gave p < 0.001 where no test
+over 5 lists can go below 0.0625). So `compare` takes one value per list and side: a seeded
+policy's (an agent, a randomized rule) is its mean over its seeds on that list, made by the
+caller (`analysis.cells.paired_units`).
 
 The estimate is the tables' % improvement of a over b, positive when a is cheaper:
 
-    improvement = 100 x (B - A) / B,    A = mean over lists l of (mean over the seeds of l of a),
+    improvement = 100 x (B - A) / B,    A = mean over lists l of A_l,  A_l = a's mean over its seeds on l,
 
-and B likewise. Every list weighs the same, whatever its number of seeds: with one seed
-count per list this is the plain mean over units, and it is the headline's definition (the
-agent's cell is its mean over seeds, then the mean over cells), so that our number stays
-comparable with the paper's 8.58 % and 10.74 %.
+and B likewise: every list weighs the same, whatever its number of seeds, which is the headline's
+definition (the agent's cell is its mean over seeds, then the mean over cells), so that our number
+stays comparable with the paper's 8.58 % and 10.74 %.
 
-Interval: a two-way ("pigeonhole") bootstrap, percentile, RESAMPLES draws from a generator
-seeded with `rng_seed`. Seeds and lists are crossed random factors: a training seed is one
-agent, good or bad on all its lists at once, and a list is one task sequence, shared by every
-seed and by the deterministic baseline, whose one cost on it enters every unit of that list.
-Resampling units as if independent ignores both correlations and gives intervals that are
-too narrow. So each draw resamples the seeds with replacement and, independently, the lists
-with replacement, and keeps every unit whose seed and list were drawn, as often as the
-product of the two counts (Owen, "The pigeonhole bootstrap", Ann. Appl. Stat. 2007; McCullagh,
-Bernoulli 2000, shows that no bootstrap of a crossed design is exact; with many seeds and lists
-this one errs on the wide side, with few on the narrow side, as measured below). Seeds are matched by their number across training settings (the experiments
-train seeds 0-3 for each setting). Lists are resampled within their `stratum` (e.g. test set
-x charging): the design fixes how many lists each stratum has, so its mix is not resampled.
-A draw in which a list has none of its seeds leaves that list out; a draw with no list left
-is dropped. With one seed the interval is over lists only, so it holds for that one agent;
-with a single unit there is nothing to resample and no interval (NaN).
+Interval: a t-interval over the lists of the ratio's linearisation. The improvement is a smooth
+function of the two means, 100 (1 - A / B); to first order its error is the mean over lists of
 
-Why percentile and not BCa: BCa's acceleration comes from a jackknife over the resampling
-unit, which a crossed design does not have (leave out a seed, or a list?), and with 4 seeds
-or 5 lists that jackknife would rest on 4 or 5 values; its bias correction is about the
-median of the draws, which for this nearly symmetric ratio of means is near the estimate
-anyway. The percentile interval needs no such estimate and never leaves the range the data
-can give. Its known flaw is that it is too narrow for few seeds or lists (about (n - 1) / n
-of the variance for n levels, and normal rather than t quantiles), and when every unit differs
-in the same direction no bootstrap interval covers 0, however few units there are.
+    u_l = 100 (R B_l - A_l) / B,    R = A / B,
 
-Test: the Wilcoxon signed-rank test (scipy.stats.wilcoxon, two-sided) on the unit
+so the interval is improvement ± t(0.975, n - 1) x sd(u) / sqrt(n), n lists, sd with ddof 1. Why
+this and not the others. A bootstrap over 5 lists is too narrow (its variance is (n - 1) / n of
+the sample's and its quantiles normal, not t: the two-way bootstrap this replaced covered 82-90 %
+for a nominal 95 %), and a two-level bootstrap would need a correction of its own, checked the same
+way. The t-interval is exact for normal per-list values at any n, and the values here are means
+of 4 seeds' costs on one list of 505 tasks, near normal. Of the two t-intervals, per-list %
+improvements have a mean (the mean of ratios) that is not the reported number; the
+linearisation's interval is centred on the reported number itself, and with B's spread over lists
+about 2 % of B the two differ by hundredths of a point. The interval is for the agents trained
+(their seeds fixed): a seed that is good on every list moves every A_l alike, which is part of
+what those agents are, not noise between lists. Lists are taken as exchangeable, also when a
+pooled row mixes test sets: a difference between test sets then widens the interval, never
+narrows it. tests/analysis/test_stats.py measures its coverage on simulated nulls shaped like
+the committed results (PairNet against bruteforce_aging with charging: list and
+seed-within-list spreads of about 0.5 x 10^3): within 2 points of 95 % at 5 and at 25 lists.
+One list gives no interval (NaN); lists whose linearised values are all equal give the estimate
+as both ends.
+
+Test: the Wilcoxon signed-rank test (scipy.stats.wilcoxon, two-sided) on the per-list
 differences b - a, rounded to ROUND decimals so that differences equal in exact arithmetic tie.
-Zeros are kept in the ranking and their ranks dropped (zero_method "pratt"): a unit on which
-both policies cost the same is evidence of no difference, and dropping it ("wilcox") would
-make the test more confident. scipy (1.15 on) takes the exact null distribution up to 50 units
-without ties or zeros, an exhaustive permutation of the signs up to 13 units with them, and the
-normal approximation beyond. If every difference is 0, scipy has no statistic; the two
-policies did the same on every unit and p is 1. The test takes the units as independent
-pairs, which the crossed design above says they are not, so its p is optimistic whenever a
-seed or a list moves all its units together.
+Zeros are kept in the ranking and their ranks dropped (zero_method "pratt"): a list on which
+both policies cost the same is evidence of no difference, and dropping it ("wilcox") would make
+the test more confident. scipy (1.15 on) takes the exact null distribution up to 50 lists without
+ties or zeros, an exhaustive permutation of the signs up to 13 lists with them, and the normal
+approximation beyond. If every difference is 0, scipy has no statistic; the two policies did the
+same on every list and p is 1. With n lists the smallest p is 2 / 2^n (`min_p`): 0.0625 at 5.
 
-Verdict, one rule everywhere: "tie" when the interval covers 0 (or there is no interval),
-"better" when it lies above 0 (a cheaper), "worse" when below. The interval, not the p-value,
-decides, because it is the one that respects the crossed design and it is on the scale of the
-number reported. A difference that is not significant is a tie.
-
-How well this holds, measured on synthetic designs with no true difference (400 each; unit
-difference = seed effect + list effect + unit noise): with 4 seeds x 5 lists the interval
-covered 0 in 82-90 % of them when seed or list effects dominate, and 99 % when the units' own
-noise does; with 4 seeds x 50 lists, 84-92 % and 99 %; with 8 seeds x 5 lists, 85-89 % and
-99 %. Over the same designs Wilcoxon's p fell below 0.05 in 31-80 % of them when seeds or lists
-dominate, and 5-9 % when unit noise does. So with 4 seeds or 5 lists the interval's verdict errs
-2 to 4 times as often as its nominal 5 %, and the p-value's up to 16 times: more seeds and more
-lists are the remedy for a verdict near the edge of its interval.
+Verdict, one rule everywhere: "better" (a cheaper) or "worse" needs both p < ALPHA and an
+interval on that side of 0; anything else is a "tie". The two answer different doubts (the
+t-interval leans on near-normal values, the rank test on none), and a claim survives only if
+both hold. So with 5 lists or fewer nothing is better or worse (`can_decide`), and the tables say
+so rather than show a silent tie.
 """
 
 import math
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.stats import t as student_t
 from scipy.stats import wilcoxon
 
-RESAMPLES = 10_000
 CONFIDENCE = 0.95
-# compare's default generator seed: every comparison draws from its own generator, so a
-# table's numbers do not depend on the order in which its comparisons are made.
-SEED = 0
-# Decimals kept in the unit differences before ranking (costs are x 10^3 with float rounding).
+# The level p must be below for a verdict other than a tie.
+ALPHA = 0.05
+# Decimals kept in the per-list differences before ranking (costs are x 10^3 with float rounding).
 ROUND = 9
-# Draws evaluated at once: memory grows with CHUNK x units.
-CHUNK = 1000
 
 
 @dataclass(frozen=True)
 class Comparison:
-    """Policy a against policy b on paired units; `improvement` and its interval in %, positive when a is cheaper."""
+    """Policy a against policy b over paired lists; `improvement` and its interval in %, positive when a is cheaper."""
 
     mean_a: float
     mean_b: float
@@ -92,82 +80,51 @@ class Comparison:
     high: float
     p: float
     verdict: str
-    units: int
-    seeds: int
     lists: int
 
 
 def fields(prefix: str, comparison: Comparison | None) -> dict:
     """A comparison as table columns `<prefix> %`, `<prefix> low`, ... (the CSV's, which the Markdown reads back).
 
-    No comparison (no common unit) gives NaN numbers and an empty verdict.
+    No comparison (no common list) gives NaN numbers and an empty verdict.
     """
-    c = comparison or Comparison(*[math.nan] * 6, verdict="", units=0, seeds=0, lists=0)
+    c = comparison or Comparison(*[math.nan] * 6, verdict="", lists=0)
     return {f"{prefix} %": c.improvement, f"{prefix} low": c.low, f"{prefix} high": c.high, f"{prefix} p": c.p,
-            f"{prefix} verdict": c.verdict, f"{prefix} units": c.units}
+            f"{prefix} verdict": c.verdict, f"{prefix} lists": c.lists}
 
 
-def compare(a, b, seed, test_list, stratum=None, resamples: int = RESAMPLES, rng_seed: int = SEED) -> Comparison:
-    """Compare costs `a` with `b` on units labelled by `seed` and `test_list` (see the module docstring).
+def compare(a, b) -> Comparison:
+    """Compare `a` with `b`, one value per list each (a side's mean over its seeds on the list), paired by position.
 
-    `stratum` labels each unit's list (default: one stratum); a list has one stratum. Every
-    (seed, test_list) pair appears once. Raises ValueError on empty, unequal or non-finite input.
+    Raises ValueError on empty, unequal or non-finite input.
     """
     a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
-    seed, test_list = np.asarray(seed), np.asarray(test_list)
-    stratum = np.zeros(len(a), dtype=int) if stratum is None else np.asarray(stratum)
-    if not len(a) or not len(a) == len(b) == len(seed) == len(test_list) == len(stratum):
-        raise ValueError(f"compare needs one a, b, seed, list and stratum per unit, got lengths "
-                         f"{len(a)}, {len(b)}, {len(seed)}, {len(test_list)}, {len(stratum)}")
+    if not len(a) or len(a) != len(b):
+        raise ValueError(f"compare needs one a and one b per list, got lengths {len(a)} and {len(b)}")
     if not (np.isfinite(a).all() and np.isfinite(b).all()):
         raise ValueError("compare needs finite costs")
-    seeds, s = np.unique(seed, return_inverse=True)
-    lists, first, l = np.unique(test_list, return_index=True, return_inverse=True)
-    if len(np.unique(s * len(lists) + l)) < len(a):
-        raise ValueError("compare needs each (seed, list) unit once")
-    if (stratum != stratum[first][l]).any():
-        raise ValueError("compare needs one stratum per list")
-    strata, of_list = np.unique(stratum[first], return_inverse=True)
-
-    mean_a, mean_b = _list_means(np.ones((1, len(seeds))), np.ones((1, len(lists))), s, l, a, b)
-    improvement = float(100 * (mean_b[0] - mean_a[0]) / mean_b[0])
-    low = high = math.nan
-    if len(a) > 1:
-        rng = np.random.default_rng(rng_seed)
-        seed_counts = rng.multinomial(len(seeds), np.full(len(seeds), 1 / len(seeds)), size=resamples)
-        list_counts = np.zeros((resamples, len(lists)))
-        for k in range(len(strata)):
-            members = np.flatnonzero(of_list == k)
-            list_counts[:, members] = rng.multinomial(len(members), np.full(len(members), 1 / len(members)),
-                                                      size=resamples)
-        draws = []
-        for start in range(0, resamples, CHUNK):
-            rows = slice(start, start + CHUNK)
-            boot_a, boot_b = _list_means(seed_counts[rows], list_counts[rows], s, l, a, b)
-            draws.append(100 * (boot_b - boot_a) / boot_b)
-        draws = np.concatenate(draws)
-        tail = 100 * (1 - CONFIDENCE) / 2
-        low, high = (float(q) for q in np.percentile(draws[np.isfinite(draws)], [tail, 100 - tail]))
-    return Comparison(mean_a=float(mean_a[0]), mean_b=float(mean_b[0]), improvement=improvement, low=low,
-                      high=high, p=wilcoxon_p(b - a), verdict=verdict(low, high), units=len(a),
-                      seeds=len(seeds), lists=len(lists))
+    mean_a, mean_b = float(a.mean()), float(b.mean())
+    improvement = 100 * (mean_b - mean_a) / mean_b
+    low, high = t_interval(a, b)
+    p = wilcoxon_p(b - a)
+    return Comparison(mean_a=mean_a, mean_b=mean_b, improvement=improvement, low=low, high=high, p=p,
+                      verdict=verdict(low, high, p), lists=len(a))
 
 
-def _list_means(seed_counts: np.ndarray, list_counts: np.ndarray, s: np.ndarray, l: np.ndarray,
-                a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Per draw (row of the counts): A and B, each list's mean over its drawn seeds averaged over the drawn lists.
+def t_interval(a, b) -> tuple[float, float]:
+    """The CONFIDENCE t-interval of 100 (B - A) / B over lists, from the ratio's linearisation (module docstring).
 
-    A list none of whose seeds was drawn is left out of its draw; a draw with no list left is NaN.
+    NaN for one list.
     """
-    weight = seed_counts[:, s]
-    members = np.zeros((len(s), list_counts.shape[1]))
-    members[np.arange(len(s)), l] = 1
-    count = weight @ members
-    with np.errstate(invalid="ignore", divide="ignore"):
-        mean_a, mean_b = (weight * a) @ members / count, (weight * b) @ members / count
-        kept = np.where(count > 0, list_counts, 0)
-        total = kept.sum(axis=1)
-        return (np.nansum(kept * mean_a, axis=1) / total, np.nansum(kept * mean_b, axis=1) / total)
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    n = len(a)
+    if n < 2:
+        return math.nan, math.nan
+    mean_a, mean_b = a.mean(), b.mean()
+    improvement = 100 * (mean_b - mean_a) / mean_b
+    linear = 100 * (mean_a / mean_b * b - a) / mean_b
+    half = float(student_t.ppf((1 + CONFIDENCE) / 2, n - 1) * linear.std(ddof=1) / math.sqrt(n))
+    return float(improvement - half), float(improvement + half)
 
 
 def wilcoxon_p(differences) -> float:
@@ -178,10 +135,20 @@ def wilcoxon_p(differences) -> float:
     return float(wilcoxon(d, zero_method="pratt").pvalue)
 
 
-def verdict(low: float, high: float) -> str:
-    """"better" if the interval lies above 0, "worse" if below, else (covering 0, or NaN) "tie"."""
-    if low > 0:
+def min_p(lists: int) -> float:
+    """The smallest two-sided Wilcoxon p that `lists` paired lists can give: every sign alike, 2 / 2^n."""
+    return min(1.0, 2 / 2**lists)
+
+
+def can_decide(lists: int) -> bool:
+    """Whether `lists` lists can give p < ALPHA at all, hence a verdict other than a tie (6 lists or more)."""
+    return min_p(lists) < ALPHA
+
+
+def verdict(low: float, high: float, p: float) -> str:
+    """"better" if p < ALPHA and the interval lies above 0, "worse" if p < ALPHA and below, else "tie"."""
+    if p < ALPHA and low > 0:
         return "better"
-    if high < 0:
+    if p < ALPHA and high < 0:
         return "worse"
     return "tie"

@@ -5,8 +5,8 @@ the `train.csv` beside it) and writes, under --out, `tableN.md` / `tableN.csv`,
 `headline.md` / `headline.csv`, `ablations.md` / `ablations.csv`, `baselines.md` /
 `baselines.csv`, `figure3.png`, `figure3_ablations.png` (when an ablation has training curves
 with charging) and `REPORT.md`. Costs are x 10^3, as stored. Every comparison of two policies
-comes with its paired 95 % interval, Wilcoxon p and verdict (`analysis.stats`), in the CSV as
-numbers and in the Markdown as text.
+comes with its 95 % t-interval, Wilcoxon p, verdict and n over task lists (`analysis.stats`), in the
+CSV as numbers and in the Markdown as text.
 
 This module computes the tables from the cells of `analysis.cells` (whose docstring says which
 agent they show and how runs' rows become cells) and `build` writes every output file: the text
@@ -27,7 +27,8 @@ from analysis.cells import (AGENTS, SEEDED, DEFAULT_LAYOUT, LA, ORDERS, PAPER, R
 from analysis.beyond import BEYOND_NOTE, beyond_table, beyond_text
 from analysis.figures import curve_summary, figure3, figure3_ablations
 from analysis.markdown import (AGENT_NOTE, RUN_TIME, STATS_NOTE, ablations_text, baselines_text, comparison_text,
-                               cost_table_text, headline_text, per_layout_markdown, policy_label, seed_note)
+                               cost_table_text, few_lists_note, headline_text, lists_counts, per_layout_markdown,
+                               policy_label, seed_note)
 from analysis.report import report
 from analysis.stats import fields
 from heural.files import atomic_write_bytes
@@ -134,8 +135,10 @@ def headline(samples: pd.DataFrame, stats: pd.DataFrame) -> pd.DataFrame:
     Improvement over a baseline = (mean baseline cost - mean agent cost) / mean baseline cost x 100,
     both means over the Table 1 cells (dataset x test set x list x charging) where both have a
     result, the agent's cell being its mean over seeds. Positive: the agent is cheaper. The
-    units are the agent's seeds x those cells, the lists resampled within their charging x
-    training dataset x test set.
+    interval and p are over those cells, one value each. The cells are Table 1's, as in the paper,
+    so that the estimate is its: gauss/similar and uniform/different play the same lists (as do
+    gauss/totally_different and uniform/similar), each with its own agent, so a rule's cost on such
+    a list enters two cells (the note under the headline says so).
     """
     cells = select(stats, TABLE1)
     units = select(samples, TABLE1)
@@ -145,7 +148,7 @@ def headline(samples: pd.DataFrame, stats: pd.DataFrame) -> pd.DataFrame:
         here = units[units.layout == layout]
         agent = here[here.policy == "ppo"]
         for p in table_policies(stats):
-            c = None if p == "ppo" else comparison(paired_units(agent, here[here.policy == p], where), where, where[:-1])
+            c = None if p == "ppo" else comparison(paired_units(agent, here[here.policy == p], where))
             mine = cells[(cells.layout == layout) & (cells.policy == p)]
             records.append({"layout": layout, "policy": p, "cells": len(mine) if p == "ppo" else c.lists if c else 0,
                             "agent cost": math.nan if c is None else c.mean_a,
@@ -181,7 +184,7 @@ def ablations(samples: pd.DataFrame, units: dict[str, pd.DataFrame]) -> pd.DataF
 
     `ppo` / `ppo_sampled`: each seed's mean over the lists, then their mean and std over seeds.
     `vs <baseline>` (`units`: baseline -> its `ablation_units`): the headline's improvement over
-    the lists both have, with its interval, p and verdict over the row's seeds x lists. Rows: the
+    the lists both have, with its interval, p and verdict over the row's lists. Rows: the
     paper's agent first, then the variants by name, each in Table 1's order of settings.
     """
     agent = samples[samples.policy.isin(AGENTS) & (samples.la == LA)]
@@ -197,7 +200,7 @@ def ablations(samples: pd.DataFrame, units: dict[str, pd.DataFrame]) -> pd.DataF
                           "ppo_sampled": over["mean", "ppo_sampled"], "ppo_sampled std": over["std", "ppo_sampled"],
                           "ppo_sampled seeds": over["size", "ppo_sampled"]}).reset_index()
     for b, u in units.items():
-        compared = {key: comparison(part, ["list"]) for key, part in u.groupby(ABLATION_ROW)}
+        compared = {key: comparison(part) for key, part in u.groupby(ABLATION_ROW)}
         table = pd.concat([table, pd.DataFrame([fields(f"vs {b}", compared.get(key)) for key in
                                                 table[ABLATION_ROW].itertuples(index=False, name=None)])], axis=1)
     records = table.rename(columns={"agent": "variant"}).to_dict("records")
@@ -214,14 +217,14 @@ def ablation_summary(units: pd.DataFrame, abl: pd.DataFrame) -> pd.DataFrame:
     """Each variant's improvement on a baseline over all its ablations rows (`units`: that baseline's
     `ablation_units`), and the paper's agent's over the same rows; the best variant first.
 
-    A list is then one (setting, test set, list), resampled within its setting and test set.
+    A list is then one (setting, test set, list).
     """
     row = ABLATION_ROW[1:]
     records = []
     for variant, mine in units[units.agent != PAPER].groupby("agent"):
         rows = abl[abl.variant == variant][row]
         paper_units = units[units.agent == PAPER].merge(rows.drop_duplicates(), on=row)
-        own, theirs = (comparison(u, [*row, "list"], row) for u in (mine, paper_units))
+        own, theirs = (comparison(u) for u in (mine, paper_units))
         records.append({"variant": variant, "rows": len(rows), **fields("variant", own), **fields("paper", theirs)})
     columns = ["variant", "rows", *fields("variant", None), *fields("paper", None)]
     return pd.DataFrame(records, columns=columns).sort_values("variant %", ascending=False, kind="stable")
@@ -245,7 +248,7 @@ def baseline_table(samples: pd.DataFrame) -> pd.DataFrame:
         record = {**dict(zip(BASELINE_ROW, key)), "lists": mine["list"].nunique()}
         for p in others:
             units = paired_units(here[here.policy == p], mine, [*BASELINE_ROW, "list"])
-            record.update(fields(f"{p} vs {REFERENCE}", comparison(units, ["list"])))
+            record.update(fields(f"{p} vs {REFERENCE}", comparison(units)))
         records.append(record)
 
     def order(r: dict) -> tuple:
@@ -264,11 +267,11 @@ ABLATION_NOTE = ("Cost x 10^3, lower is better, LA 5, every test set. One row pe
                  "ppo_sampled: each seed's mean over the lists, then mean ± std (ddof 1) over seeds. vs <baseline>: "
                  "(mean baseline cost - mean ppo cost) / mean baseline cost x 100 over the lists both have "
                  "(ppo's list: its mean over seeds), positive when the agent is cheaper, as in the headline; "
-                 "its interval and p are over the row's seeds x lists.")
+                 "its interval and p are over the row's lists.")
 BASELINE_NOTE = (f"Cost x 10^3 per LA, fleet, tasks, charging, test set. <baseline> vs {REFERENCE}: (mean "
                  f"{REFERENCE} cost - mean baseline cost) / mean {REFERENCE} cost x 100 over the test set's "
                  f"lists, positive when the baseline is cheaper than {REFERENCE}, the strongest rule. Both are "
-                 "deterministic: the units are the lists.")
+                 "deterministic but random and rollout_la_only, which are averaged over their seeds on a list.")
 
 
 def _csv(table: pd.DataFrame) -> str:
@@ -312,8 +315,13 @@ def build(runs: Path, out: Path) -> tuple[pd.DataFrame, list[str]]:
     atomic_write_bytes(out / "headline.md", per_layout_markdown(
         "Headline: the agent's cost improvement over each baseline on Table 1",
         ["Improvement = (mean baseline cost - mean agent cost) / mean baseline cost x 100 over the Table 1 "
-         "cells where both have a result (agent cell: mean over seeds); units: the agent's seeds x those cells. "
-         "s/task: mean over the policy's Table 1 cells. Paper: Section 5.4 and Table 1's last row.", STATS_NOTE],
+         "cells where both have a result (agent cell: mean over seeds); n: those cells, each one list under "
+         "one charging setting played by the agent trained on one dataset. Gauss/similar and uniform/different "
+         "hold the same lists, as do gauss/totally_different and uniform/similar, each set with its own agent, "
+         "so the 50 cells are 30 physical lists x charging and a rule's cost on such a list is in two cells: "
+         "the cells are the paper's, so that the estimate is comparable with its 8.58 % and 10.74 %. "
+         "s/task: mean over the policy's Table 1 cells. Paper: Section 5.4 and Table 1's last row.", STATS_NOTE,
+         *few_lists_note(head["improvement lists"])],
         headline_text(head), 1))
 
     units = {b: ablation_units(samples, b) for b in baselines(samples)}
@@ -322,7 +330,7 @@ def build(runs: Path, out: Path) -> tuple[pd.DataFrame, list[str]]:
     text, constant = ablations_text(abl)
     atomic_write_bytes(out / "ablations.md", per_layout_markdown(
         "Ablations: each agent variant beside the paper's agent and the baselines",
-        [ABLATION_NOTE, STATS_NOTE, f"Every row: {', '.join(constant) or 'settings as shown'}."], text,
+        [ABLATION_NOTE, STATS_NOTE, *few_lists_note(lists_counts(abl)), f"Every row: {', '.join(constant) or 'settings as shown'}."], text,
         text.columns.get_loc("seeds") - 1))
     summary = ablation_summary(units["bruteforce"], abl)
 
@@ -331,14 +339,14 @@ def build(runs: Path, out: Path) -> tuple[pd.DataFrame, list[str]]:
     text, constant = baselines_text(rules)
     atomic_write_bytes(out / "baselines.md", per_layout_markdown(
         f"Baselines: every rule against {REFERENCE}",
-        [BASELINE_NOTE, STATS_NOTE, f"Every row: {', '.join(constant) or 'settings as shown'}."], text,
+        [BASELINE_NOTE, STATS_NOTE, *few_lists_note(lists_counts(rules)), f"Every row: {', '.join(constant) or 'settings as shown'}."], text,
         text.columns.get_loc("lists") - 1))
 
     room = beyond_table(samples)
     atomic_write_bytes(out / "beyond.csv", _csv(room))
     atomic_write_bytes(out / "beyond.md", per_layout_markdown(
         f"Beyond the paper: every policy against {REFERENCE}, the strongest rule",
-        [BEYOND_NOTE, STATS_NOTE], beyond_text(room), 6))
+        [BEYOND_NOTE, STATS_NOTE, *few_lists_note(lists_counts(room))], beyond_text(room), 6))
 
     paper_train = train[train.agent == PAPER]
     curves = curve_summary(paper_train)
