@@ -12,18 +12,21 @@ Run `d` is an ablation (ABLATION) with run a's seed 0 on Table 1's setting: gree
 27 and 25 (26.00). The tables ignore its agent; its baselines also hold greedy_cost, 30 on both
 lists, which the ablation beats by 5 / 30 = 16.67 % and the paper's agent by 0.5 / 30 = 1.67 %.
 
-The intervals are known exactly (the bootstrap distribution is discrete and each bound an atom
-of more than 2.5 % of it). Agent vs bruteforce: a draw takes seeds (s0, s0), (s0, s1) or (s1, s1)
-and lists (0, 0), (0, 1) or (1, 1); the extremes, seed 0 on list 0 twice (3 / 33) and seed 1 on
-list 0 twice (1 / 33), each have probability 1/16: [+3.03, +9.09] %, better, although 4 units
-cannot give a Wilcoxon p below 2 / 16 = 0.125. Agent vs greedy_cost: [-6.67, +6.67] %, a tie.
+The unit is the list, each side its mean over seeds there; the interval is the t-interval of the
+ratio's linearisation u_l = 100 (R B_l - A_l) / B, R = A / B. With two lists u_1 = -u_0, so the
+interval is the estimate ± t(0.975, 1) |u_0|. Agent vs bruteforce: R = 29.5 / 31.5 and
+u_0 = 100 (33 R - 31) / 31.5 = -0.302, so 6.35 ± 12.706 x 0.302 = [+2.51, +10.19] %; 2 lists cannot
+give a Wilcoxon p below 2 / 4 = 0.5, so it is a tie, and so is every comparison here but the
+pooled row of the beyond test, which has 10 lists.
 
 Run `e` holds three rules without charging on the five similar gauss lists: bruteforce_aging
 24 on each; bruteforce 25 on each (-4.17 % on bruteforce_aging on every list, so its interval is
-that one value: worse, with p = 2 / 32 = 0.0625); and lifo 25, 23, 26, 22, 24, symmetric about
-bruteforce_aging: a tie, 0 % [-5, +5] (the 2.5 % point of the mean of five draws from
--2..2 is -1.2, of 24) and p = 1.
+that one value, yet p = 2 / 32 = 0.0625: a tie); and lifo 25, 23, 26, 22, 24, symmetric about
+bruteforce_aging: u = 100 (24 - lifo) / 24, sd 6.59, so 0 % ± t(0.975, 4) x 6.59 / sqrt(5) =
+[-8.18, +8.18] and p = 1.
 """
+
+import math
 
 import pandas as pd
 import pytest
@@ -31,6 +34,8 @@ import pytest
 from analysis.tables import main
 
 ABLATION = "trainer.reward_scale=0.01,trainer.vf_coef=0.5"
+# t(0.975) with one degree of freedom: the two-list intervals' half-width is T1 |u_0|.
+T1 = 12.706204736174698
 BASE = {"train_dataset": "gauss", "test_set": "similar", "test_dataset": "gauss", "layout": "open64",
         "fleet": 10, "la": 5, "charging": True, "tasks": 505, "trto": 10.0, "ttgt": 20.0, "penalty": 0.5,
         "s_per_task": 0.001}
@@ -133,32 +138,35 @@ def test_table1_cells_show_agent_mean_and_std_and_baselines_once(out):
 
 def test_headline_compares_the_cells_both_have(out):
     head = pd.read_csv(out / "headline.csv").set_index("policy")
-    assert head.loc["bruteforce", "cells"] == 2 and head.loc["bruteforce", "improvement units"] == 4
+    assert head.loc["bruteforce", "cells"] == 2 and head.loc["bruteforce", "improvement lists"] == 2
     assert head.loc["bruteforce", "improvement %"] == pytest.approx(100 * 2 / 31.5, abs=1e-4)
     assert head.loc["fifo", "improvement %"] == pytest.approx(100 * 3 / 32.5, abs=1e-4)
     assert head.loc["bruteforce", "paper %"] == 8.58
+    half = T1 * 100 * abs(33 * 29.5 / 31.5 - 31) / 31.5
     assert head.loc["bruteforce", ["improvement low", "improvement high"]].tolist() == pytest.approx(
-        [100 / 33, 300 / 33], abs=1e-4)
-    assert head.loc["bruteforce", "improvement p"] == 0.125 and head.loc["bruteforce", "improvement verdict"] == "better"
-    assert head.loc["greedy_cost", ["improvement low", "improvement high"]].tolist() == pytest.approx(
-        [-20 / 3, 20 / 3], abs=1e-4)
+        [100 * 2 / 31.5 - half, 100 * 2 / 31.5 + half], abs=1e-4)
+    assert head.loc["bruteforce", "improvement p"] == 0.5 and head.loc["bruteforce", "improvement verdict"] == "tie"
     assert head.loc["greedy_cost", "improvement verdict"] == "tie"
     lines = markdown_rows(out / "headline.md")
-    assert lines[0][:7] == ["policy", "cells", "units", "agent cost", "policy cost", "improvement", "paper %"]
-    assert lines[1][:3] == ["ppo", "2", ""]
-    assert lines[2][:7] == ["bruteforce", "2", "4", "29.50", "31.50", "+6.35 % [+3.03, +9.09], p = 0.125", "8.58"]
-    assert lines[5][:6] == ["greedy_cost", "2", "4", "29.50", "30.00", "tie (+1.67 % [-6.67, +6.67], p = 1.000)"]
+    assert lines[0][:6] == ["policy", "cells", "agent cost", "policy cost", "improvement", "paper %"]
+    assert lines[1][:2] == ["ppo", "2"]
+    assert lines[2][:6] == ["bruteforce", "2", "29.50", "31.50", "tie (+6.35 % [+2.51, +10.19], p = 0.500, n = 2)",
+                            "8.58"]
+    assert lines[5][:5] == ["greedy_cost", "2", "29.50", "30.00", "tie (+1.67 % [-61.86, +65.20], p = 1.000, n = 2)"]
     # No agent cell beside lifo or bruteforce_aging: no comparison.
-    assert [line[:3] + line[5:6] for line in (lines[4], lines[6])] == [["lifo", "0", "0", ""],
-                                                                       ["bruteforce_aging", "0", "0", ""]]
+    assert [line[:2] + line[4:5] for line in (lines[4], lines[6])] == [["lifo", "0", ""], ["bruteforce_aging", "0", ""]]
+    # The headline says what its unit is, and that 2 lists cannot decide.
+    text = (out / "headline.md").read_text()
+    assert "Unit: the task list" in text
+    assert "With n = 2 lists the smallest two-sided Wilcoxon p is 2 / 2^2 = 0.5000, above 0.05" in text
 
 
 def test_the_command_prints_the_headline_with_its_interval(runs, tmp_path, capsys):
     build(runs, tmp_path / "out")
     printed = capsys.readouterr().out.splitlines()
     assert printed[:2] == [
-        "open64: agent vs bruteforce: +6.35 % [+3.03, +9.09], p = 0.125 (paper 8.58 %) over 2 cells",
-        "open64: agent vs fifo: +9.23 % [+5.88, +11.76], p = 0.125 (paper 10.74 %) over 2 cells"]
+        "open64: agent vs bruteforce: tie (+6.35 % [+2.51, +10.19], p = 0.500, n = 2) (paper 8.58 %) over 2 cells",
+        "open64: agent vs fifo: tie (+9.23 % [+3.82, +14.64], p = 0.500, n = 2) (paper 10.74 %) over 2 cells"]
 
 
 def test_table4_takes_the_20_robot_agent_on_15_robots_only(out):
@@ -176,48 +184,58 @@ def test_ablations_table_sets_the_ablation_beside_the_paper_agent(out):
     assert header == ["variant", "fleet", "trained fleet", "seeds", "ppo", "ppo_sampled", "vs bruteforce", "vs fifo",
                       "vs lifo", "vs greedy_cost", "vs bruteforce_aging"]
     # The paper's agent first (Table 1's setting, then run c's), then the ablation with its one seed.
-    assert lines[1] == ["paper", "10", "10", "2", "29.50 ± 0.71", "", "+6.35 % [+3.03, +9.09], p = 0.125",
-                        "+9.23 % [+5.88, +11.76], p = 0.125", "", "tie (+1.67 % [-6.67, +6.67], p = 1.000)", ""]
+    assert lines[1] == ["paper", "10", "10", "2", "29.50 ± 0.71", "", "tie (+6.35 % [+2.51, +10.19], p = 0.500, n = 2)",
+                        "tie (+9.23 % [+3.82, +14.64], p = 0.500, n = 2)", "",
+                        "tie (+1.67 % [-61.86, +65.20], p = 1.000, n = 2)", ""]
     assert [row[1:3] for row in lines[2:5]] == [["15", "10"], ["15", "20"], ["20", "20"]]
     # One seed on one list: no interval, a tie, however large the difference.
-    assert lines[2][6] == "tie (-141.46 %, p = 1.000, 1 unit)" and lines[3][6] == "tie (+2.44 %, p = 1.000, 1 unit)"
+    assert lines[2][6] == "tie (-141.46 %, p = 1.000, n = 1)" and lines[3][6] == "tie (+2.44 %, p = 1.000, n = 1)"
     assert lines[5] == [ABLATION.replace(",", ", "), "10", "10", "1", "25.00", "26.00",
-                        "+20.63 % [+20.00, +21.21], p = 0.500", "+23.08 % [+22.58, +23.53], p = 0.500", "",
-                        "+16.67 % [+13.33, +20.00], p = 0.500", ""]
+                        "tie (+20.63 % [+12.95, +28.32], p = 0.500, n = 2)",
+                        "tie (+23.08 % [+17.06, +29.09], p = 0.500, n = 2)", "",
+                        "tie (+16.67 % [-25.69, +59.02], p = 0.500, n = 2)", ""]
     assert len(lines) == 6
-    assert "Every row: charging on, tasks 505, trained tasks 505, training gauss, test set similar." in (
-        out / "ablations.md").read_text()
+    text = (out / "ablations.md").read_text()
+    assert "Every row: charging on, tasks 505, trained tasks 505, training gauss, test set similar." in text
+    assert "With n = 2 lists or fewer the smallest two-sided Wilcoxon p is 2 / 2^2 = 0.5000" in text
 
     csv = pd.read_csv(out / "ablations.csv").set_index("variant")
     assert csv.loc[ABLATION, "seeds"] == 1 and csv.loc[ABLATION, "ppo"] == 25.0
     assert csv.loc[ABLATION, "vs bruteforce %"] == pytest.approx(100 * 6.5 / 31.5, abs=1e-4)
-    # Its lists give 6 / 30 and 7 / 33: the interval's two ends.
+    # Its lists give 26 against 33 and 24 against 30: u_0 = 100 (33 x 25 / 31.5 - 26) / 31.5.
+    half = T1 * 100 * abs(33 * 25 / 31.5 - 26) / 31.5
     assert csv.loc[ABLATION, ["vs bruteforce low", "vs bruteforce high"]].tolist() == pytest.approx(
-        [20.0, 700 / 33], abs=1e-4)
-    assert (csv.loc[ABLATION, "vs bruteforce verdict"], csv.loc[ABLATION, "vs bruteforce units"]) == ("better", 2)
+        [100 * 6.5 / 31.5 - half, 100 * 6.5 / 31.5 + half], abs=1e-4)
+    assert (csv.loc[ABLATION, "vs bruteforce verdict"], csv.loc[ABLATION, "vs bruteforce lists"]) == ("tie", 2)
     report = (out / "REPORT.md").read_text()
-    assert (f"`{ABLATION}` (+20.63 % [+20.00, +21.21], p = 0.500; the paper's agent on the same rows: "
-            "+6.35 % [+3.03, +9.09], p = 0.125)") in report
+    assert (f"`{ABLATION}` (tie (+20.63 % [+12.95, +28.32], p = 0.500, n = 2); the paper's agent on the same rows: "
+            "tie (+6.35 % [+2.51, +10.19], p = 0.500, n = 2))") in report
 
 
 def test_baselines_table_compares_every_rule_with_bruteforce_aging(out):
     lines = markdown_rows(out / "baselines.md")
     assert lines[0] == ["lists", "bruteforce vs bruteforce_aging", "fifo vs bruteforce_aging",
                         "lifo vs bruteforce_aging", "greedy_cost vs bruteforce_aging"]
-    assert lines[1] == ["5", "-4.17 % [-4.17, -4.17], p = 0.062", "", "tie (+0.00 % [-5.00, +5.00], p = 1.000)", ""]
+    assert lines[1] == ["5", "tie (-4.17 % [-4.17, -4.17], p = 0.062, n = 5)", "",
+                        "tie (+0.00 % [-8.18, +8.18], p = 1.000, n = 5)", ""]
     # Settings without bruteforce_aging (with charging; 15 robots) have no row.
     assert len(lines) == 2
-    assert "Every row: LA 5, charging off, fleet 10, tasks 505, training gauss, test set similar." in (
-        out / "baselines.md").read_text()
+    text = (out / "baselines.md").read_text()
+    assert "Every row: LA 5, charging off, fleet 10, tasks 505, training gauss, test set similar." in text
+    # Every list says bruteforce is worse, but 5 lists cannot: the table says so.
+    assert ("With n = 5 lists the smallest two-sided Wilcoxon p is 2 / 2^5 = 0.0625, above 0.05: those comparisons "
+            "are ties whatever their size") in text
 
     csv = pd.read_csv(out / "baselines.csv").iloc[0]
     worse = [csv[f"bruteforce vs bruteforce_aging {k}"] for k in ("%", "low", "high", "p")]
     assert worse == pytest.approx([-100 / 24, -100 / 24, -100 / 24, 0.0625], abs=1e-4)
-    assert (csv["bruteforce vs bruteforce_aging verdict"], csv["bruteforce vs bruteforce_aging units"]) == ("worse", 5)
+    assert (csv["bruteforce vs bruteforce_aging verdict"], csv["bruteforce vs bruteforce_aging lists"]) == ("tie", 5)
+    u = [100 * (24 - cost) / 24 for cost in (25, 23, 26, 22, 24)]
+    half = 2.7764451051977987 * pd.Series(u).std() / math.sqrt(5)
     tie = [csv[f"lifo vs bruteforce_aging {k}"] for k in ("%", "low", "high", "p")]
-    assert tie == pytest.approx([0.0, -5.0, 5.0, 1.0], abs=1e-4)
+    assert tie == pytest.approx([0.0, -half, half, 1.0], abs=1e-4)
     assert csv["lifo vs bruteforce_aging verdict"] == "tie"
-    assert "| 5 | -4.17 % [-4.17, -4.17], p = 0.062 |" in (out / "REPORT.md").read_text()
+    assert "| 5 | tie (-4.17 % [-4.17, -4.17], p = 0.062, n = 5) |" in (out / "REPORT.md").read_text()
 
 
 def test_the_ablation_with_a_paper_seed_stays_out_of_the_tables(out):
@@ -235,9 +253,10 @@ def test_figures_report_and_no_temporary_files(out):
     assert "![Figure 3" in report and "(figure3_ablations.png)" in report
     assert "| gauss | True | 10 | 505 | 2 | 3 |" in report
     # The paper's own Table 1 compared the same way, its 50 cells the units (one value each).
-    assert "gives +4.99 % [+4.14, +5.80], p < 0.001 over bruteforce and +8.88 % [+8.35, +9.40], p < 0.001" in report
+    assert ("gives +4.99 % [+4.10, +5.87], p < 0.001, n = 50 over bruteforce and "
+            "+8.88 % [+8.23, +9.53], p < 0.001, n = 50 over fifo") in report
     assert ("bruteforce's TRTO 10.00 against the agent's 10.00 (the agent vs bruteforce: "
-            "tie (+0.00 % [+0.00, +0.00], p = 1.000))") in report
+            "tie (+0.00 % [+0.00, +0.00], p = 1.000, n = 2))") in report
     assert not list(out.glob(".*"))
 
 
@@ -263,33 +282,62 @@ def test_bad_runs_give_one_line_and_exit_2(tmp_path, capsys, setup, message):
     assert err.startswith("error: ") and message in err and err.count("\n") == 1
 
 
-def test_beyond_sets_each_learned_agent_and_planner_against_bruteforce_aging(tmp_path):
-    """Run e's rules and run f: PairNet's two seeds at 22 and 20 on every list, the rollout at 21.
-
-    PairNet: (24 - 21) / 24 = 12.50 %; a draw of seeds (s0, s0) gives 8.33 %, (s1, s1) 16.67 %,
-    each with probability 1/4, so the interval is [+8.33, +16.67]. The rollout, deterministic:
-    12.50 % on every list.
-    """
-    runs = tmp_path / "runs"
-    (runs / "f").mkdir(parents=True)
-    (make_runs(tmp_path / "all") / "e").rename(runs / "e")
+def beyond_runs(root, different_rollout: float = 21.0):
+    """Run e's rules, run f (PairNet's two seeds at 22 and 20 on every similar gauss list, the rollout at 21) and
+    run g: the uniform-trained test sets, bruteforce_aging 24 and the rollout 21 on every list. uniform/different
+    plays the gauss lists of gauss/similar again (the rollout there at `different_rollout`); uniform/similar
+    the five uniform lists."""
+    (root / "f").mkdir(parents=True)
+    (root / "g").mkdir()
+    (make_runs(root.parent / "all") / "e").rename(root / "e")
     learned = [{"policy": "pairnet", "list": i, "cost": cost, "charging": False, "agent": "default", "seed": seed}
                for seed, cost in ((0, 22.0), (1, 20.0)) for i in range(5)]
     planned = [{"policy": "rollout", "list": i, "cost": 21.0, "charging": False, "agent": "", "seed": 0}
                for i in range(5)]
-    pd.DataFrame([{**BASE, **cell} for cell in learned + planned]).to_parquet(runs / "f" / "eval.parquet")
+    pd.DataFrame([{**BASE, **cell} for cell in learned + planned]).to_parquet(root / "f" / "eval.parquet")
+    uniform = [{"train_dataset": "uniform", "test_set": test_set, "test_dataset": source, "policy": policy,
+                "list": i, "cost": cost, "charging": False, "agent": "", "seed": 0}
+               for test_set, source, rollout in (("similar", "uniform", 21.0), ("different", "gauss", different_rollout))
+               for policy, cost in (("bruteforce_aging", 24.0), ("rollout", rollout)) for i in range(5)]
+    pd.DataFrame([{**BASE, **cell} for cell in uniform]).to_parquet(root / "g" / "eval.parquet")
+    return root
+
+
+def test_beyond_sets_each_learned_agent_and_planner_against_bruteforce_aging(tmp_path):
+    """PairNet: (24 - 21) / 24 = 12.50 % on every list (its seeds' mean 21), so the interval is that value, and
+    5 lists give p = 0.0625: a tie. The `all` row holds each physical list once: the gauss lists of
+    gauss/similar and uniform/different once, the uniform lists once, 10 in all, not 15; there the rollout's
+    12.50 % on every list has p = 2 / 2^10 and is better."""
+    runs = beyond_runs(tmp_path / "runs")
     build(runs, tmp_path / "out")
     lines = markdown_rows(tmp_path / "out" / "beyond.md")
-    head = dict(zip(lines[0], lines[1]))
-    assert (head["fleet"], head["tasks"], head["charging"], head["training"], head["test set"], head["lists"]) == (
-        "10", "505", "off", "gauss", "similar", "5")
+    rows = [dict(zip(lines[0], line)) for line in lines[1:]]
+    assert [(r["training"], r["test set"], r["lists"]) for r in rows] == [
+        ("gauss", "similar", "5"), ("uniform", "similar", "5"), ("uniform", "different", "5"), ("all", "all", "10")]
+    head = rows[0]
+    assert (head["fleet"], head["tasks"], head["charging"]) == ("10", "505", "off")
     assert (head["bruteforce_aging"], head["pairnet"], head["rollout"], head["ppo"]) == ("24.00", "21.00 ± 1.41",
                                                                                           "21.00", "")
-    assert head["pairnet vs bruteforce_aging"].startswith("+12.50 % [+8.33, +16.67]")
-    assert head["rollout vs bruteforce_aging"] == "+12.50 % [+12.50, +12.50], p = 0.062"
+    assert head["pairnet vs bruteforce_aging"] == "tie (+12.50 % [+12.50, +12.50], p = 0.062, n = 5)"
+    assert head["rollout vs bruteforce_aging"] == "tie (+12.50 % [+12.50, +12.50], p = 0.062, n = 5)"
     # No rollout_la_only run: nothing to set PairNet against.
     assert head["pairnet vs rollout_la_only"] == ""
-    # The `all` row of the charging setting holds the same lists.
-    assert dict(zip(lines[0], lines[2]))["test set"] == "all"
-    csv = pd.read_csv(tmp_path / "out" / "beyond.csv").iloc[0]
-    assert (csv["pairnet seeds"], csv["pairnet vs ref units"], csv["pairnet vs ref verdict"]) == (2, 10, "better")
+    pooled = rows[3]
+    assert (pooled["bruteforce_aging"], pooled["rollout"], pooled["pairnet"]) == ("24.00", "21.00", "21.00 ± 1.41")
+    assert pooled["rollout vs bruteforce_aging"] == "+12.50 % [+12.50, +12.50], p = 0.002, n = 10"
+    assert pooled["pairnet vs bruteforce_aging"] == "tie (+12.50 % [+12.50, +12.50], p = 0.062, n = 5)"
+    text = (tmp_path / "out" / "beyond.md").read_text()
+    assert "Unit: the task list" in text and "With n = 5 lists the smallest two-sided Wilcoxon p" in text
+    csv = pd.read_csv(tmp_path / "out" / "beyond.csv")
+    assert (csv.loc[0, "pairnet seeds"], csv.loc[0, "pairnet vs ref lists"], csv.loc[0, "pairnet vs ref verdict"]) == (
+        2, 5, "tie")
+    assert (csv.loc[3, "rollout vs ref lists"], csv.loc[3, "rollout vs ref p"]) == (10, pytest.approx(2 / 2**10, abs=1e-7))
+    assert csv.loc[3, "rollout vs ref verdict"] == "better"
+
+
+def test_a_rule_that_plays_one_list_two_ways_is_refused(tmp_path, capsys):
+    runs = beyond_runs(tmp_path / "runs", different_rollout=21.5)
+    assert main(["--runs", str(runs), "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("error: rollout costs 0.500 apart on one gauss list (0, charging False, fleet 10)")
+    assert err.count("\n") == 1
