@@ -26,7 +26,8 @@ import math
 
 import pandas as pd
 
-from analysis.cells import LA, ORDERS, PAPER, PHYSICAL, REFERENCE, TABLE1, check_physical, comparison, paired_units, rank
+from analysis.cells import (LA, ORDERS, PAPER, PHYSICAL, REFERENCE, TABLE1, check_physical, comparison, paired_units,
+                            rank)
 from analysis.markdown import comparison_text, cost_text
 from analysis.stats import fields
 

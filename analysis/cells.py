@@ -14,10 +14,10 @@ charging, training dataset, test set and its source dataset, list, policy, agent
 deterministic on the fixed test lists, so each run repeats them: the rows of a baseline cell are averaged
 into one value (they are equal; a warning counts the cells where runs disagree, e.g. runs of different
 code). The agents (`ppo`, `ppo_sampled`, and the LEARNED ones) differ by training seed, the RANDOMIZED
-rules by their seed: the rows of one seed are averaged the same way, then the cell is the mean over seeds +- their sample standard deviation (ddof 1),
-the mean alone for a single seed. Summary rows (run time per task, Table 2's means) are plain
-means of the cells above them. The ablations table takes, per seed, the mean over the lists
-first, then the mean +- std over seeds.
+rules by their seed: the rows of one seed are averaged the same way, then the cell is the mean over
+seeds +- their sample standard deviation (ddof 1), the mean alone for a single seed. Summary rows
+(run time per task, Table 2's means) are plain means of the cells above them. The ablations table
+takes, per seed, the mean over the lists first, then the mean +- std over seeds.
 
 How two policies are compared: the unit is the task list. `paired_units` gives each side's
 mean over its seeds (or over its rows, for a rule) on every list both have, and `comparison`

@@ -330,7 +330,8 @@ def build(runs: Path, out: Path) -> tuple[pd.DataFrame, list[str]]:
     text, constant = ablations_text(abl)
     atomic_write_bytes(out / "ablations.md", per_layout_markdown(
         "Ablations: each agent variant beside the paper's agent and the baselines",
-        [ABLATION_NOTE, STATS_NOTE, *few_lists_note(lists_counts(abl)), f"Every row: {', '.join(constant) or 'settings as shown'}."], text,
+        [ABLATION_NOTE, STATS_NOTE, *few_lists_note(lists_counts(abl)),
+         f"Every row: {', '.join(constant) or 'settings as shown'}."], text,
         text.columns.get_loc("seeds") - 1))
     summary = ablation_summary(units["bruteforce"], abl)
 
@@ -339,7 +340,8 @@ def build(runs: Path, out: Path) -> tuple[pd.DataFrame, list[str]]:
     text, constant = baselines_text(rules)
     atomic_write_bytes(out / "baselines.md", per_layout_markdown(
         f"Baselines: every rule against {REFERENCE}",
-        [BASELINE_NOTE, STATS_NOTE, *few_lists_note(lists_counts(rules)), f"Every row: {', '.join(constant) or 'settings as shown'}."], text,
+        [BASELINE_NOTE, STATS_NOTE, *few_lists_note(lists_counts(rules)),
+         f"Every row: {', '.join(constant) or 'settings as shown'}."], text,
         text.columns.get_loc("lists") - 1))
 
     room = beyond_table(samples)

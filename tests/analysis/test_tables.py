@@ -184,7 +184,8 @@ def test_ablations_table_sets_the_ablation_beside_the_paper_agent(out):
     assert header == ["variant", "fleet", "trained fleet", "seeds", "ppo", "ppo_sampled", "vs bruteforce", "vs fifo",
                       "vs lifo", "vs greedy_cost", "vs bruteforce_aging"]
     # The paper's agent first (Table 1's setting, then run c's), then the ablation with its one seed.
-    assert lines[1] == ["paper", "10", "10", "2", "29.50 ± 0.71", "", "tie (+6.35 % [+2.51, +10.19], p = 0.500, n = 2)",
+    assert lines[1] == ["paper", "10", "10", "2", "29.50 ± 0.71", "",
+                        "tie (+6.35 % [+2.51, +10.19], p = 0.500, n = 2)",
                         "tie (+9.23 % [+3.82, +14.64], p = 0.500, n = 2)", "",
                         "tie (+1.67 % [-61.86, +65.20], p = 1.000, n = 2)", ""]
     assert [row[1:3] for row in lines[2:5]] == [["15", "10"], ["15", "20"], ["20", "20"]]
@@ -297,7 +298,8 @@ def beyond_runs(root, different_rollout: float = 21.0):
     pd.DataFrame([{**BASE, **cell} for cell in learned + planned]).to_parquet(root / "f" / "eval.parquet")
     uniform = [{"train_dataset": "uniform", "test_set": test_set, "test_dataset": source, "policy": policy,
                 "list": i, "cost": cost, "charging": False, "agent": "", "seed": 0}
-               for test_set, source, rollout in (("similar", "uniform", 21.0), ("different", "gauss", different_rollout))
+               for test_set, source, rollout in (("similar", "uniform", 21.0),
+                                                 ("different", "gauss", different_rollout))
                for policy, cost in (("bruteforce_aging", 24.0), ("rollout", rollout)) for i in range(5)]
     pd.DataFrame([{**BASE, **cell} for cell in uniform]).to_parquet(root / "g" / "eval.parquet")
     return root
@@ -331,7 +333,8 @@ def test_beyond_sets_each_learned_agent_and_planner_against_bruteforce_aging(tmp
     csv = pd.read_csv(tmp_path / "out" / "beyond.csv")
     assert (csv.loc[0, "pairnet seeds"], csv.loc[0, "pairnet vs ref lists"], csv.loc[0, "pairnet vs ref verdict"]) == (
         2, 5, "tie")
-    assert (csv.loc[3, "rollout vs ref lists"], csv.loc[3, "rollout vs ref p"]) == (10, pytest.approx(2 / 2**10, abs=1e-7))
+    assert csv.loc[3, "rollout vs ref lists"] == 10
+    assert csv.loc[3, "rollout vs ref p"] == pytest.approx(2 / 2**10, abs=1e-7)
     assert csv.loc[3, "rollout vs ref verdict"] == "better"
 
 
