@@ -23,10 +23,11 @@ function of the two means, 100 (1 - A / B); to first order its error is the mean
 
 so the interval is improvement ± t(0.975, n - 1) x sd(u) / sqrt(n), n lists, sd with ddof 1. Why
 this and not the others. A bootstrap over 5 lists is too narrow (its variance is (n - 1) / n of
-the sample's and its quantiles normal, not t: the two-way bootstrap this replaced covered 82-90 %
-for a nominal 95 %), and a two-level bootstrap would need a correction of its own, checked the same
-way. The t-interval is exact for normal per-list values at any n, and the values here are means
-of 4 seeds' costs on one list of 505 tasks, near normal. Of the two t-intervals, per-list %
+the sample's and its quantiles normal, not t: a two-way bootstrap over seeds and lists covered
+82-90 % for a nominal 95 % in simulation), and a two-level bootstrap would need a correction of its
+own, checked the same way. The t-interval is exact for a difference of normal per-list values at
+any n, and near exact for this ratio when B varies little between lists (its sd is about 2 % of B
+here); the values are means of 4 seeds' costs on one list of 505 tasks, near normal. Of the two t-intervals, per-list %
 improvements have a mean (the mean of ratios) that is not the reported number; the
 linearisation's interval is centred on the reported number itself, and with B's spread over lists
 about 2 % of B the two differ by hundredths of a point. The interval is for the agents trained
