@@ -125,7 +125,7 @@ def headline_text(h: pd.DataFrame) -> pd.DataFrame:
     """The headline as text, for headline.md and REPORT.md."""
     records = h.to_dict("records")
     return pd.DataFrame({
-        "layout": h.layout, "policy": h.policy, "cells": h.cells,
+        "layout": h.layout, "policy": h.policy, "lists": h.lists,
         "agent cost": h["agent cost"].map(cost_text), "policy cost": h["policy cost"].map(cost_text),
         "improvement": [comparison_text(r, "improvement") for r in records], "paper %": h["paper %"].map(pct_text),
         "s/task": h["s/task"].map(seconds_text), "paper s/task": h["paper s/task"].map(seconds_text)})

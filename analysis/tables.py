@@ -21,8 +21,8 @@ from pathlib import Path
 import pandas as pd
 
 from analysis import paper
-from analysis.cells import (AGENTS, SEEDED, DEFAULT_LAYOUT, LA, ORDERS, PAPER, REFERENCE, SCALING, SETTING, TABLE1,
-                            TEST_SETS, BadInput, Setting, baselines, cell_stats, comparison, load_evals,
+from analysis.cells import (AGENTS, SEEDED, DEFAULT_LAYOUT, LA, ORDERS, PAPER, PHYSICAL, REFERENCE, SCALING, SETTING,
+                            TABLE1, TEST_SETS, BadInput, Setting, baselines, cell_stats, comparison, load_evals,
                             load_training, paired_units, rank, seed_samples, select, table_policies)
 from analysis.beyond import BEYOND_NOTE, beyond_table, beyond_text
 from analysis.figures import curve_summary, figure3, figure3_ablations
@@ -130,19 +130,20 @@ def scaling_table(stats: pd.DataFrame, setting: Setting) -> pd.DataFrame:
 
 
 def headline(samples: pd.DataFrame, stats: pd.DataFrame) -> pd.DataFrame:
-    """Per policy over Table 1's cells: the agent's % improvement on it, its interval, p and verdict, and run time.
+    """Per policy over Table 1's lists: the agent's % improvement on it, its interval, p and verdict, and run time.
 
     Improvement over a baseline = (mean baseline cost - mean agent cost) / mean baseline cost x 100,
-    both means over the Table 1 cells (dataset x test set x list x charging) where both have a
-    result, the agent's cell being its mean over seeds. Positive: the agent is cheaper. The
-    interval and p are over those cells, one value each. The cells are Table 1's, as in the paper,
-    so that the estimate is its: gauss/similar and uniform/different play the same lists (as do
-    gauss/totally_different and uniform/similar), each with its own agent, so a rule's cost on such
-    a list enters two cells (the note under the headline says so).
+    both means over the physical lists of Table 1 (x charging) where both have a result. Table 1's
+    cells are dataset x test set x list, but gauss/similar and uniform/different play the same lists
+    (as do gauss/totally_different and uniform/similar, `analysis.cells.PHYSICAL`): such a list is
+    one unit, the agent's value on it the mean over every seed of both trainings that played it, so
+    that no rule's cost on a list is counted twice. The paper counts cells, so its 8.58 % and
+    10.74 % weigh those lists twice (the note under the headline says so). Positive: the agent is
+    cheaper.
     """
     cells = select(stats, TABLE1)
     units = select(samples, TABLE1)
-    where = ["charging", "train_dataset", "test_set", "list"]
+    where = ["charging", *PHYSICAL]
     records = []
     for layout in _layouts(cells):
         here = units[units.layout == layout]
@@ -150,7 +151,8 @@ def headline(samples: pd.DataFrame, stats: pd.DataFrame) -> pd.DataFrame:
         for p in table_policies(stats):
             c = None if p == "ppo" else comparison(paired_units(agent, here[here.policy == p], where))
             mine = cells[(cells.layout == layout) & (cells.policy == p)]
-            records.append({"layout": layout, "policy": p, "cells": len(mine) if p == "ppo" else c.lists if c else 0,
+            lists = len(mine.drop_duplicates(where)) if p == "ppo" else c.lists if c else 0
+            records.append({"layout": layout, "policy": p, "lists": lists,
                             "agent cost": math.nan if c is None else c.mean_a,
                             "policy cost": math.nan if c is None else c.mean_b, **fields("improvement", c),
                             "paper %": paper.HEADLINE_PCT.get(p, math.nan), "s/task": mine.s_per_task_mean.mean(),
@@ -314,12 +316,12 @@ def build(runs: Path, out: Path) -> tuple[pd.DataFrame, list[str]]:
     atomic_write_bytes(out / "headline.csv", _csv(head))
     atomic_write_bytes(out / "headline.md", per_layout_markdown(
         "Headline: the agent's cost improvement over each baseline on Table 1",
-        ["Improvement = (mean baseline cost - mean agent cost) / mean baseline cost x 100 over the Table 1 "
-         "cells where both have a result (agent cell: mean over seeds); n: those cells, each one list under "
-         "one charging setting played by the agent trained on one dataset. Gauss/similar and uniform/different "
-         "hold the same lists, as do gauss/totally_different and uniform/similar, each set with its own agent, "
-         "so the 50 cells are 30 physical lists x charging and a rule's cost on such a list is in two cells: "
-         "the cells are the paper's, so that the estimate is comparable with its 8.58 % and 10.74 %. "
+        ["Improvement = (mean baseline cost - mean agent cost) / mean baseline cost x 100 over Table 1's "
+         "physical lists x charging where both have a result; unit: the task list, n: those lists. "
+         "Gauss/similar and uniform/different hold the same lists, as do gauss/totally_different and "
+         "uniform/similar: such a list is one unit, the agent's value on it the mean over every seed of both "
+         "trainings that played it, so no rule's cost is counted twice (the paper's 8.58 % and 10.74 % count "
+         "Table 1's cells, which weigh those lists twice). "
          "s/task: mean over the policy's Table 1 cells. Paper: Section 5.4 and Table 1's last row.", STATS_NOTE,
          *few_lists_note(head["improvement lists"])],
         headline_text(head), 1))
@@ -383,8 +385,8 @@ def main(argv: list[str] | None = None) -> int:
         print(w, file=sys.stderr)
     for r in head[head.policy.isin(("bruteforce", "fifo"))].to_dict("records"):
         print(f"{r['layout']}: agent vs {r['policy']}: {comparison_text(r, 'improvement')} (paper "
-              f"{r['paper %']:.2f} %) over {r['cells']} cells" if r["cells"]
-              else f"{r['layout']}: agent vs {r['policy']}: no common cells")
+              f"{r['paper %']:.2f} %) over {r['lists']} lists" if r["lists"]
+              else f"{r['layout']}: agent vs {r['policy']}: no common list")
     print(f"tables, figures and REPORT.md in {args.out}")
     return 0
 

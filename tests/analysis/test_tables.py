@@ -136,9 +136,9 @@ def test_table1_cells_show_agent_mean_and_std_and_baselines_once(out):
     assert cell["bruteforce (charging)"] == 33.0
 
 
-def test_headline_compares_the_cells_both_have(out):
+def test_headline_compares_the_lists_both_have(out):
     head = pd.read_csv(out / "headline.csv").set_index("policy")
-    assert head.loc["bruteforce", "cells"] == 2 and head.loc["bruteforce", "improvement lists"] == 2
+    assert head.loc["bruteforce", "lists"] == 2 and head.loc["bruteforce", "improvement lists"] == 2
     assert head.loc["bruteforce", "improvement %"] == pytest.approx(100 * 2 / 31.5, abs=1e-4)
     assert head.loc["fifo", "improvement %"] == pytest.approx(100 * 3 / 32.5, abs=1e-4)
     assert head.loc["bruteforce", "paper %"] == 8.58
@@ -148,7 +148,7 @@ def test_headline_compares_the_cells_both_have(out):
     assert head.loc["bruteforce", "improvement p"] == 0.5 and head.loc["bruteforce", "improvement verdict"] == "tie"
     assert head.loc["greedy_cost", "improvement verdict"] == "tie"
     lines = markdown_rows(out / "headline.md")
-    assert lines[0][:6] == ["policy", "cells", "agent cost", "policy cost", "improvement", "paper %"]
+    assert lines[0][:6] == ["policy", "lists", "agent cost", "policy cost", "improvement", "paper %"]
     assert lines[1][:2] == ["ppo", "2"]
     assert lines[2][:6] == ["bruteforce", "2", "29.50", "31.50", "tie (+6.35 % [+2.51, +10.19], p = 0.500, n = 2)",
                             "8.58"]
@@ -165,8 +165,8 @@ def test_the_command_prints_the_headline_with_its_interval(runs, tmp_path, capsy
     build(runs, tmp_path / "out")
     printed = capsys.readouterr().out.splitlines()
     assert printed[:2] == [
-        "open64: agent vs bruteforce: tie (+6.35 % [+2.51, +10.19], p = 0.500, n = 2) (paper 8.58 %) over 2 cells",
-        "open64: agent vs fifo: tie (+9.23 % [+3.82, +14.64], p = 0.500, n = 2) (paper 10.74 %) over 2 cells"]
+        "open64: agent vs bruteforce: tie (+6.35 % [+2.51, +10.19], p = 0.500, n = 2) (paper 8.58 %) over 2 lists",
+        "open64: agent vs fifo: tie (+9.23 % [+3.82, +14.64], p = 0.500, n = 2) (paper 10.74 %) over 2 lists"]
 
 
 def test_table4_takes_the_20_robot_agent_on_15_robots_only(out):
