@@ -19,7 +19,8 @@ from analysis.stats import ALPHA, CONFIDENCE, Comparison, can_decide, fields, mi
 RUN_TIME = "avg run time (s/task)"
 # The note on every table that shows the paper's agent (and REPORT.md's first paragraph).
 AGENT_NOTE = ("Cost x 10^3, lower is better. ppo: the agent (greedy action), mean ± sample std "
-              "(ddof 1) over training seeds, the mean alone for one seed; baselines are deterministic, one value. "
+              "(ddof 1) over training seeds, the mean alone for one seed; a deterministic baseline has one value, "
+              "random and rollout_la_only their mean over their seeds. "
               "greedy_cost and bruteforce_aging are ours, not the paper's. Empty: no run.")
 
 
