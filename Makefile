@@ -5,12 +5,14 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: help run test test-all bench scale tables lock clean
+.PHONY: help run test test-all bench scale tables results lock clean
 
 # make tables reads every eval.parquet under this folder.
 RUNS ?= runs
 # make bench BASE=REV times this tree against git revision REV.
 BASE ?=
+# make results ONLY='table1/*' runs only the results/ folders matching the glob(s).
+ONLY ?=
 
 help: ## List the targets
 	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | awk -F':.*## ' '{printf "  make %-10s %s\n", $$1, $$2}'
@@ -49,6 +51,9 @@ scale: $(STAMP) ## Install, then each planner for 100 to 1,600 robots on the war
 
 tables: $(STAMP) ## Install, then build the paper's Tables 1-6, Figure 3 and REPORT.md from runs/ (or RUNS=DIR) into analysis/out/
 	$(PY) -m analysis.tables --runs $(RUNS)
+
+results: $(STAMP) ## Install, then run every run behind results/ not yet finished (CPU-hours; stop and start at will; ONLY=GLOB for a part)
+	$(PY) -m analysis.rebuild $(if $(ONLY),--only $(ONLY))
 
 lock: ## Refresh requirements.lock from pyproject.toml (UPGRADE=1: newest allowed versions); the next target reinstalls
 	test -x $(LOCK_VENV)/bin/pip-compile || ($(PYTHON) -m venv $(LOCK_VENV) && $(LOCK_VENV)/bin/pip install --quiet $(PIP_TOOLS))

@@ -1,0 +1,126 @@
+"""`make results`: every run behind results/, one after another, each skipped once it has finished.
+
+`python -m analysis.rebuild [--out DIR] [--only GLOB ...] [--list]` runs `python -m heural.run`
+for each entry of RUNS into `DIR/<folder>` (default results/), on the run's default test
+stream (the sealed one) and its default lists. Rebuilding results/ takes CPU-hours, so it is
+made to be stopped and started again:
+
+- a folder with its `eval.parquet` is done (a run writes it last, atomically) and skipped;
+- a training run stopped earlier continues from its checkpoints (`resume=true`, heural.job);
+- an evaluation-only run stopped earlier has nothing to continue (its rows are written at the
+  end), so its folder is emptied and the run starts again.
+
+The entries are in the order later ones need: PairNet's transfer runs load the checkpoints of
+the PairNet runs. `--only` keeps the folders matching any of the globs (e.g. `'table1/*'`), so
+two processes can share the machine's cores on disjoint parts. Each finished folder is printed
+as `done <folder> <seconds> s`, for the caller to commit.
+"""
+
+import fnmatch
+import shutil
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+from heural.errors import OneLineParser
+
+# Randomized policies are run over these seeds; the agents over their training seeds.
+DRAW_SEEDS = (0, 1, 2)
+RECORD_NONE = ("eval.record=0",)
+
+
+def _table1() -> list[tuple[str, tuple[str, ...]]]:
+    """The paper's agent, 300 episodes, beside the five baselines: seeds 0-3 on gauss, 0-1 on uniform."""
+    runs = []
+    for dataset, seeds in (("gauss", range(4)), ("uniform", range(2))):
+        for charging in ("true", "false"):
+            for seed in seeds:
+                record = () if seed == 0 else RECORD_NONE
+                runs.append((f"table1/{dataset}_charging-{charging}_seed-{seed}",
+                             (f"dataset={dataset}", f"charging={charging}", f"seed={seed}", *record)))
+    return runs
+
+
+def _planners() -> list[tuple[str, tuple[str, ...]]]:
+    """The rule-free planners and the random rule, beside no baseline (Table 1's runs hold the rules)."""
+    runs = []
+    for dataset in ("gauss", "uniform"):
+        for charging in ("true", "false"):
+            setting = (f"dataset={dataset}", f"charging={charging}", "eval.baselines=[]", *RECORD_NONE)
+            runs.append((f"rollout/{dataset}_charging-{charging}", ("policy=rollout", *setting)))
+            for seed in DRAW_SEEDS:
+                runs.append((f"rollout_la_only/{dataset}_charging-{charging}_seed-{seed}",
+                             ("policy=rollout_la_only", f"seed={seed}", *setting)))
+                runs.append((f"random/{dataset}_charging-{charging}_seed-{seed}",
+                             ("policy=random", f"seed={seed}", *setting)))
+    return runs
+
+
+def _pairnet() -> list[tuple[str, tuple[str, ...]]]:
+    """PairNet by DAgger on the rollout planner, seeds 0-3, then its charging agents moved, not retrained."""
+    runs = []
+    for charging in ("true", "false"):
+        for seed in range(4):
+            record = () if (charging, seed) == ("true", 0) else RECORD_NONE
+            runs.append((f"pairnet/gauss_charging-{charging}_seed-{seed}",
+                         ("experiment=table1_gauss", "agent=pairnet", f"charging={charging}", f"seed={seed}",
+                          "trainer.workers=1", *record)))
+    for seed in range(4):
+        for name, change in (("fleet-15", "fleet=15"), ("tasks-255", "tasks=255"), ("tasks-1005", "tasks=1005")):
+            runs.append((f"transfer/seed-{seed}_{name}",
+                         ("experiment=table1_gauss", "agent=pairnet", "charging=true", change, "trainer.episodes=0",
+                          f"policy.checkpoint={{out}}/pairnet/gauss_charging-true_seed-{seed}/checkpoints/best.pt",
+                          "eval.baselines=[bruteforce_aging,fifo]", *RECORD_NONE)))
+    return runs
+
+
+RUNS = [*_table1(), *_planners(), *_pairnet()]
+
+
+def trains(overrides: tuple[str, ...]) -> bool:
+    """Whether the run trains an agent (and so can continue from its checkpoints)."""
+    agent = "agent=pairnet" in overrides or not any(o.startswith("policy=") for o in overrides)
+    return agent and "trainer.episodes=0" not in overrides
+
+
+def command(out: Path, folder: str, overrides: tuple[str, ...]) -> list[str]:
+    """The heural.run command of one entry, into out/folder, continuing it if it was stopped."""
+    run_dir = out / folder
+    stopped = run_dir.exists() and not (run_dir / "eval.parquet").is_file()
+    resume = ("resume=true",) if stopped and trains(overrides) else ()
+    return [sys.executable, "-m", "heural.run", *(o.format(out=out) for o in overrides), *resume,
+            f"hydra.run.dir={run_dir}"]
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = OneLineParser(prog="python -m analysis.rebuild", description=__doc__.splitlines()[0])
+    parser.add_argument("--out", type=Path, default=Path("results"), help="where the run folders go (results/)")
+    parser.add_argument("--only", nargs="+", metavar="GLOB", help="only the folders matching one of these")
+    parser.add_argument("--list", action="store_true", help="print each entry's folder and command, run nothing")
+    args = parser.parse_args(argv)
+    chosen = [(f, o) for f, o in RUNS if not args.only or any(fnmatch.fnmatch(f, g) for g in args.only)]
+    if not chosen:
+        parser.error(f"--only {' '.join(args.only)}: matches no folder of --list")
+    for folder, overrides in chosen:
+        run_dir = args.out / folder
+        if args.list:
+            state = "done" if (run_dir / "eval.parquet").is_file() else "to run"
+            print(f"{state:6s} {folder}: {' '.join(command(args.out, folder, overrides)[1:])}")
+            continue
+        if (run_dir / "eval.parquet").is_file():
+            continue
+        if run_dir.exists() and not trains(overrides):
+            print(f"restart {folder}: an evaluation stopped before its rows were written", flush=True)
+            shutil.rmtree(run_dir)
+        started = time.perf_counter()
+        code = subprocess.run(command(args.out, folder, overrides)).returncode
+        if code:
+            print(f"failed {folder}: heural.run exited {code}", file=sys.stderr)
+            return code
+        print(f"done {folder} {time.perf_counter() - started:.0f} s", flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
