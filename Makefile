@@ -7,8 +7,10 @@ STAMP := $(VENV)/.installed
 
 .PHONY: help run test test-all bench scale tables results lock clean
 
-# make tables reads every eval.parquet under this folder.
+# make tables reads every eval.parquet under this folder, of one test stream (STREAM=development: the lists
+# choices were made on; default: the sealed stream when a run has it).
 RUNS ?= runs
+STREAM ?=
 # make bench BASE=REV times this tree against git revision REV.
 BASE ?=
 # make results ONLY='table1/*' runs only the results/ folders matching the glob(s).
@@ -50,7 +52,7 @@ scale: $(STAMP) ## Install, then each planner for 100 to 1,600 robots on the war
 	$(PY) -m heural.bench scale
 
 tables: $(STAMP) ## Install, then build the paper's Tables 1-6, Figure 3 and REPORT.md from runs/ (or RUNS=DIR) into analysis/out/
-	$(PY) -m analysis.tables --runs $(RUNS)
+	$(PY) -m analysis.tables --runs $(RUNS) $(if $(STREAM),--stream $(STREAM))
 
 results: $(STAMP) ## Install, then run every run behind results/ not yet finished (CPU-hours; stop and start at will; ONLY=GLOB for a part)
 	$(PY) -m analysis.rebuild $(if $(ONLY),--only $(ONLY))

@@ -104,8 +104,19 @@ SCALING = (
 # Loading
 
 
-def load_evals(runs: Path) -> pd.DataFrame:
-    """Every eval.parquet under `runs`, one frame with a `run` column (the run's folder)."""
+# The stream of an eval.parquet written before rows named theirs: every such run drew its test
+# lists from stream 7357, the development set since the sealed stream was drawn.
+EARLIER_STREAM = "development"
+
+
+def load_evals(runs: Path, stream: str | None = None) -> pd.DataFrame:
+    """Every eval.parquet under `runs` of one test stream, one frame with a `run` column (the run's folder).
+
+    Tables never pool streams: a figure of the development set, on which choices were made, must
+    not be read as a test result. `stream` names the one kept ("sealed", "development", ...); None
+    keeps the sealed stream when any run has it, else the one stream there is, and refuses a mix
+    of others.
+    """
     if not runs.is_dir():
         raise BadInput(f"runs directory {runs} does not exist")
     files = sorted(runs.rglob("eval.parquet"))
@@ -129,8 +140,18 @@ def load_evals(runs: Path) -> pd.DataFrame:
                 d[trained] = d[evaluated]
         if "agent" not in d.columns:
             d["agent"] = d.policy.isin(AGENTS).map({True: PAPER, False: ""})
-        frames.append(d[CELL + ["seed"] + VALUES].assign(run=str(path.parent)))
-    return pd.concat(frames, ignore_index=True)
+        if "stream" not in d.columns:
+            d["stream"] = EARLIER_STREAM
+        frames.append(d[CELL + ["seed", "stream"] + VALUES].assign(run=str(path.parent)))
+    evals = pd.concat(frames, ignore_index=True)
+    found = sorted(set(evals.stream))
+    if stream is None:
+        if "sealed" not in found and len(found) > 1:
+            raise BadInput(f"runs under {runs} are of the streams {', '.join(found)}: choose one with --stream")
+        stream = "sealed" if "sealed" in found else found[0]
+    if stream not in found:
+        raise BadInput(f"no run under {runs} is of the stream {stream!r}; there are {', '.join(found)}")
+    return evals[evals.stream == stream].reset_index(drop=True)
 
 
 def load_training(evals: pd.DataFrame) -> pd.DataFrame:

@@ -18,6 +18,13 @@ from analysis.markdown import (AGENT_NOTE, RUN_TIME, STATS_NOTE, ablations_text,
 from analysis.stats import Comparison, compare
 
 
+def _stream_text(stream: str) -> str:
+    """The test stream REPORT.md names: the sealed one is the test set; the development set had choices made on it."""
+    return {"sealed": "sealed test stream, on which no choice was made",
+            "development": "development set, stream 7357, on which choices were made: not a test result"}.get(
+        stream, f"test stream {stream}")
+
+
 def report(runs: Path, evals: pd.DataFrame, samples: pd.DataFrame, t1: pd.DataFrame, t2: pd.DataFrame,
            scaling: list[pd.DataFrame], head: pd.DataFrame, curves: pd.DataFrame, abl: pd.DataFrame,
            summary: pd.DataFrame, rules: pd.DataFrame, abl_figure: bool, warnings: list[str]) -> str:
@@ -30,6 +37,7 @@ def report(runs: Path, evals: pd.DataFrame, samples: pd.DataFrame, t1: pd.DataFr
            f"Built by `python -m analysis.tables` from {evals.run.nunique()} eval.parquet files under "
            f"`{runs}` (the paper's agent's seeds: {', '.join(map(str, agent_seeds)) or 'none'}; "
            f"{agents[agents.agent != PAPER].agent.nunique()} ablation variants, in the ablations table only). "
+           f"Test lists: the {_stream_text(evals.stream.iloc[0])}. "
            f"{AGENT_NOTE} LA {LA}. Tables: [1](table1.md), [2](table2.md), [3](table3.md), [4](table4.md), "
            f"[5](table5.md), [6](table6.md), [headline](headline.md), [ablations](ablations.md), "
            f"[baselines](baselines.md).", "", STATS_NOTE, ""]

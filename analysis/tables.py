@@ -280,9 +280,10 @@ def _csv(table: pd.DataFrame) -> str:
     return table.to_csv(index=False, float_format="%.6g")
 
 
-def build(runs: Path, out: Path) -> tuple[pd.DataFrame, list[str]]:
-    """Read `runs`, write every output under `out`; returns the headline and the warnings."""
-    evals = load_evals(runs)
+def build(runs: Path, out: Path, stream: str | None = None) -> tuple[pd.DataFrame, list[str]]:
+    """Read `runs` of one test `stream` (analysis.cells.load_evals), write every output under `out`; returns the
+    headline and the warnings."""
+    evals = load_evals(runs, stream)
     train = load_training(evals)
     samples = seed_samples(evals)
     stats, warnings = cell_stats(samples)
@@ -372,9 +373,11 @@ def main(argv: list[str] | None = None) -> int:
     parser = OneLineParser(prog="python -m analysis.tables", description=__doc__.splitlines()[0])
     parser.add_argument("--runs", type=Path, default=Path("runs"), help="folder searched for eval.parquet")
     parser.add_argument("--out", type=Path, default=Path("analysis/out"), help="folder the outputs go to")
+    parser.add_argument("--stream", help="the test stream whose runs are read: sealed (the default when there is "
+                                         "one), development, or another eval.test_seed's number")
     args = parser.parse_args(argv)
     try:
-        head, warnings = build(args.runs, args.out)
+        head, warnings = build(args.runs, args.out, args.stream)
     except BadInput as e:
         print(f"error: {e}", file=sys.stderr)
         return 2

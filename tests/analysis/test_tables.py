@@ -31,6 +31,7 @@ import math
 import pandas as pd
 import pytest
 
+from analysis.cells import BadInput, load_evals
 from analysis.tables import main
 
 ABLATION = "trainer.reward_scale=0.01,trainer.vf_coef=0.5"
@@ -344,3 +345,26 @@ def test_a_rule_that_plays_one_list_two_ways_is_refused(tmp_path, capsys):
     err = capsys.readouterr().err
     assert err.startswith("error: rollout costs 0.500 apart on one gauss list (0, charging False, fleet 10)")
     assert err.count("\n") == 1
+
+
+def test_tables_read_one_stream(tmp_path):
+    """Runs of the sealed stream and of the development set are never pooled: the sealed one is the default,
+    the other is chosen by name, and a mix without the sealed stream must be chosen from."""
+    def run(folder: str, stream: str | None, cost: float) -> None:
+        frame = rows({"policy": "fifo", "list": 0, "cost": cost}, seed=0)
+        if stream is not None:
+            frame["stream"] = stream
+        (tmp_path / folder).mkdir(parents=True)
+        frame.to_parquet(tmp_path / folder / "eval.parquet")
+
+    run("old", None, 30.0)
+    assert set(load_evals(tmp_path).stream) == {"development"}
+    run("new", "sealed", 31.0)
+    assert load_evals(tmp_path).cost.tolist() == [31.0]
+    assert load_evals(tmp_path, "development").cost.tolist() == [30.0]
+    with pytest.raises(BadInput, match="no run under .* is of the stream '7'; there are development, sealed"):
+        load_evals(tmp_path, "7")
+    (tmp_path / "new" / "eval.parquet").unlink()
+    run("other", "12345", 32.0)
+    with pytest.raises(BadInput, match="are of the streams 12345, development: choose one with --stream"):
+        load_evals(tmp_path)
