@@ -15,7 +15,7 @@ from omegaconf import DictConfig, OmegaConf
 
 from heural.config import checked, plain
 from heural.errors import ConfigError
-from heural.schema import RunConfig
+from heural.schema import VALIDATION_STREAM, RunConfig
 from heural.sim.rules.battery import Battery
 from heural.sim.world.datasets import generate
 from heural.sim.world.distances import UNREACHABLE, DistanceTable
@@ -24,8 +24,6 @@ from heural.sim.rules.params import SimParams
 from heural.sim.world.settings import check_arrivals
 from heural.sim.setup import Setup
 
-# First entropy word of the validation lists' seeds; the test lists' is eval.test_seed (7357).
-VALIDATION_STREAM = 2
 
 
 @dataclass(frozen=True, eq=False)
@@ -97,7 +95,15 @@ def check_battery_covers_trips(layout: Layout, distances: DistanceTable, battery
 
 
 def list_seed(stream: int, dataset: str, i: int) -> tuple[int, int, int]:
-    """The seed of list i of a fixed set (test: stream eval.test_seed; validation: VALIDATION_STREAM) drawn from `dataset`."""
+    """The seed of list i of a fixed set (test: stream eval.test_seed; validation: VALIDATION_STREAM) drawn from `dataset`.
+
+    No training list shares it. DAgger's are (TRAINING_STREAM, seed, episode), and eval.test_seed
+    may be neither that first word nor VALIDATION_STREAM (EvalConfig). PPO's env draws each list
+    from one integer below 2^63 - 1, which SeedSequence reads as two 32-bit words (lo, hi), hi < 2^31;
+    that equals a three-word seed only when its last word is 0 and its middle one is hi, so only
+    list 0 of a dataset whose crc32 is below 2^31 could coincide, with chance 2^-63 an episode. The
+    shipped datasets' crc32 (gauss, uniform, gauss_moderate) are all above 2^31: none can.
+    """
     return (stream, zlib.crc32(dataset.encode()), i)
 
 

@@ -5,9 +5,15 @@ training or validation list uses, so every run, of any policy, sees the same lis
 (policy, test set, list) is one episode and one row of eval.parquet; the run's own policy
 also records its first `eval.record` lists of each test set to MCAP, and the independent
 validator checks each recording. Its progress is one log line per test list (heural.progress).
+
+Each row names its stream (`stream`: "sealed", "development" or eval.test_seed's number), so a
+figure from the development set is never read as a test result. A session that makes choices
+sets HEURAL_DEVELOPMENT_ONLY=1 (the test suite does, tests/conftest.py): any evaluation on the
+sealed stream is then refused, so no choice can be measured on it by accident.
 """
 
 import logging
+import os
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -24,10 +30,13 @@ from heural.policies.base import TrainedOn
 from heural.policies.episode import run_episode
 from heural.progress import Progress
 from heural.record import EpisodeWriter, Recorder, load_episode
+from heural.schema import SEALED_STREAM, stream_name
 from heural.sim.world.datasets import Dataset, generate
 from heural.sim.setup import Setup
 
 log = logging.getLogger(__name__)
+# The environment variable that, set to 1, refuses the sealed stream (module docstring).
+DEVELOPMENT_ONLY = "HEURAL_DEVELOPMENT_ONLY"
 
 
 @dataclass(frozen=True, eq=False)
@@ -53,6 +62,7 @@ def eval_sets(run: Run) -> list[EvalSet]:
     by_training = config.eval.test_sets
     if trained_on.name not in by_training:
         raise ConfigError(f"eval.test_sets has no entry for dataset {trained_on.name!r}; it has {', '.join(by_training)}")
+    refuse_sealed(config.eval.test_seed)
     sets = []
     for name, source in by_training[trained_on.name].items():
         dataset = load_option("dataset", source)
@@ -60,6 +70,13 @@ def eval_sets(run: Run) -> list[EvalSet]:
                           list_seed(config.eval.test_seed, source, i)) for i in range(config.eval.lists)]
         sets.append(EvalSet(name, source, lists))
     return sets
+
+
+def refuse_sealed(test_seed: int) -> None:
+    """Refuse the sealed stream when HEURAL_DEVELOPMENT_ONLY=1 (module docstring); heural.job asks before training too."""
+    if test_seed == SEALED_STREAM and os.environ.get(DEVELOPMENT_ONLY) == "1":
+        raise ConfigError(f"{DEVELOPMENT_ONLY}=1 refuses the sealed test stream (eval.test_seed={SEALED_STREAM}): "
+                          "evaluate on the development set with eval=development")
 
 
 def episode_header(run: Run, policy: str) -> dict:
@@ -117,6 +134,8 @@ def _evaluate_one(run: Run, policy: Policy, name: str, test: EvalSet, i: int, da
             "charging": setup.params.charging, "tasks": setup.n_tasks,
             "train_fleet": trained_on.fleet, "train_tasks": trained_on.tasks,
             "agent": trained_on.variant,
+            # Which lists: the sealed test stream, the development set, another eval.test_seed, or dataset.file.
+            "stream": "file" if test.name == "file" else stream_name(config.eval.test_seed),
             "recorded": path is not None, **summary}
 
 

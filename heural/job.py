@@ -20,11 +20,12 @@ from heural.agent.training import TrainingJob, flat_keys
 from heural.build import Run, build, validation_lists
 from heural.config import load_option
 from heural.errors import ConfigError
-from heural.evaluate import cost_table, episode_path, evaluate
+from heural.evaluate import cost_table, episode_path, evaluate, refuse_sealed
 from heural.policies import make_policy
 from heural.policies.base import TrainedOn
+from heural.provenance import write_provenance
 from heural.replay import replay
-from heural.schema import RunConfig
+from heural.schema import RunConfig, stream_name
 
 # The command's name: run.log tags a run's lines with it.
 log = logging.getLogger("heural.run")
@@ -37,7 +38,10 @@ def run(cfg: DictConfig, out_dir: Path) -> pd.DataFrame:
     built = build(cfg)
     config, setup = built.config, built.setup
     learns = isinstance(config.policy, AgentSpec | PairSpec)
+    # Before training: a run refused the sealed stream is refused at once, not after its training.
+    refuse_sealed(config.eval.test_seed)
     continues = check_run_folder(out_dir, config.resume, trains=learns and not config.policy.checkpoint)
+    write_provenance(out_dir, stream_name(config.eval.test_seed), resumed=continues)
     if learns:
         policies = trained_agent(built, out_dir, continues)
     else:
@@ -50,7 +54,8 @@ def run(cfg: DictConfig, out_dir: Path) -> pd.DataFrame:
     frame = evaluate(built, policies, out_dir, record_policy=record)
     recorded = [episode_path(out_dir, r.policy, r.test_dataset, r.list) for r in frame[frame["recorded"]].itertuples()]
     charging = "on" if setup.params.charging else "off"
-    log.info(f"cost x 10^3, mean over {config.eval.lists} lists: {setup.layout.name}, {setup.fleet} robots, "
+    log.info(f"cost x 10^3, mean over {config.eval.lists} lists of the {frame['stream'].iloc[0]} stream: "
+             f"{setup.layout.name}, {setup.fleet} robots, "
              f"LA {setup.params.la}, {setup.n_tasks} tasks, charging {charging}, trained on {config.dataset.name}\n"
              f"{cost_table(frame)}")
     if (out_dir / "train.csv").is_file():

@@ -17,7 +17,7 @@ when heural.config turns the composed config into objects (`checked`).
 | `planner` | `heural.planning.settings.AStar`; `Pibt` | `astar`; `pibt` |
 | `trainer` | `heural.agent.settings.Trainer` (PPOConfig, Budget); `DaggerConfig` | `ppo`; `dagger` |
 | `policy` | `heural.agent.settings.AgentSpec`; `PairSpec`; `heural.policies.settings.Rule`; `AgingRule`; `RolloutConfig` | `ppo`; `pairnet`; `fifo`, `lifo`, `bruteforce`, `random`, `greedy_cost`; `bruteforce_aging`; `rollout` (conf/policy/rollout_la_only.yaml extends it) |
-| `eval` | `EvalConfig` | `eval=default` |
+| `eval` | `EvalConfig` | `eval=default` (the sealed stream, 25 lists); `eval=development`; `eval=paper5` (conf/eval/) |
 | `logger` | `heural.agent.settings.TensorBoard` | `logger=tensorboard` (default: none) |
 
 The groups `dataset`, `planner`, `policy` and `trainer` have options of different dataclasses, so
@@ -37,6 +37,7 @@ from omegaconf import MISSING
 
 from heural.agent.settings import AgentSpec, DaggerConfig, PairSpec, TensorBoard, Trainer
 from heural.checks import boolean, integer
+from heural.errors import ConfigError
 from heural.planning.settings import PLANNERS
 from heural.policies.settings import NAMED_RULES, AgingRule, RolloutConfig, Rule
 from heural.sim.rules.battery import Battery
@@ -48,6 +49,26 @@ from heural.sim.world.settings import DATASETS, LayoutConfig
 RUN_SCHEMA = "run_schema"
 # The group of the dataset kinds' schemas, which the dataset option files extend (`/schema/dataset/gauss@_here_`).
 DATASET_SCHEMAS = "schema/dataset"
+
+# First entropy words of the seed streams (docs/choices.md, "Which stream each choice was made on").
+# The sealed test stream, the default eval.test_seed: drawn once from the operating system's entropy
+# (Python's secrets.randbelow(2**31)) and committed before any list of it was generated.
+SEALED_STREAM = 481742732
+# The stream the test lists used until the sealed one: development choices were measured on its
+# lists, so its figures are the development set's, never a test result.
+DEVELOPMENT_STREAM = 7357
+# Validation lists (heural.build.validation_lists) and DAgger's training lists
+# (heural.agent.dagger.TRAIN_STREAM, which the agent layer keeps itself: it may not import this
+# module; tests/test_streams.py holds the two equal). Both are 3-word seeds like the test lists',
+# so a test stream with either first word could draw the very same lists.
+VALIDATION_STREAM = 2
+TRAINING_STREAM = 1
+RESERVED_STREAMS = {VALIDATION_STREAM: "the validation lists'", TRAINING_STREAM: "DAgger's training lists'"}
+
+
+def stream_name(test_seed: int) -> str:
+    """What eval.parquet's `stream` column calls a test stream: "sealed", "development", or its number."""
+    return {SEALED_STREAM: "sealed", DEVELOPMENT_STREAM: "development"}.get(test_seed, str(test_seed))
 
 
 @dataclass
@@ -68,17 +89,18 @@ class Rules:
 class EvalConfig:
     """The evaluation protocol (docs/model.md, The evaluation protocol): fixed test sets, every baseline beside the run's policy."""
 
-    # Task lists per test set; the paper uses 5.
-    lists: int = 5
+    # Task lists per test set: 25, so that a per-list test has power; the paper's 5 are `eval=paper5`.
+    lists: int = 25
     # Test sets by training distribution: test-set name -> dataset config (conf/dataset/) it draws from.
     test_sets: dict[str, dict[str, str]] = field(default_factory=lambda: {
         "gauss": {"similar": "gauss", "moderately_different": "gauss_moderate", "totally_different": "uniform"},
         "uniform": {"similar": "uniform", "different": "gauss"},
         "gauss_moderate": {"similar": "gauss_moderate", "different": "gauss"},
     })
-    # First entropy word of the test seeds: list i of dataset D uses SeedSequence((test_seed, crc32(D), i)),
-    # disjoint from training (1, seed, episode) and validation streams.
-    test_seed: int = 7357
+    # First entropy word of the test seeds: list i of dataset D uses SeedSequence((test_seed, crc32(D), i)).
+    # The default is the sealed stream; 7357 (`eval=development`) is the development set. 1 and 2 are
+    # refused: DAgger's training (1, seed, episode) and the validation lists (2, crc32(D), i) use them.
+    test_seed: int = SEALED_STREAM
     # Policies evaluated beside the run's own (options of the policy group).
     baselines: list[str] = field(default_factory=lambda: [
         "fifo", "lifo", "bruteforce", "greedy_cost", "bruteforce_aging"])
@@ -95,6 +117,10 @@ class EvalConfig:
     def __post_init__(self):
         integer(self.lists, "eval.lists", 1)
         integer(self.test_seed, "eval.test_seed", 0)
+        if self.test_seed in RESERVED_STREAMS:
+            raise ConfigError(f"eval.test_seed={self.test_seed} is {RESERVED_STREAMS[self.test_seed]} stream: "
+                              f"its lists could be the ones trained or validated on; allowed any other integer >= 0 "
+                              f"(default {SEALED_STREAM}, the sealed set; {DEVELOPMENT_STREAM}, the development set)")
         integer(self.record, "eval.record", 0)
         boolean(self.rrd, "eval.rrd")
         boolean(self.validate, "eval.validate")

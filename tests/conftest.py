@@ -1,13 +1,17 @@
 """Fixtures shared by the suite: small run configs through Hydra's compose API, and the tiny floor.
 
 `compose_cfg(*overrides)` builds the config `python -m heural.run` would, on top of a small
-default (fifo, 40 tasks, 4 robots, one list per test set, no baselines), so tests can call the
-plain `run(cfg, out_dir)`. `tiny_warehouse(params, tasks, robots)` is the open 8 x 5 floor
+default (fifo, 40 tasks, 4 robots, one list per test set of the development stream, no
+baselines), so tests can call the plain `run(cfg, out_dir)`. The suite never evaluates on the
+sealed test stream: SMALL names the development stream, and HEURAL_DEVELOPMENT_ONLY=1, set here
+for this process and every command it starts, refuses the sealed one to any run that forgets to
+(heural.evaluate). `tiny_warehouse(params, tasks, robots)` is the open 8 x 5 floor
 the simulator and policy tests work their figures out on by hand; `warehouse_on` builds
 such a warehouse on any layout.
 """
 
 import logging
+import os
 
 import numpy as np
 import pandas as pd
@@ -15,6 +19,8 @@ import pytest
 from hydra import compose, initialize_config_dir
 
 from heural.config import CONF_DIR
+from heural.evaluate import DEVELOPMENT_ONLY
+from heural.schema import DEVELOPMENT_STREAM
 from heural.sim.world.datasets import Dataset
 from heural.sim.world.distances import DistanceTable
 from heural.sim.world.grid import Grid
@@ -26,7 +32,10 @@ from heural.sim.episode.warehouse import Warehouse
 
 # A run small enough for a test: the overrides come first, so a test's own win. The policy is
 # fifo, not the default ppo, which would train 300 episodes: a test that trains says policy=ppo.
-SMALL = ("tasks=40", "fleet=4", "eval.lists=1", "eval.baselines=[]", "eval.record=1", "policy=fifo")
+SMALL = ("tasks=40", "fleet=4", "eval.lists=1", "eval.baselines=[]", "eval.record=1", "policy=fifo",
+         f"eval.test_seed={DEVELOPMENT_STREAM}")
+# For this process and every command a test starts: a run on the sealed stream is refused (exit 2).
+os.environ[DEVELOPMENT_ONLY] = "1"
 
 
 @pytest.fixture(autouse=True)

@@ -22,10 +22,10 @@ from tests.commandline import assert_one_line, main_in_process, subprocess_env, 
 
 # A run of a few tenths of a second: fifo, 6 tasks, 2 robots, no charging, one list per test set.
 TINY = ["policy=fifo", "layout=movingai", "layout.map={d}/open8.map", "tasks=6", "fleet=2", "charging=false", "eval.lists=1",
-        "eval.baselines=[]", "eval.record=0"]
+        "eval.baselines=[]", "eval.record=0", "eval.test_seed=7357"]
 # Two robots cannot pass each other in a corridor one cell wide.
 CORRIDOR = ["policy=fifo", "layout=movingai", "layout.map={d}/corridor.map", "fleet=2", "tasks=10", "charging=false",
-            "eval.lists=1", "eval.baselines=[]", "eval.record=0", "planner.stuck_bound=50"]
+            "eval.lists=1", "eval.baselines=[]", "eval.record=0", "eval.test_seed=7357", "planner.stuck_bound=50"]
 
 
 @pytest.fixture(scope="module")

@@ -22,7 +22,8 @@ from tests.commandline import subprocess_env
 ROOT = Path(__file__).resolve().parents[1]
 PYPROJECT = tomllib.loads((ROOT / "pyproject.toml").read_text())
 # A run of a few seconds from any folder (fifo: the default policy, ppo, trains).
-SMALL_RUN = ["policy=fifo", "tasks=20", "fleet=2", "eval.lists=1", "eval.baselines=[]", "eval.record=1", "hydra.run.dir=run"]
+SMALL_RUN = ["policy=fifo", "tasks=20", "fleet=2", "eval.lists=1", "eval.baselines=[]", "eval.record=1",
+            "eval.test_seed=7357", "hydra.run.dir=run"]
 
 
 def test_every_package_of_heural_is_in_the_wheel():

@@ -1,4 +1,4 @@
-"""Seed-pinned episode costs of the baselines on the default config's first "similar" test list.
+"""Seed-pinned episode costs of the baselines on the development set's first "similar" list.
 
 Any change to the simulator, the planner or a policy that moves these figures must be a
 deliberate one: update the numbers and say why in the commit.
@@ -10,6 +10,7 @@ from heural.build import build, list_seed
 from heural.config import load_option
 from heural.policies.episode import run_episode
 from heural.policies import make_policy
+from heural.schema import DEVELOPMENT_STREAM
 from heural.sim.world.datasets import generate
 
 # (policy, charging) -> episode cost x 10^3 on open64, 10 robots, LA 5, 505 tasks, gauss list 0.
@@ -28,7 +29,7 @@ def test_pinned_cost_on_the_first_similar_list(compose_cfg, policy, charging):
     cfg = compose_cfg(f"charging={str(charging).lower()}", "tasks=505", "fleet=10")
     setup = build(cfg).setup
     dataset = generate(load_option("dataset", "gauss"), 505, setup.layout, 10, charging,
-                       list_seed(cfg.eval.test_seed, "gauss", 0))
+                       list_seed(DEVELOPMENT_STREAM, "gauss", 0))
     summary = run_episode(setup, make_policy(load_option("policy", policy)), dataset)
     assert summary["delivered"] == 505
     assert summary["cost"] == PINNED[policy, charging]

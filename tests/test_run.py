@@ -180,7 +180,8 @@ def test_the_policy_is_not_run_twice_when_it_is_also_a_baseline(compose_cfg, tmp
 
 # ------------------------------------------------------------------------------------------ the command line
 def test_the_command_line_on_small_defaults_prints_the_cost_table(tmp_path):
-    args = ["tasks=40", "fleet=4", "eval.lists=1", "eval.baselines=[fifo]", "eval.record=1", "policy=bruteforce"]
+    args = ["tasks=40", "fleet=4", "eval.lists=1", "eval.baselines=[fifo]", "eval.record=1", "policy=bruteforce",
+            "eval.test_seed=7357"]
     done = subprocess.run([sys.executable, "-m", "heural.run", *args], cwd=tmp_path, env=subprocess_env(),
                           capture_output=True, text=True, timeout=600)
     assert done.returncode == 0, done.stderr
@@ -190,7 +191,7 @@ def test_the_command_line_on_small_defaults_prints_the_cost_table(tmp_path):
     progress, lines = lines[:3], lines[3:]
     assert [line.split()[:3] for line in progress] == [["evaluation:", f"{n}/6", "episodes"] for n in (2, 4, 6)]
     assert all("<" in line and line.endswith(", policy fifo") for line in progress), progress
-    assert lines[0] == ("cost x 10^3, mean over 1 lists: open64, 4 robots, LA 5, 40 tasks, charging on, "
+    assert lines[0] == ("cost x 10^3, mean over 1 lists of the development stream: open64, 4 robots, LA 5, 40 tasks, charging on, "
                         "trained on gauss")
     assert lines[1].split() == ["test_set", *TEST_SETS, "ms/task"]
     assert [line.split()[0] for line in lines[3:5]] == ["bruteforce", "fifo"]
@@ -301,7 +302,7 @@ BAD_INPUTS = [
 
 def cli_args(overrides, d, run_dir) -> list[str]:
     """The command line of a case: its options (-m) first, as Hydra's parser needs, then the small run, then its overrides."""
-    small = ["tasks=20", "fleet=4", "eval.lists=1", "eval.baselines=[]", "eval.record=0",
+    small = ["tasks=20", "fleet=4", "eval.lists=1", "eval.baselines=[]", "eval.record=0", "eval.test_seed=7357",
              f"hydra.run.dir={run_dir}", f"hydra.sweep.dir={run_dir}"]
     options = [arg for arg in overrides if arg.startswith("-")]
     return [*options, *small, *(arg.format(d=d) for arg in overrides if not arg.startswith("-"))]

@@ -16,9 +16,9 @@ from omegaconf import OmegaConf
 from heural.sweep import SweepReport, write_status
 
 # fifo: the default policy, ppo, would train.
-TINY = ["policy=fifo", "tasks=20", "eval.lists=1", "eval.baselines=[]", "eval.record=0"]
-GOOD = "0_eval.baselines=[],eval.lists=1,eval.record=0,fleet=4,policy=fifo,tasks=20"
-BAD = "1_eval.baselines=[],eval.lists=1,eval.record=0,fleet=5000,policy=fifo,tasks=20"
+TINY = ["policy=fifo", "tasks=20", "eval.lists=1", "eval.baselines=[]", "eval.record=0", "eval.test_seed=7357"]
+GOOD = "0_eval.baselines=[],eval.lists=1,eval.record=0,eval.test_seed=7357,fleet=4,policy=fifo,tasks=20"
+BAD = "1_eval.baselines=[],eval.lists=1,eval.record=0,eval.test_seed=7357,fleet=5000,policy=fifo,tasks=20"
 
 
 def sweep(tmp_path, *args: str) -> subprocess.CompletedProcess:

@@ -10,3 +10,9 @@ trainer:
   episodes: 40
   # Validation lists the best checkpoint is picked on.
   validation_lists: 2
+
+# A demonstration, not a result: 5 lists of the development set, so that trying the code never
+# draws the sealed test lists (docs/choices.md, "Which stream each choice was made on").
+eval:
+  lists: 5
+  test_seed: 7357

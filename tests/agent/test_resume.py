@@ -16,7 +16,7 @@ import torch
 
 ROOT = Path(__file__).resolve().parents[2]
 BASE = ["policy=ppo", "tasks=30", "fleet=4", "trainer.episodes=8", "trainer.num_steps=16", "trainer.validate_every=2",
-        "trainer.validation_lists=1", "eval.lists=1", "eval.baselines=[fifo]", "eval.record=1", "eval.rrd=false"]
+        "trainer.validation_lists=1", "eval.lists=1", "eval.baselines=[fifo]", "eval.record=1", "eval.rrd=false", "eval.test_seed=7357"]
 WALL_CLOCK = ["steps_per_s", "wall_s"]
 TIMINGS = ["seconds", "s_per_task", "decisions_per_s"]
 

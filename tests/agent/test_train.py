@@ -128,7 +128,7 @@ def test_a_bad_checkpoint_gives_one_line_and_exit_2(case, compose_cfg, tmp_path,
         checkpoint.save(path, {"policy": fits})
     monkeypatch.chdir(tmp_path)
     monkeypatch.setattr(sys, "argv", ["heural.run", *TINY, f"policy.checkpoint={path}", "eval.lists=1",
-                                      "eval.baselines=[]", f"hydra.run.dir={tmp_path / 'run'}"])
+                                      "eval.baselines=[]", "eval.test_seed=7357", f"hydra.run.dir={tmp_path / 'run'}"])
     with pytest.raises(SystemExit) as exit_:
         main()
     assert exit_.value.code == 2

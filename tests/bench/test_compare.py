@@ -22,7 +22,7 @@ def test_probe_times_every_choose_of_every_episode_and_every_fork(tmp_path):
     script.write_text(Path(probe.__file__).read_text())
     out = tmp_path / "probed.json"
     subprocess.run([sys.executable, str(script), str(out), "policy=rollout", "policy.horizon=2", "tasks=30",
-                    "fleet=3", "eval.lists=1", "eval.baselines=[fifo]",
+                    "fleet=3", "eval.lists=1", "eval.baselines=[fifo]", "eval.test_seed=7357",
                     "eval.record=0", "eval.rrd=false", f"hydra.run.dir={tmp_path / 'run'}"],
                    cwd=tmp_path, env={**subprocess_env(), "PYTHONPATH": str(ROOT)}, check=True, capture_output=True)
     probed = json.loads(out.read_text())
