@@ -5,12 +5,15 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: help run test test-all bench scale tables lock clean
+.PHONY: help run test test-all bench scale tables reproduce lock clean
 
 # make tables reads every eval.parquet under this folder.
 RUNS ?= runs
 # make bench BASE=REV times this tree against git revision REV.
 BASE ?=
+# make reproduce RUN=DIR trains the run in DIR again; OUT=DIR2 trains into DIR2 instead of a fresh temporary folder.
+RUN ?=
+OUT ?=
 
 help: ## List the targets
 	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | awk -F':.*## ' '{printf "  make %-10s %s\n", $$1, $$2}'
@@ -49,6 +52,9 @@ scale: $(STAMP) ## Install, then each planner for 100 to 1,600 robots on the war
 
 tables: $(STAMP) ## Install, then build the paper's Tables 1-6, Figure 3 and REPORT.md from runs/ (or RUNS=DIR) into analysis/out/
 	$(PY) -m analysis.tables --runs $(RUNS)
+
+reproduce: $(STAMP) ## Install, then train RUN=results/... again from its recorded config and threads (into OUT=DIR or a temporary folder) and compare train.csv and the checkpoints bit for bit: exit 0 the same, 1 not
+	$(PY) -m heural.reproduce $(RUN) $(if $(OUT),--out $(OUT))
 
 lock: ## Refresh requirements.lock from pyproject.toml (UPGRADE=1: newest allowed versions); the next target reinstalls
 	test -x $(LOCK_VENV)/bin/pip-compile || ($(PYTHON) -m venv $(LOCK_VENV) && $(LOCK_VENV)/bin/pip install --quiet $(PIP_TOOLS))

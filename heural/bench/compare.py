@@ -35,7 +35,7 @@ import pandas as pd
 
 from heural.bench.table import machine
 
-EVAL = ["eval.lists=3", "eval.record=0", "eval.rrd=false"]
+EVAL = ["eval.lists=3", "eval.record=0", "eval.rrd=false", "eval.test_seed=7357"]
 # The runs, each with the figures it gives: a short training of the paper's agent evaluated
 # beside fifo, fifo recorded, PairNet from its committed checkpoint, and the rollout planner.
 RUNS = {
@@ -43,7 +43,8 @@ RUNS = {
               "eval.baselines=[fifo]", *EVAL],
     "record": ["policy=fifo", "eval.baselines=[]", *EVAL, "eval.record=3", "eval.validate=false"],
     "pairnet": ["agent=pairnet", "trainer.episodes=0", "eval.baselines=[]", *EVAL],
-    "rollout": ["policy=rollout", "eval.baselines=[]", "eval.lists=2", "eval.record=0", "eval.rrd=false"],
+    "rollout": ["policy=rollout", "eval.baselines=[]", "eval.lists=2", "eval.record=0", "eval.rrd=false",
+                "eval.test_seed=7357"],
 }
 SETTINGS = {"charging off": ["charging=false"], "charging on, 0.2 %": ["charging=true", "battery.discharge_per_move=0.2"]}
 # PairNet's committed checkpoint by setting, in each tree's results/.

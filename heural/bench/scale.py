@@ -73,6 +73,7 @@ def run_one(planner: str, fleet: int, tasks_per_robot: int, overrides: list[str]
     from heural.config import CONF_DIR, load_option
     from heural.policies import make_policy
     from heural.policies.episode import run_episode
+    from heural.schema import DEVELOPMENT_STREAM
     from heural.sim.world.datasets import generate
     from heural.sim.motion.protocol import Stuck
 
@@ -82,7 +83,7 @@ def run_one(planner: str, fleet: int, tasks_per_robot: int, overrides: list[str]
     run = build(cfg)
     setup, config = run.setup, run.config
     dataset = load_option("dataset", config.dataset.name)
-    seed = list_seed(config.eval.test_seed, config.dataset.name, 0)
+    seed = list_seed(DEVELOPMENT_STREAM, config.dataset.name, 0)
     policy = make_policy(load_option("policy", "fifo"))
     try:
         run_episode(setup, policy, generate(dataset, WARM_UP_TASKS, setup.layout, fleet, config.charging, seed))

@@ -26,6 +26,7 @@ from hydra import compose, initialize_config_dir
 from heural.build import build, list_seed
 from heural.config import CONF_DIR, load_option
 from heural.evaluate import episode_header
+from heural.schema import DEVELOPMENT_STREAM
 from heural.policies.episode import run_episode
 from heural.policies import make_policy
 from heural.record import EpisodeWriter, Recorder
@@ -70,7 +71,7 @@ def measure(row: Row, episodes: int) -> dict:
     setup = run.setup
     policy = make_policy(load_option("policy", row.policy))
     lists = [generate(load_option("dataset", "gauss"), row.tasks, setup.layout, row.fleet, True,
-                      list_seed(run.config.eval.test_seed, "gauss", i)) for i in range(episodes + 1)]
+                      list_seed(DEVELOPMENT_STREAM, "gauss", i)) for i in range(episodes + 1)]
     per_task, costs = [], []
     with tempfile.TemporaryDirectory() as tmp:
         for i, dataset in enumerate(lists):
