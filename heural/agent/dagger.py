@@ -46,7 +46,8 @@ from heural.sim.world.settings import DatasetConfig
 from heural.sim.setup import Setup
 from heural.sim.episode.warehouse import Warehouse
 
-# First entropy word of the training lists' seeds: validation lists use 2, test lists eval.test_seed.
+# First entropy word of the training lists' seeds: validation lists use 2, test lists eval.test_seed, which
+# may not be 1 (heural.schema.TRAINING_STREAM, the same word for the config check that this layer may not import).
 TRAIN_STREAM = 1
 # What train.csv keeps of each labelled episode's summary.
 SUMMARY = ("cost", "trto", "ttgt", "penalty", "makespan")
