@@ -61,7 +61,7 @@ def recorded_config(run: Path):
     return cfg
 
 
-def set_threads(run: Path) -> None:
+def follow_provenance(run: Path) -> None:
     """The recorded torch and numba thread counts, and the recorded commit beside this code's."""
     path = run / FILE
     if not path.is_file():
@@ -89,7 +89,7 @@ def retrain(run: Path, out: Path) -> None:
     from heural.schema import stream_name
 
     cfg = recorded_config(run)
-    set_threads(run)
+    follow_provenance(run)
     built = build(cfg)
     check_run_folder(out, resume=False, trains=True)
     write_provenance(out, stream_name(built.config.eval.test_seed), resumed=False)
@@ -166,7 +166,7 @@ def compare(run: Path, again: Path) -> bool:
         print(differs)
         same = False
     else:
-        print(f"train.csv: identical (columns {', '.join(c for c in TIMING)} left out, being clocks)")
+        print(f"train.csv: identical (columns {', '.join(TIMING)} left out, being clocks)")
     for path in sorted((run / "checkpoints").glob("*.pt")):
         differs, tensors = compare_checkpoint(path, again / "checkpoints" / path.name)
         print(differs or f"checkpoints/{path.name}: identical, {tensors} tensors to the byte")

@@ -12,7 +12,8 @@ from heural.run import run
 
 
 def git(*args: str) -> str:
-    return subprocess.run(["git", *args], cwd=provenance.CODE, capture_output=True, text=True, check=True).stdout.strip()
+    done = subprocess.run(["git", *args], cwd=provenance.CODE, capture_output=True, text=True, check=True)
+    return done.stdout.strip()
 
 
 def test_a_run_folder_records_the_commit_and_the_threads(compose_cfg, tmp_path):

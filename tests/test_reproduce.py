@@ -51,7 +51,8 @@ def test_a_changed_train_csv_value_is_the_first_difference_and_exit_1(pair, caps
     (again / "train.csv").write_text((again / "train.csv").read_text().replace("33.84875", "33.84876"))
     code, out = compared(run, again, capsys)
     assert code == 1
-    assert out.splitlines()[0] == "train.csv: row 2 (episode 2), column cost: the run's '33.84875', reproduced '33.84876'"
+    assert out.splitlines()[0] == ("train.csv: row 2 (episode 2), column cost: the run's '33.84875', "
+                                   "reproduced '33.84876'")
 
 
 def test_the_clocks_may_differ(pair, capsys):
@@ -117,7 +118,8 @@ def test_a_tiny_training_run_rebuilds_bit_for_bit(tmp_path):
                            cwd=ROOT, env=subprocess_env(), capture_output=True, text=True, timeout=900)
     assert again.returncode == 0, again.stdout + again.stderr
     lines = again.stdout.splitlines()
-    assert lines[-3:] == ["train.csv: identical (columns wall_s, cpu_s, label_cpu_s, steps_per_s left out, being clocks)",
+    assert lines[-3:] == ["train.csv: identical (columns wall_s, cpu_s, label_cpu_s, steps_per_s left out, "
+                          "being clocks)",
                           "checkpoints/best.pt: identical, 24 tensors to the byte",
                           "checkpoints/last.pt: identical, 126 tensors to the byte"]
     assert not (tmp_path / "again" / "eval.parquet").exists()
