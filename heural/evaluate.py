@@ -74,7 +74,7 @@ def eval_sets(run: Run) -> list[EvalSet]:
 
 def refuse_sealed(test_seed: int) -> None:
     """Refuse the sealed stream when HEURAL_DEVELOPMENT_ONLY=1 (module docstring); heural.job asks before
-    training too."""
+    training too, once the config's own checks have passed."""
     if test_seed == SEALED_STREAM and os.environ.get(DEVELOPMENT_ONLY) == "1":
         raise ConfigError(f"{DEVELOPMENT_ONLY}=1 refuses the sealed test stream (eval.test_seed={SEALED_STREAM}): "
                           "evaluate on the development set with eval=development")

@@ -38,8 +38,6 @@ def run(cfg: DictConfig, out_dir: Path) -> pd.DataFrame:
     built = build(cfg)
     config, setup = built.config, built.setup
     learns = isinstance(config.policy, AgentSpec | PairSpec)
-    # Before training: a run refused the sealed stream is refused at once, not after its training.
-    refuse_sealed(config.eval.test_seed)
     continues = check_run_folder(out_dir, config.resume, trains=learns and not config.policy.checkpoint)
     write_provenance(out_dir, stream_name(config.eval.test_seed), resumed=continues)
     if learns:
@@ -84,6 +82,8 @@ def trained_agent(built: Run, out_dir: Path, continues: bool) -> dict:
         raise ConfigError("trainer.episodes=0 evaluates a trained agent: set policy.checkpoint=PATH")
     path = spec.checkpoint
     if not path:
+        # A run the sealed stream is refused to is refused before its training, not after it.
+        refuse_sealed(config.eval.test_seed)
         trained_on = TrainedOn(fleet=setup.fleet, tasks=setup.n_tasks, dataset=config.dataset.name,
                                charging=config.charging, seed=config.seed, variant=variant(config))
         job = TrainingJob(setup=setup, dataset=config.dataset, validation=validation_lists(built), out_dir=out_dir,
