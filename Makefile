@@ -5,7 +5,7 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: help run test test-all bench scale tables results lock clean
+.PHONY: help run test test-all bench scale tables results reproduce lock clean
 
 # make tables reads every eval.parquet under this folder, of one test stream (STREAM=development: the lists
 # choices were made on; default: the sealed stream when a run has it).
@@ -15,6 +15,9 @@ STREAM ?=
 BASE ?=
 # make results ONLY='table1/*' runs only the results/ folders matching the glob(s).
 ONLY ?=
+# make reproduce RUN=DIR trains the run in DIR again; OUT=DIR2 trains into DIR2 instead of a fresh temporary folder.
+RUN ?=
+OUT ?=
 
 help: ## List the targets
 	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | awk -F':.*## ' '{printf "  make %-10s %s\n", $$1, $$2}'
@@ -56,6 +59,9 @@ tables: $(STAMP) ## Install, then build the paper's Tables 1-6, Figure 3 and REP
 
 results: $(STAMP) ## Install, then run every run behind results/ not yet finished (CPU-hours; stop and start at will; ONLY=GLOB for a part)
 	$(PY) -m analysis.rebuild $(if $(ONLY),--only $(ONLY))
+
+reproduce: $(STAMP) ## Install, then train RUN=results/... again from its recorded config and threads (into OUT=DIR or a temporary folder) and compare train.csv and the checkpoints bit for bit: exit 0 the same, 1 not
+	$(PY) -m heural.reproduce $(RUN) $(if $(OUT),--out $(OUT))
 
 lock: ## Refresh requirements.lock from pyproject.toml (UPGRADE=1: newest allowed versions); the next target reinstalls
 	test -x $(LOCK_VENV)/bin/pip-compile || ($(PYTHON) -m venv $(LOCK_VENV) && $(LOCK_VENV)/bin/pip install --quiet $(PIP_TOOLS))
