@@ -1,8 +1,10 @@
 """`make results`: every run behind results/, one after another, each skipped once it has finished.
 
 `python -m analysis.rebuild [--out DIR] [--only GLOB ...] [--list]` runs `python -m heural.run`
-for each entry of RUNS into `DIR/<folder>` (default results/), on the run's default test
-stream (the sealed one) and its default lists. Rebuilding results/ takes CPU-hours, so it is
+for each entry of RUNS into `DIR/<folder>` (default results/sealed/), on the run's default test
+stream (the sealed one) and its default lists (25 per test set). The runs directly under
+results/ are the same entries on the development set (stream 7357, 5 lists), made before the
+sealed stream was drawn. Rebuilding results/ takes CPU-hours, so it is
 made to be stopped and started again:
 
 - a folder with its `eval.parquet` is done (a run writes it last, atomically) and skipped;
@@ -95,7 +97,8 @@ def command(out: Path, folder: str, overrides: tuple[str, ...]) -> list[str]:
 
 def main(argv: list[str] | None = None) -> int:
     parser = OneLineParser(prog="python -m analysis.rebuild", description=__doc__.splitlines()[0])
-    parser.add_argument("--out", type=Path, default=Path("results"), help="where the run folders go (results/)")
+    parser.add_argument("--out", type=Path, default=Path("results/sealed"),
+                        help="where the run folders go (results/sealed/)")
     parser.add_argument("--only", nargs="+", metavar="GLOB", help="only the folders matching one of these")
     parser.add_argument("--list", action="store_true", help="print each entry's folder and command, run nothing")
     args = parser.parse_args(argv)
