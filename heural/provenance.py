@@ -3,8 +3,9 @@ can rebuild them (docs/choices.md, "Resume and run folders").
 
 The config is Hydra's `.hydra/config.yaml`; what it does not hold is the code and the threads:
 the commit of the tree heural runs from (`git rev-parse HEAD`) and whether that tree differed
-from it (`dirty`, untracked files included, since a new module changes the code as much as an
-edit), and the torch and numba thread counts the run started with (training then sets torch
+from it (`dirty`: a tracked file changed, or an untracked one in the code's folders, heural/ and
+conf/, since a new module changes the code as much as an edit; untracked files elsewhere, the
+run's own folder under results/ among them, are not code), and the torch and numba thread counts the run started with (training then sets torch
 to 1 thread, heural.agent.training). Outside a git tree, or without git, the commit and
 `dirty` are "unknown": a run never fails for want of them. A resumed run keeps the first
 start's record and adds its own to `resumed`, since its later episodes ran on that code.
@@ -45,8 +46,11 @@ def code_commit() -> tuple[str, bool | str]:
     commit = _git("rev-parse", "HEAD")
     if commit is None or _git("ls-files", "--error-unmatch", Path(__file__).name) is None:
         return UNKNOWN, UNKNOWN
-    status = _git("status", "--porcelain")
-    return commit, UNKNOWN if status is None else bool(status)
+    changed = _git("status", "--porcelain", "--untracked-files=no")
+    new = _git("ls-files", "--others", "--exclude-standard", "--", str(CODE), str(CODE.parent / "conf"))
+    if changed is None or new is None:
+        return commit, UNKNOWN
+    return commit, bool(changed or new)
 
 
 def start_record() -> dict:

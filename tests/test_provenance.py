@@ -20,10 +20,36 @@ def test_a_run_folder_records_the_commit_and_the_threads(compose_cfg, tmp_path):
     run(compose_cfg("tasks=20", "eval.record=0", "eval.rrd=false"), tmp_path)
     record = json.loads((tmp_path / "provenance.json").read_text())
     assert record["commit"] == git("rev-parse", "HEAD")
-    assert record["dirty"] is bool(git("status", "--porcelain"))
+    assert isinstance(record["dirty"], bool)
     assert (record["torch_threads"], record["numba_threads"]) == (torch.get_num_threads(), numba.get_num_threads())
     assert record["test_stream"] == "development" and record["torch"] == torch.__version__
     assert "resumed" not in record
+
+
+def test_dirty_means_a_changed_tracked_file_or_new_code_not_a_run_folder(monkeypatch, tmp_path):
+    """A run inside the repository makes its own untracked folder: that is not a change of the code."""
+    def in_repo(*args: str) -> None:
+        subprocess.run(["git", "-c", "user.name=t", "-c", "user.email=t@t", *args], cwd=tmp_path, check=True,
+                       capture_output=True)
+
+    (tmp_path / "heural").mkdir()
+    (tmp_path / "conf").mkdir()
+    (tmp_path / "heural" / "provenance.py").write_text("")
+    (tmp_path / "conf" / "config.yaml").write_text("a: 1\n")
+    in_repo("init", "-q")
+    in_repo("add", "-A")
+    in_repo("commit", "-q", "-m", "code")
+    monkeypatch.setattr(provenance, "CODE", tmp_path / "heural")
+    head = subprocess.run(["git", "rev-parse", "HEAD"], cwd=tmp_path, capture_output=True, text=True).stdout.strip()
+    assert provenance.code_commit() == (head, False)
+    (tmp_path / "results" / "run").mkdir(parents=True)
+    (tmp_path / "results" / "run" / "eval.parquet").write_text("")
+    assert provenance.code_commit() == (head, False)
+    (tmp_path / "conf" / "extra.yaml").write_text("")
+    assert provenance.code_commit() == (head, True)
+    (tmp_path / "conf" / "extra.yaml").unlink()
+    (tmp_path / "heural" / "provenance.py").write_text("# changed\n")
+    assert provenance.code_commit() == (head, True)
 
 
 def test_outside_a_git_tree_the_commit_is_unknown(monkeypatch, tmp_path):
