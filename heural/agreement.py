@@ -5,6 +5,10 @@ it would take in the same state; the share of decisions where it names the agent
 (not slot: padded slots repeat a task) says which rule the agent acts like, and the mean
 entropy of its action distribution how sure it is. The overrides are those of the run that
 trained the checkpoint (`charging=false`, `policy.task_features=heuristic`, ...).
+
+It reads the development set's first 5 lists unless an override says otherwise (DEFAULTS): it
+is a diagnostic, looked at while deciding what to build next, so it leaves the sealed test
+stream alone.
 """
 
 import sys
@@ -22,6 +26,8 @@ from heural.sim.setup import Setup
 from heural.sim.episode.warehouse import Warehouse
 
 COMPARED = ("fifo", "lifo", "bruteforce", "greedy_cost", "bruteforce_aging")
+# Before the user's overrides, which win: the paper's agent, on the development set's first 5 lists.
+DEFAULTS = ("policy=ppo", "eval=development", "eval.lists=5")
 
 
 def agreement(setup: Setup, agent: Policy, rules: dict[str, Policy], lists: list) -> tuple[dict[str, float], float]:
@@ -49,7 +55,7 @@ def main(argv: list[str]) -> int:
     if not argv or argv[0].startswith("-"):
         print("error: usage: python -m heural.agreement CHECKPOINT [override ...]", file=sys.stderr)
         return 2
-    path, overrides = argv[0], ["policy=ppo", *argv[1:]]
+    path, overrides = argv[0], [*DEFAULTS, *argv[1:]]
 
     def report():
         cfg = compose_run(overrides)

@@ -28,7 +28,8 @@ def test_the_command_reports_a_trained_checkpoint(compose_cfg, tmp_path):
             "trainer.validation_lists=1"]
     run(compose_cfg("policy=ppo", *tiny), tmp_path)
     done = subprocess.run([sys.executable, "-m", "heural.agreement", str(tmp_path / "checkpoints" / "best.pt"),
-                           "tasks=30", "fleet=4", "eval.lists=1", "eval.test_seed=7357"], capture_output=True, text=True, timeout=300)
+                           "tasks=30", "fleet=4", "eval.lists=1"], capture_output=True, text=True, timeout=300)
+    # No eval.test_seed given, and the suite refuses the sealed stream: the development set is the default.
     assert done.returncode == 0, done.stderr
     lines = done.stdout.splitlines()
     assert lines[0].endswith("test set similar (1 lists): the agent's task is the one of")
