@@ -33,7 +33,7 @@ class IntTexts:
     far, and the same after a comma."""
 
     def __init__(self):
-        self.table = self.comma = np.array(["null"], object)
+        self.table, self.comma = np.array(["null"], object), np.array([",null"], object)
 
     def _cover(self, values: np.ndarray) -> None:
         top = int(values.max(initial=-1))

@@ -140,6 +140,12 @@ def test_the_texts_are_what_json_writes_for_the_same_messages():
         {"t": 5, "x": [0, 12], "y": [0, 7], "soc": [100.0, 61.234], "state": ["idle", "to_origin"],
          "task": [None, 3]},
         {"t": 6, "x": [3, 3], "y": [1, 1], "soc": [0.0, 100.0], "state": ["to_dest", "charging"], "task": [7, None]})]
+    # No robot has a task yet (the first message of an episode whose first task comes later): every
+    # entry is null, and the nulls after the first still come after a comma.
+    idle = MessageTexts(xy).robots(np.array([0]), np.array([[0, 1, 2]]), np.full((1, 3), 100.0),
+                                   np.zeros((1, 3), int), np.full((1, 3), -1), np.array([1]))
+    assert idle == [dumps({"t": 0, "x": [0, 3, 12], "y": [0, 1, 7], "soc": [100.0] * 3, "state": ["idle"] * 3,
+                           "task": [None] * 3}).encode()]
 
 
 def test_the_file_is_byte_for_byte_what_mcaps_writer_writes():
