@@ -1,0 +1,6 @@
+- policy=random
+- seed=0
+- dataset=gauss
+- charging=true
+- eval.baselines=[]
+- eval.record=0

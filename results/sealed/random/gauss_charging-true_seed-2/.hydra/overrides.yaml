@@ -1,0 +1,6 @@
+- policy=random
+- seed=2
+- dataset=gauss
+- charging=true
+- eval.baselines=[]
+- eval.record=0

@@ -1,0 +1,6 @@
+- policy=random
+- seed=2
+- dataset=uniform
+- charging=false
+- eval.baselines=[]
+- eval.record=0
