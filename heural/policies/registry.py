@@ -15,10 +15,12 @@ from heural.errors import ConfigError
 from heural.policies.base import Policy, build_policy
 from heural.policies.baselines import BASELINES
 from heural.policies.rollout import Rollout
+from heural.policies.rollout_tree import RolloutTree
 
 POLICIES: dict[str, Callable[..., Policy] | str] = {
     **BASELINES,
     "rollout": Rollout,
+    "rollout_tree": RolloutTree,
     "ppo": "heural.agent.learned:from_config",
     "pairnet": "heural.agent.learned:from_config",
 }

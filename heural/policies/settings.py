@@ -15,6 +15,8 @@ from heural.sim.world.settings import INFORMATION
 NAMED_RULES = ("fifo", "lifo", "bruteforce", "random", "greedy_cost")
 # The rules a rollout may play in its forks: any rule but the rollout itself.
 BASES = (*NAMED_RULES, "bruteforce_aging")
+# What a rollout_tree's forks may know: the exact modes, whose second-level forks see what the first did.
+TREE_INFORMATION = ("arrived", "full")
 
 
 @dataclass
@@ -87,11 +89,36 @@ class RolloutConfig(Teacher):
         super().__post_init__()
 
 
-def rule_options(name: str, **keys) -> Rule | AgingRule | RolloutConfig:
+@dataclass
+class TreeConfig(Teacher):
+    """`policy=rollout_tree`: the rollout searched one decision deeper over its best `width` first slots
+    (heural/policies/rollout_tree.py); information arrived is the online planner, full the clairvoyant reference."""
+
+    # Policy name, a key of heural.policies.POLICIES.
+    name: str = "rollout_tree"
+    # First-level slots, best by the rollout's score, whose next decision is searched too (integer >= 1).
+    width: int = 2
+
+    def __post_init__(self):
+        # The tree's own ranges first, so that its horizon and information are refused in its own words.
+        one_of(self.name, "policy.name", ("rollout_tree",))
+        if isinstance(self.width, bool) or not isinstance(self.width, int) or self.width < 1:
+            raise ConfigError(f"policy rollout_tree: policy.width={self.width!r} is out of range; allowed an integer >= 1")
+        if isinstance(self.horizon, bool) or not isinstance(self.horizon, int) or self.horizon < 1:
+            raise ConfigError(f"policy rollout_tree: policy.horizon={self.horizon!r} is out of range (the second "
+                              "level plays horizon - 1 decisions); allowed an integer >= 1")
+        if self.information not in TREE_INFORMATION:
+            raise ConfigError(f"policy rollout_tree: policy.information={self.information!r} is not searched "
+                              f"exactly; allowed {', '.join(TREE_INFORMATION)}")
+        super().__post_init__()
+
+
+def rule_options(name: str, **keys) -> Rule | AgingRule | RolloutConfig | TreeConfig:
     """The option of rule `name` with `keys` set and its own defaults for the rest (what a rollout plays in
     its forks: a rule with its defaults)."""
     return RULES[name](name=name, **keys)
 
 
 # The rules' options by name, for an option file of a user's own that names its rule without its schema.
-RULES = {**{name: Rule for name in NAMED_RULES}, "bruteforce_aging": AgingRule, "rollout": RolloutConfig}
+RULES = {**{name: Rule for name in NAMED_RULES}, "bruteforce_aging": AgingRule, "rollout": RolloutConfig,
+         "rollout_tree": TreeConfig}
