@@ -97,7 +97,7 @@ class TreeConfig(Teacher):
     # Policy name, a key of heural.policies.POLICIES.
     name: str = "rollout_tree"
     # First-level slots, best by the rollout's score, whose next decision is searched too (integer >= 1).
-    width: int = 2
+    width: int = 3
 
     def __post_init__(self):
         # The tree's own ranges first, so that its horizon and information are refused in its own words.
