@@ -16,7 +16,7 @@ when heural.config turns the composed config into objects (`checked`).
 | `battery` | `heural.sim.rules.battery.Battery` | `battery=default` |
 | `planner` | `heural.planning.settings.AStar`; `Pibt` | `astar`; `pibt` |
 | `trainer` | `heural.agent.settings.Trainer` (PPOConfig, Budget); `DaggerConfig` | `ppo`; `dagger` |
-| `policy` | `heural.agent.settings.AgentSpec`; `PairSpec`; `heural.policies.settings.Rule`; `AgingRule`; `RolloutConfig` | `ppo`; `pairnet`; `fifo`, `lifo`, `bruteforce`, `random`, `greedy_cost`; `bruteforce_aging`; `rollout` (conf/policy/rollout_la_only.yaml extends it) |
+| `policy` | `heural.agent.settings.AgentSpec`; `PairSpec`; `heural.policies.settings.Rule`; `AgingRule`; `RolloutConfig`; `TreeConfig` | `ppo`; `pairnet`; `fifo`, `lifo`, `bruteforce`, `random`, `greedy_cost`; `bruteforce_aging`; `rollout` (conf/policy/rollout_la_only.yaml extends it); `rollout_tree` (conf/policy/rollout_tree_full.yaml extends it) |
 | `eval` | `EvalConfig` | `eval=default` |
 | `logger` | `heural.agent.settings.TensorBoard` | `logger=tensorboard` (default: none) |
 
@@ -38,7 +38,7 @@ from omegaconf import MISSING
 from heural.agent.settings import AgentSpec, DaggerConfig, PairSpec, TensorBoard, Trainer
 from heural.checks import boolean, integer
 from heural.planning.settings import PLANNERS
-from heural.policies.settings import NAMED_RULES, AgingRule, RolloutConfig, Rule
+from heural.policies.settings import NAMED_RULES, AgingRule, RolloutConfig, Rule, TreeConfig
 from heural.sim.rules.battery import Battery
 from heural.sim.rules.params import SimParams
 from heural.sim.rules.reward import RewardParams
@@ -156,6 +156,7 @@ def register() -> None:
         store.store(group="policy", name=name, node=Rule(name))
     store.store(group="policy", name="bruteforce_aging", node=AgingRule)
     store.store(group="policy", name="rollout", node=RolloutConfig)
+    store.store(group="policy", name="rollout_tree", node=TreeConfig)
     store.store(group="trainer", name="dagger", node=DaggerConfig)
     store.store(group="eval", name="default", node=EvalConfig)
     store.store(group="logger", name="tensorboard", node=TensorBoard)

@@ -26,7 +26,7 @@ from heural.planning.planner import Planner
 from heural.planning.settings import AStar, Pibt
 from heural.policies.baselines import BruteforceAging
 from heural.policies.rollout import Rollout
-from heural.policies.settings import AgingRule, RolloutConfig, Rule, Teacher
+from heural.policies.settings import AgingRule, RolloutConfig, Rule, Teacher, TreeConfig
 from heural.sim.world.settings import GaussDataset, GaussModerateDataset, LayoutConfig, UniformDataset
 
 
@@ -141,9 +141,10 @@ def test_each_option_without_values_of_its_own_is_its_dataclass_defaults_and_no_
         assert checked(compose([f"policy={name}"])).policy == Rule(name)
     assert checked(compose(["policy=bruteforce_aging"])).policy == AgingRule()
     assert checked(compose(["policy=rollout"])).policy == RolloutConfig()
+    assert checked(compose(["policy=rollout_tree"])).policy == TreeConfig()
     # The options that are their dataclass are ConfigStore entries only; the YAML files left hold their own values.
     assert not (CONF_DIR / "planner").exists()
-    assert sorted(p.name for p in (CONF_DIR / "policy").iterdir()) == ["rollout_la_only.yaml"]
+    assert sorted(p.name for p in (CONF_DIR / "policy").iterdir()) == ["rollout_la_only.yaml", "rollout_tree_full.yaml"]
 
 
 def test_the_settings_that_used_to_be_written_twice_are_taken_from_the_options():

@@ -7,3 +7,5 @@ defaults:
   - _self_
 
 information: full
+# Every slot deepened (LA 5): the two-level search made exhaustive.
+width: 5

@@ -201,7 +201,7 @@ def test_greedy_cost_matches_the_step_cost_of_select_robots_robot_at_every_decis
 
 def test_an_option_of_a_users_own_is_refused_for_an_unknown_name_or_key():
     with pytest.raises(ConfigError, match=r"^policy.name='ppo2': allowed fifo, lifo, bruteforce, random, greedy_cost, "
-                                          r"bruteforce_aging, rollout, ppo, pairnet$"):
+                                          r"bruteforce_aging, rollout, rollout_tree, ppo, pairnet$"):
         typed("policy", {"name": "ppo2"})
     with pytest.raises(ConfigError, match=r"^policy fifo: unknown keys \['lead'\], missing keys \[\]; allowed keys name$"):
         typed("policy", {"name": "fifo", "lead": 3})

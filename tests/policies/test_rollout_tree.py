@@ -123,3 +123,4 @@ def test_the_online_tree_and_the_reference_have_their_own_names():
     assert [RolloutTree(TreeConfig(information=mode)).name for mode in ("arrived", "full")] == \
         ["rollout_tree", "rollout_tree_full"]
     assert load_option("policy", "rollout_tree") == TreeConfig()
+    assert load_option("policy", "rollout_tree_full") == TreeConfig(information="full", width=5)
