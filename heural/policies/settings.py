@@ -96,7 +96,8 @@ class TreeConfig(Teacher):
 
     # Policy name, a key of heural.policies.POLICIES.
     name: str = "rollout_tree"
-    # First-level slots, best by the rollout's score, whose next decision is searched too (integer >= 1).
+    # First-level slots, best by the rollout's score, whose next decision is searched too (integer >= 1); 3 was
+    # chosen over 2 and 5 on validation lists 0-2 (docs/choices.md, The tree teacher and the clairvoyant reference).
     width: int = 3
 
     def __post_init__(self):
