@@ -40,7 +40,8 @@ from heural.agent.settings import DaggerConfig, PairSpec
 from heural.agent.training import TrainingJob, TrainingRun
 from heural.policies import Policy
 from heural.policies.rollout import Rollout
-from heural.policies.settings import Teacher
+from heural.policies.rollout_tree import RolloutTree
+from heural.policies.settings import Teacher, TreeConfig
 from heural.sim.world.datasets import generate
 from heural.sim.world.settings import DatasetConfig
 from heural.sim.setup import Setup
@@ -79,7 +80,7 @@ class Labeller:
             net.load_state_dict(weights)
             student = Learned(net, spec, setup.fleet, greedy=True)
             teacher_base = student if cfg.expert_iteration else None
-        teacher = make_teacher(setup, dataset_cfg, cfg.teacher, teacher_base)
+        teacher = make_teacher(setup, dataset_cfg, cfg.teacher, teacher_base, cfg.teacher_width)
         entropy = episode_seed(cfg.seed, episode)
         dataset = generate(dataset_cfg, setup.n_tasks, setup.layout, setup.fleet, setup.params.charging, entropy)
         started = time.process_time()
@@ -109,8 +110,14 @@ def _cpu() -> float:
     return t.user + t.system + t.children_user + t.children_system
 
 
-def make_teacher(setup: Setup, dataset_cfg: DatasetConfig, keys: Teacher, base: Policy | None = None) -> Rollout:
-    """The rollout of trainer.teacher's keys; with `base`, its forks play that policy instead of teacher.base."""
+def make_teacher(setup: Setup, dataset_cfg: DatasetConfig, keys: Teacher, base: Policy | None = None,
+                 width: int = 0) -> Rollout | RolloutTree:
+    """The rollout of trainer.teacher's keys, or with `width` its tree over that many best slots
+    (heural.policies.rollout_tree); with `base`, its forks play that policy instead of teacher.base."""
+    if width:
+        tree = TreeConfig(base=keys.base, horizon=keys.horizon, information=keys.information, samples=keys.samples,
+                          width=width)
+        return RolloutTree(tree, base)
     return Rollout(keys, setup, dataset_cfg, base)
 
 

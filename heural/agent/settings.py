@@ -198,6 +198,9 @@ class DaggerConfig:
     validation_lists: int = 5
     # The teacher: policy=rollout's keys beside its name (heural.policies.settings.Teacher).
     teacher: Teacher = field(default_factory=Teacher)
+    # The teacher's best slots searched one decision deeper (policy=rollout_tree's width, integer >= 0;
+    # 0: the plain rollout). The tree searches exact forks: information arrived or full.
+    teacher_width: int = 0
     # From the second round on, the teacher's forks play the current student instead of teacher.base
     # (expert iteration: each round's teacher is the rollout of the last round's student).
     expert_iteration: bool = True
@@ -217,6 +220,11 @@ class DaggerConfig:
         integer(self.validation_lists, "trainer.validation_lists", 1)
         integer(self.seed, "trainer.seed", 0)
         boolean(self.expert_iteration, "trainer.expert_iteration")
+        integer(self.teacher_width, "trainer.teacher_width", 0)
+        if self.teacher_width and (self.teacher.information == "la_only" or self.teacher.horizon < 1):
+            raise ConfigError(f"trainer.teacher_width={self.teacher_width} deepens the rollout's exact forks: "
+                              "allowed with trainer.teacher.information arrived or full and trainer.teacher.horizon "
+                              f">= 1, got {self.teacher.information} and {self.teacher.horizon}; or 0")
         if self.episodes and self.episodes < self.teacher_episodes:
             raise ConfigError(f"trainer.episodes={self.episodes}: allowed 0, or at least "
                               f"trainer.teacher_episodes={self.teacher_episodes}")

@@ -18,7 +18,10 @@ from heural.build import build, validation_lists
 from heural.config import CONF_DIR, checked
 from heural.errors import ConfigError
 from heural.policies.base import TrainedOn
+from heural.policies.rollout import Rollout
+from heural.policies.rollout_tree import RolloutTree
 from heural.run import main, run
+from heural.sim.episode.warehouse import Warehouse
 
 TINY = ("policy=pairnet", "trainer=dagger", "trainer.episodes=3", "trainer.teacher_episodes=1",
         "trainer.episodes_per_iteration=1", "trainer.validation_lists=1", "trainer.teacher.horizon=4",
@@ -177,13 +180,37 @@ def test_pairnet_with_ppos_trainer_gives_one_line_and_exit_2(tmp_path, monkeypat
     ("trainer.teacher.horizon=-1", "policy.horizon=-1"),
     ("trainer.teacher_episodes=5", "trainer.episodes=3: allowed 0, or at least trainer.teacher_episodes=5"),
     ("policy.hidden=0", "policy.hidden=0"),
+    ("trainer.teacher_width=-1", "trainer.teacher_width=-1"),
+    ("trainer.teacher.information=la_only trainer.teacher_width=2",
+     "trainer.teacher_width=2 deepens the rollout's exact forks"),
 ])
 def test_a_bad_setting_gives_one_line_and_exit_2(override, says, tmp_path, monkeypatch, capsys):
     monkeypatch.chdir(tmp_path)
-    monkeypatch.setattr(sys, "argv", ["heural.run", *TINY, "tasks=40", "fleet=4", override,
+    monkeypatch.setattr(sys, "argv", ["heural.run", *TINY, "tasks=40", "fleet=4", *override.split(),
                                       f"hydra.run.dir={tmp_path / 'run'}"])
     with pytest.raises(SystemExit) as exit_:
         main()
     assert exit_.value.code == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and says in err[0], err
+
+
+def test_the_tree_teacher_scores_no_slot_above_the_rollout(compose_cfg):
+    """trainer.teacher_width: the teacher is rollout_tree over that many slots, whose scores are the
+    rollout's or, where it searched deeper, no higher."""
+    built = build(compose_cfg(*TINY, "tasks=40", "fleet=4", "trainer.teacher_width=2"))
+    setup, trainer = built.setup, built.config.trainer
+    tree = dagger.make_teacher(setup, built.config.dataset, trainer.teacher, None, trainer.teacher_width)
+    plain = dagger.make_teacher(setup, built.config.dataset, trainer.teacher)
+    assert isinstance(tree, RolloutTree) and tree.width == 2 and isinstance(plain, Rollout)
+    wh = Warehouse(setup)
+    wh.reset(validation_lists(built)[0])
+    compared = 0
+    while wh.next_decision():
+        view = wh.view()
+        if view.la_size > 2:
+            deeper, first = tree.scores(view), plain.scores(view)
+            assert (deeper <= first + 1e-9).all()
+            compared += 1
+        wh.decide(0, view)
+    assert compared > 5
