@@ -45,12 +45,18 @@ def _table1() -> list[tuple[str, tuple[str, ...]]]:
 
 
 def _planners() -> list[tuple[str, tuple[str, ...]]]:
-    """The rule-free planners and the random rule, beside no baseline (Table 1's runs hold the rules)."""
+    """The planners (the rollout, its tree, the tree's clairvoyant reference) and the random rule, beside no
+    baseline (Table 1's runs hold the rules)."""
     runs = []
     for dataset in ("gauss", "uniform"):
         for charging in ("true", "false"):
             setting = (f"dataset={dataset}", f"charging={charging}", "eval.baselines=[]", *RECORD_NONE)
             runs.append((f"rollout/{dataset}_charging-{charging}", ("policy=rollout", *setting)))
+            if dataset == "gauss":
+                runs.append((f"rollout_tree/{dataset}_charging-{charging}", ("policy=rollout_tree", *setting)))
+                # The clairvoyant reference, at about a second a decision: the similar set only.
+                runs.append((f"rollout_tree_full/{dataset}_charging-{charging}",
+                             ("policy=rollout_tree_full", *setting, "eval.sets=[similar]")))
             for seed in DRAW_SEEDS:
                 runs.append((f"rollout_la_only/{dataset}_charging-{charging}_seed-{seed}",
                              ("policy=rollout_la_only", f"seed={seed}", *setting)))
@@ -91,7 +97,7 @@ def command(out: Path, folder: str, overrides: tuple[str, ...]) -> list[str]:
     run_dir = out / folder
     stopped = run_dir.exists() and not (run_dir / "eval.parquet").is_file()
     resume = ("resume=true",) if stopped and trains(overrides) else ()
-    return [sys.executable, "-m", "heural.run", *(o.format(out=out) for o in overrides), *resume,
+    return [sys.executable, "-m", "heural.run", *(o.replace("{out}", str(out)) for o in overrides), *resume,
             f"hydra.run.dir={run_dir}"]
 
 

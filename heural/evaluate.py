@@ -49,7 +49,7 @@ class EvalSet:
 
 
 def eval_sets(run: Run) -> list[EvalSet]:
-    """The fixed test sets for the run's training distribution (eval.test_sets).
+    """The fixed test sets for the run's training distribution (eval.test_sets), only those eval.sets names if any.
 
     With `dataset.file` set, the run is evaluated on that task list alone (test set "file").
     """
@@ -63,8 +63,15 @@ def eval_sets(run: Run) -> list[EvalSet]:
     if trained_on.name not in by_training:
         raise ConfigError(f"eval.test_sets has no entry for dataset {trained_on.name!r}; it has {', '.join(by_training)}")
     refuse_sealed(config.eval.test_seed)
+    named = by_training[trained_on.name]
+    unknown = [name for name in config.eval.sets if name not in named]
+    if unknown:
+        raise ConfigError(f"eval.sets: {', '.join(unknown)} is not a test set of dataset {trained_on.name!r}; "
+                          f"it has {', '.join(named)}")
     sets = []
-    for name, source in by_training[trained_on.name].items():
+    for name, source in named.items():
+        if config.eval.sets and name not in config.eval.sets:
+            continue
         dataset = load_option("dataset", source)
         lists = [generate(dataset, setup.n_tasks, setup.layout, setup.fleet, config.charging,
                           list_seed(config.eval.test_seed, source, i)) for i in range(config.eval.lists)]

@@ -97,6 +97,9 @@ class EvalConfig:
         "uniform": {"similar": "uniform", "different": "gauss"},
         "gauss_moderate": {"similar": "gauss_moderate", "different": "gauss"},
     })
+    # The test sets evaluated, by name (empty: every one of the training distribution's), e.g. [similar]
+    # for a policy too slow for all of them.
+    sets: list[str] = field(default_factory=list)
     # First entropy word of the test seeds: list i of dataset D uses SeedSequence((test_seed, crc32(D), i)).
     # The default is the sealed stream; 7357 (`eval=development`) is the development set. 1 and 2 are
     # refused: DAgger's training (1, seed, episode) and the validation lists (2, crc32(D), i) use them.

@@ -135,6 +135,14 @@ def test_below_run_only_typed_objects_go_down_and_the_config_is_checked_once(com
     assert not any(isinstance(arg, DictConfig) for arg in seen["args"])
 
 
+def test_eval_sets_keeps_only_the_test_sets_it_names(compose_cfg, tmp_path):
+    every = run(compose_cfg("eval.lists=2"), tmp_path / "every")
+    one = run(compose_cfg("eval.lists=2", "eval.sets=[moderately_different]"), tmp_path / "one")
+    assert set(one.test_set) == {"moderately_different"} and len(one) == 2
+    kept = every[every.test_set == "moderately_different"].reset_index(drop=True)
+    assert one.cost.tolist() == kept.cost.tolist()
+
+
 def test_run_records_the_first_list_of_each_test_set_to_mcap(compose_cfg, tmp_path):
     frame = run(compose_cfg("policy=greedy_cost", "eval.baselines=[fifo]"), tmp_path)
 
@@ -254,6 +262,7 @@ BAD_INPUTS = [
     ("unknown_reward", ["policy=ppo", "trainer.reward=nope", "trainer.episodes=1"],
      "trainer.reward='nope' is unknown; allowed paper, accrued_waiting"),
     ("unknown_baseline", ["eval.baselines=[nope]"], "policy='nope' is unknown"),
+    ("unknown_test_set", ["eval.sets=[similar,nope]"], "eval.sets: nope is not a test set of dataset 'gauss'"),
     ("threshold_open64", ["battery.threshold=1"],
      "battery.threshold=1 cannot reach a dock: (31, 31) is 46 moves = 6.9 % from its nearest dock on layout open64"),
     ("threshold_sorting64", ["layout=sorting64", "battery.threshold=5"], "battery.threshold=5 cannot reach a dock"),
