@@ -1,0 +1,3 @@
+- dataset=gauss
+- charging=true
+- seed=0
