@@ -28,7 +28,7 @@ from heural.sim.episode.view import DecisionView
 
 # Columns of `pair_features` and `slot_features`.
 PAIR_FEATURES = 13
-SLOT_FEATURES = 12
+SLOT_FEATURES = 11
 # Added to the logit of a copy of slot 0: it is never chosen apart from slot 0 itself.
 COPY_LOGIT = -1e9
 
@@ -105,26 +105,26 @@ def fill_pair_features(out, t, t_exec, completion, trto, end_soc, dock, free_at,
 
 
 def slot_features(view: DecisionView, time_scale: float) -> np.ndarray:
-    """float32 [K, 12]: what each LA slot is, in time_scale units.
+    """float32 [K, 11]: what each LA slot is, in time_scale units.
 
     0 age in the LA (now - t_stamp); 1 time left before the penalty, max(t_threshold - age, 0);
-    2 past the threshold; 3 d(o, d) / (W + H); 4 a copy of slot 0; 5 progress through the
-    episode, decisions taken / tasks; 6-9 origin and destination, x/W and y/H; 10 equation 1's
-    step cost with select_robot's robot / time_scale (what greedy_cost ranks by); 11 real LA
-    tasks / K.
+    2 past the threshold; 3 d(o, d) / (W + H); 4 a copy of slot 0; 5-8 origin and destination,
+    x/W and y/H; 9 equation 1's step cost with select_robot's robot / time_scale (what
+    greedy_cost ranks by); 10 real LA tasks / K. Nothing here depends on how long the episode
+    is: an online allocator does not know how many tasks are still to come (docs/choices.md).
     """
     est, reward = view.estimates, view.params.reward
     out = np.empty((len(view.slots), SLOT_FEATURES), dtype=np.float32)
     fill_slot_features(out, view.t, view.t_stamp, est.completion, est.trto, est.t_exec, est.carry, view.origin_xy,
-                       view.dest_xy, view.la_size, view.number / view.n_tasks, view.grid.width, view.grid.height,
-                       float(time_scale), float(reward.alpha), float(reward.beta * reward.penalty), reward.t_threshold)
+                       view.dest_xy, view.la_size, view.grid.width, view.grid.height, float(time_scale),
+                       float(reward.alpha), float(reward.beta * reward.penalty), reward.t_threshold)
     return out
 
 
 @njit(cache=True)
-def fill_slot_features(out, t, t_stamp, completion, trto, t_exec, carry, origin_xy, dest_xy, la_size, progress,
-                       width, height, time_scale, alpha, beta_penalty, t_threshold):
-    """slot_features' 12 columns into out [K, 12], each one float64 operation rounded to float32; the step
+def fill_slot_features(out, t, t_stamp, completion, trto, t_exec, carry, origin_xy, dest_xy, la_size, width, height,
+                       time_scale, alpha, beta_penalty, t_threshold):
+    """slot_features' 11 columns into out [K, 11], each one float64 operation rounded to float32; the step
     cost is equation 1's, TRTO + alpha TTGT + beta penalty, summed in that order."""
     k = out.shape[0]
     per_cell = (1 / width, 1 / height)
@@ -141,16 +141,15 @@ def fill_slot_features(out, t, t_stamp, completion, trto, t_exec, carry, origin_
         out[i, 2] = 1.0 if late else 0.0
         out[i, 3] = carry[i] / (width + height)
         out[i, 4] = 1.0 if i >= la_size else 0.0
-        out[i, 5] = progress
         for c in range(2):
-            out[i, 6 + c] = origin_xy[i, c] * per_cell[c]
-            out[i, 8 + c] = dest_xy[i, c] * per_cell[c]
-        out[i, 10] = step / time_scale
-        out[i, 11] = la_size / k
+            out[i, 5 + c] = origin_xy[i, c] * per_cell[c]
+            out[i, 7 + c] = dest_xy[i, c] * per_cell[c]
+        out[i, 9] = step / time_scale
+        out[i, 10] = la_size / k
 
 
 def observe_pairs(view: DecisionView, time_scale: float) -> dict[str, np.ndarray]:
-    """PairNet's input for one decision: `pairs` [K, N, 13], `slots` [K, 12], and `real` [K] (1 for an LA task, 0 for a copy)."""
+    """PairNet's input for one decision: `pairs` [K, N, 13], `slots` [K, 11], and `real` [K] (1 for an LA task, 0 for a copy)."""
     real = (np.arange(len(view.slots)) < view.la_size).astype(np.float32)
     return {"pairs": pair_features(view, time_scale), "slots": slot_features(view, time_scale), "real": real}
 

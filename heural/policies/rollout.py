@@ -12,11 +12,10 @@ cheapest slot is taken, ties to the lower one.
 What a fork knows of the tasks to come is `information` (heural.sim.episode.warehouse.Warehouse.fork):
 `full` every task, `arrived` those that have arrived (the buffer behind the LA included), and
 `la_only` only the LA's, as the agent does: the buffer and the future are redrawn by
-`ListTail`, and each slot's score is the mean over `samples` draws, the same draws for every
-slot, so that slots are compared on the same futures.
+`ArrivalStream`, as far as the fork's horizon reaches and from what an online allocator knows
+(never the episode's length), and each slot's score is the mean over `samples` draws, the
+same draws for every slot, so that slots are compared on the same futures.
 """
-
-import functools
 
 import numpy as np
 
@@ -29,29 +28,52 @@ from heural.sim.world.settings import DatasetConfig
 from heural.sim.episode.view import DecisionView
 
 
-class ListTail:
-    """The la_only sampler: `sampler(n)` is the latest n tasks of a fresh list of the run's distribution.
+class ArrivalStream:
+    """The la_only sampler: the tasks behind the LA and those to come, as many as a fork can reach.
 
-    A fork redraws the tasks that have not entered the LA, and those are the latest n of the
-    episode's list; a list of `n_tasks` is drawn as `generate` draws one (`draw_tasks`) and its
-    last n are kept. n fresh draws instead would put about half of them before the tasks
-    already seen at the peak of gauss arrivals, and the fork would have those arrive at once
-    (measured, the two tie: docs/choices.md). With `dataset.file` set, the draws follow the
-    group's kind and parameters.
+    `sampler(t, arrivals, buffered)` is called with what an online allocator knows at step t:
+    the arrival times of every task so far (`arrivals`, sorted) and how many of them wait in the
+    buffer behind the LA. It returns `count` tasks (t_gen, origin, dest), `count` = the
+    rollout's horizon + K: a fork takes at most 1 + horizon decisions from an LA of at least
+    two tasks, so these keep its LA full to its last decision. The buffered ones come first,
+    at their real arrival times; the rest arrive after t, one by one, at the rate of the latest
+    `count` arrivals (count / the time since the earliest of them), exponential gaps: a
+    stream that stops arriving is seen to slow down. Origins and destinations are drawn as
+    `generate` draws them (`draw_tasks`, the run's dataset config: the training distribution).
+    Nothing here reads how many tasks the episode has (docs/choices.md, "No knowledge of the
+    episode's length").
     """
 
-    def __init__(self, dataset: DatasetConfig, layout, n_tasks: int):
+    def __init__(self, dataset: DatasetConfig, layout, count: int):
         self.kind, self.params = dataset.kind, dataset.params()
-        self.layout, self.n_tasks = layout, n_tasks
+        self.layout, self.count = layout, count
         self.reset(None)
 
     def reset(self, seed: int | None) -> None:
         self.rng = np.random.default_rng(seed)
 
-    def __call__(self, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        t_gen, origin, dest, _ = draw_tasks(self.kind, self.params, self.n_tasks, self.layout, self.rng)
-        keep = slice(self.n_tasks - n, None)
-        return t_gen[keep], origin[keep].astype(np.int64), dest[keep].astype(np.int64)
+    def __call__(self, t: int, arrivals: np.ndarray, buffered: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        kept = min(buffered, self.count)
+        latest = min(self.count, len(arrivals))
+        rate = latest / max(t - int(arrivals[len(arrivals) - latest]), 1)
+        gaps = self.rng.exponential(1 / rate, size=self.count - kept)
+        future = t + 1 + np.floor(np.cumsum(gaps)).astype(np.int64)
+        waiting = arrivals[len(arrivals) - buffered:][:kept]
+        _, origin, dest, _ = draw_tasks(self.kind, self.params, self.count, self.layout, self.rng)
+        return (np.concatenate([waiting.astype(np.int64), future]), origin.astype(np.int64),
+                dest.astype(np.int64))
+
+
+def _drawn_once(sampler):
+    """`sampler`, drawn at its first call only: the forks of every slot at one decision get the same tasks."""
+    drawn = []
+
+    def draw(*known):
+        if not drawn:
+            drawn.append(sampler(*known))
+        return drawn[0]
+
+    return draw
 
 
 def _make_base(name: str) -> Policy:
@@ -77,7 +99,7 @@ class Rollout(Policy):
             if setup is None or dataset is None:
                 raise ConfigError("policy rollout: information=la_only draws tasks from the run's dataset config "
                                   "and layout; build it with make_policy(options, setup=..., dataset=...)")
-            self.sampler = ListTail(dataset, setup.layout, setup.n_tasks)
+            self.sampler = ArrivalStream(dataset, setup.layout, options.horizon + setup.params.la)
         self.horizon, self.information, self.samples = options.horizon, information, options.samples
         # Tables set each information mode beside the others: `rollout` (arrived), `rollout_la_only`, ...
         self.name = "rollout" if information == "arrived" else f"rollout_{information}"
@@ -95,7 +117,7 @@ class Rollout(Policy):
     def scores(self, view: DecisionView) -> np.ndarray:
         """float64 [K]: each slot's rollout cost; a copy of slot 0 is scored as slot 0, without a fork of its own."""
         # One cached draw per sample: every slot's fork gets the same redrawn tasks.
-        draws = [functools.cache(self.sampler) for _ in range(self.samples)] if self.sampler else [None]
+        draws = [_drawn_once(self.sampler) for _ in range(self.samples)] if self.sampler else [None]
         real = [float(np.mean([self._play(view, slot, draw) for draw in draws])) for slot in range(view.la_size)]
         return np.array(real + real[:1] * (len(view.slots) - view.la_size))
 

@@ -60,7 +60,7 @@ def test_the_teacher_playing_labels_its_own_episode_with_its_scores(tiny_warehou
     for (expected, la_size), scores, real in zip(scored, labels.scores, labels.real):
         np.testing.assert_array_equal(scores[:la_size], expected)
         assert np.isinf(scores[la_size:]).all() and real.tolist() == [1] * la_size + [0] * (3 - la_size)
-    assert labels.pairs.shape == (len(scored), 3, 3, 13) and labels.slots.shape == (len(scored), 3, 12)
+    assert labels.pairs.shape == (len(scored), 3, 3, 13) and labels.slots.shape == (len(scored), 3, 11)
 
 
 def test_a_student_plays_its_own_episode_and_a_share_of_its_decisions_is_labelled(tiny_warehouse):

@@ -50,19 +50,18 @@ def test_pair_features_are_select_robots_estimates_per_task_and_robot(tiny_wareh
     np.testing.assert_array_equal(f[..., 12], [[7, 9], [9, 9], [16, 0]])
 
 
-def test_slot_features_are_age_penalty_time_carry_copies_progress_and_step_cost(tiny_warehouse):
+def test_slot_features_are_age_penalty_time_carry_copies_places_and_step_cost(tiny_warehouse):
     view = first_view(tiny_warehouse, [A, B])
     s = slot_features(view, time_scale=1.0)
-    assert s.shape == (3, 12) and s.dtype == np.float32
+    assert s.shape == (3, 11) and s.dtype == np.float32
     np.testing.assert_array_equal(s[:, 0], 0)                                    # just entered
     np.testing.assert_array_equal(s[:, 1], 75)                                   # t_threshold left
     np.testing.assert_array_equal(s[:, 2], 0)
     np.testing.assert_allclose(s[:, 3], np.array([1, 3, 1]) / W_H, rtol=1e-6)    # slot 2 is a copy of A
     np.testing.assert_array_equal(s[:, 4], [0, 0, 1])
-    np.testing.assert_array_equal(s[:, 5], 0)                                    # no decision taken yet
-    np.testing.assert_allclose(s[:, 6:10], [[1 / 8, 0, 0, 0], [3 / 8, 0, 1 / 8, 1 / 5], [1 / 8, 0, 0, 0]], rtol=1e-6)
-    np.testing.assert_array_equal(s[:, 10], [1, 1, 1])                           # TRTO 1, no wait, no penalty
-    np.testing.assert_allclose(s[:, 11], 2 / 3, rtol=1e-6)
+    np.testing.assert_allclose(s[:, 5:9], [[1 / 8, 0, 0, 0], [3 / 8, 0, 1 / 8, 1 / 5], [1 / 8, 0, 0, 0]], rtol=1e-6)
+    np.testing.assert_array_equal(s[:, 9], [1, 1, 1])                            # TRTO 1, no wait, no penalty
+    np.testing.assert_allclose(s[:, 10], 2 / 3, rtol=1e-6)
     np.testing.assert_array_equal(observe_pairs(view, 1.0)["real"], [1, 1, 0])
 
 
@@ -81,7 +80,7 @@ def random_obs(b=3, k=5, n=4, seed=0):
     pairs[np.arange(b)[:, None], np.arange(k)[None], rng.integers(n, size=(b, k)), 5] = 1
     real = np.ones((b, k), dtype=np.float32)
     real[0, 3:] = 0
-    return {"pairs": pairs, "slots": rng.random((b, k, 12), dtype=np.float32), "real": real}
+    return {"pairs": pairs, "slots": rng.random((b, k, 11), dtype=np.float32), "real": real}
 
 
 def torch_logits(net, obs):

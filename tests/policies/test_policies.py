@@ -114,7 +114,7 @@ def hand_view(completion, t=0, t_stamp=None, trto=None, t_exec=None, la_size=Non
                     np.zeros(n, np.int64), np.full(n, 100.0))
     return WarehouseView(t=t, number=0, slots=cells, t_stamp=stamps, la_size=k if la_size is None else la_size,
                          origin=cells, dest=cells + 1, estimates=est, params=params,
-                         grid=Grid.from_passable(np.ones((5, 8), bool)), n_tasks=k, _robots=lambda: robots)
+                         grid=Grid.from_passable(np.ones((5, 8), bool)), _robots=lambda: robots)
 
 
 def test_bruteforce_ties_go_to_the_lower_slot_then_the_lower_robot():

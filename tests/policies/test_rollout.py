@@ -15,7 +15,7 @@ from heural.build import build
 from heural.config import load_option, typed
 from heural.errors import ConfigError
 from heural.policies import Choice, make_policy
-from heural.policies.rollout import ListTail, Rollout
+from heural.policies.rollout import ArrivalStream, Rollout
 from heural.run import main, run
 from heural.sim.world.datasets import draw_tasks
 from heural.sim.rules.params import SimParams
@@ -131,8 +131,8 @@ def counting(view):
         given = []
         forks.append((sampler, given))
 
-        def logged(n):
-            given.append(sampler(n))
+        def logged(*known):
+            given.append(sampler(*known))
             return given[-1]
 
         return view.fork(information, sampler and logged)
@@ -164,7 +164,7 @@ def test_la_only_forks_of_every_slot_share_each_draw(tiny_warehouse):
     assert len(forks) == 3 * 4
     samplers = [sampler for sampler, _ in forks]
     assert samplers[:4] * 3 == samplers and len(set(map(id, samplers[:4]))) == 4
-    # The two tasks behind the LA are redrawn once per sample, and every slot's fork gets them.
+    # The tasks behind the LA are drawn once per sample, and every slot's fork gets them.
     draws = [given for _, given in forks]
     for s in range(4):
         for slot in (1, 2):
@@ -174,18 +174,29 @@ def test_la_only_forks_of_every_slot_share_each_draw(tiny_warehouse):
     assert not np.array_equal(draws[0][0][0], draws[1][0][0])
 
 
-def test_list_tail_is_the_end_of_a_list_drawn_as_generate_draws(tiny_warehouse):
+def test_the_arrival_stream_keeps_the_buffer_and_continues_at_the_latest_rate(tiny_warehouse):
     layout = tiny_warehouse(SimParams(), [A], [(2, 0)]).layout
-    sampler = ListTail(UNIFORM, layout, 40)
+    sampler = ArrivalStream(UNIFORM, layout, count=4)
     sampler.reset(5)
-    t_gen, origin, dest = sampler(10)
-    full = draw_tasks("uniform", {"low": 0, "high": 40}, 40, layout, np.random.default_rng(5))
-    for got, drawn in zip((t_gen, origin, dest), full):
-        np.testing.assert_array_equal(got, drawn[30:])
-    assert (np.diff(t_gen) >= 0).all() and (origin != dest).all() and origin.dtype == np.int64
-    assert [len(a) for a in sampler(0)] == [0, 0, 0]
+    arrivals = np.array([0, 0, 1, 2, 4, 5, 9])
+    t_gen, origin, dest = sampler(10, arrivals, 2)
+    # The two buffered tasks at their arrival times; then two after t = 10 at the rate of the latest 4
+    # arrivals, 4 in the 8 steps since t = 2: exponential gaps of mean 2.
+    rng = np.random.default_rng(5)
+    gaps = rng.exponential(2.0, size=2)
+    _, o, d, _ = draw_tasks("uniform", {"low": 0, "high": 40}, 4, layout, rng)
+    np.testing.assert_array_equal(t_gen, [5, 9, *(11 + np.floor(np.cumsum(gaps)))])
+    np.testing.assert_array_equal(origin, o)
+    np.testing.assert_array_equal(dest, d)
+    assert (origin != dest).all() and t_gen.dtype == origin.dtype == np.int64
+    # A buffer as long as the draw: nothing arrives later.
+    np.testing.assert_array_equal(sampler(10, arrivals, 6)[0], [0, 1, 2, 4])
+    # The same draw 100 steps later: the stream has stopped, and the next arrivals are further off.
     sampler.reset(5)
-    np.testing.assert_array_equal(sampler(10)[0], t_gen)
+    late = sampler(110, arrivals, 0)[0]
+    sampler.reset(5)
+    soon = sampler(10, arrivals, 0)[0]
+    assert (late - 110 > soon - 10).all() and (np.diff(late) >= np.diff(soon)).all()
 
 
 def test_the_same_seed_gives_the_same_episode(tiny_warehouse):

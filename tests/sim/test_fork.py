@@ -129,18 +129,39 @@ def test_an_la_only_fork_keeps_the_la_and_redraws_the_rest(default):
     assert wh.next_decision()
     rng = np.random.default_rng(0)
     free = np.flatnonzero(setup.layout.component)
+    told = []
 
-    def sampler(n):
-        return np.sort(rng.integers(0, 1200, n)), rng.choice(free, n), rng.choice(free, n)
+    def sampler(t, arrivals, buffered):
+        told.append((t, arrivals.copy(), buffered))
+        return np.sort(rng.integers(0, 1200, 30)), rng.choice(free, 30), rng.choice(free, 30)
 
     fork = wh.fork("la_only", sampler)
-    head = wh.la.head
-    assert fork.n_tasks == 505 and fork.la.slots().tolist() == wh.la.slots().tolist()
+    head, tail = wh.la.head, wh.la.tail
+    # The sampler is told the step, the arrivals so far and the buffer's length, and the fork has its 30 tasks.
+    [(t, arrivals, buffered)] = told
+    assert (t, buffered) == (wh.t, tail - head) and buffered > 0
+    np.testing.assert_array_equal(arrivals, wh.tasks.t_gen[:tail])
+    assert fork.n_tasks == head + 30 and fork.la.slots().tolist() == wh.la.slots().tolist()
     np.testing.assert_array_equal(fork.tasks.origin[:head], wh.tasks.origin[:head])
-    assert not np.array_equal(fork.tasks.origin[head:], wh.tasks.origin[head:])
+    assert not np.array_equal(fork.tasks.origin[head:], wh.tasks.origin[head:head + 30])
     assert (np.diff(fork.tasks.t_gen) >= 0).all()
     play(fork, aging())
-    assert fork.summary()["delivered"] == 505
+    assert fork.summary()["delivered"] == head + 30
+
+
+def test_an_la_only_fork_may_hold_more_tasks_than_the_episode(default):
+    _, setup, dataset = default
+    wh = Warehouse(setup)
+    wh.reset(dataset)
+    play(wh, aging(), 500)
+    assert wh.next_decision()
+    origin, dest = setup.layout.origins[:40].astype(np.int64), setup.layout.destinations[-40:].astype(np.int64)
+    assert (origin != dest).all()
+    # 40 drawn tasks beyond the few left: the fork plays them all and counts each delivery.
+    fork = wh.fork("la_only", lambda t, arrivals, buffered: (np.full(40, t + 1), origin, dest))
+    assert fork.n_tasks == wh.la.head + 40 > 505
+    play(fork, aging())
+    assert fork.summary()["delivered"] == wh.la.head + 40
 
 
 class Legal(Observer):

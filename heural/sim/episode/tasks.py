@@ -63,12 +63,13 @@ class Tasks(Part):
         self.t_gen, self.origin, self.dest, self.carry, self.started = (
             a[:n] for a in (self.t_gen, self.origin, self.dest, self.carry, self.started))
 
-    def redraw(self, head: int, sampler, distances) -> None:
-        """Replace the tasks from id `head` on by as many draws of `sampler(n) -> (t_gen, origin, dest)`
-        (sorted t_gen); draws start no earlier than the last task kept, so t_gen stays sorted."""
-        t_gen, origin, dest = sampler(len(self) - head)
+    def redraw(self, head: int, drawn, distances) -> None:
+        """Replace the tasks from id `head` on by `drawn` = (t_gen, origin, dest), as many as it holds
+        (sorted t_gen); they start no earlier than the last task kept, so t_gen stays sorted."""
+        t_gen, origin, dest = drawn
         floor = self.t_gen[head - 1] if head else 0
         self.t_gen = np.concatenate([self.t_gen[:head], np.maximum(np.asarray(t_gen, dtype=np.int64), floor)])
         self.origin = np.concatenate([self.origin[:head], np.asarray(origin, dtype=np.int64)])
         self.dest = np.concatenate([self.dest[:head], np.asarray(dest, dtype=np.int64)])
         self.carry = np.concatenate([self.carry[:head], distances.pairs(self.origin[head:], self.dest[head:])])
+        self.started = np.concatenate([self.started[:head], np.zeros(len(self.t_gen) - head, dtype=np.int64)])

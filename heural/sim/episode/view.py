@@ -4,6 +4,10 @@ A view is built once per decision and is all that a policy, the agent's observat
 reward shaping read: the LA's slots with their tasks, the robots' dispatch summaries and
 where they stand, and `select_robot`'s estimates for every (slot, robot) pair. It is valid
 until the decision is taken. A look-ahead policy may also `fork` the episode from it.
+
+It holds what an online allocator knows at the decision and nothing of how many tasks the
+episode has: the stream's length is unknown until it ends (docs/choices.md, "No knowledge of
+the episode's length"), and a test fails if a view offers it again.
 """
 
 from dataclasses import dataclass
@@ -42,7 +46,6 @@ class DecisionView(Protocol):
     estimates: Estimates
     params: SimParams
     grid: Grid
-    n_tasks: int
 
     @property
     def origin_xy(self) -> np.ndarray: ...
@@ -75,7 +78,6 @@ class WarehouseView:
     estimates: Estimates    # [K, N]: select_robot's estimates
     params: SimParams
     grid: Grid              # the floor: width, height, and (x, y) of every free cell
-    n_tasks: int            # tasks of the episode, delivered or not
     _robots: Callable[[], Robots]
     _fork: Callable[..., object] | None = None
 

@@ -125,7 +125,7 @@ class Warehouse(Part):
             t=self.t, number=self.metrics.decisions, slots=slots,
             t_stamp=self.la.slot_stamps(), la_size=len(self.la), origin=origin,
             dest=dest, estimates=self.ledger.estimate(origin, dest, tasks.carry[slots], self.t), params=self.params,
-            grid=self.grid, n_tasks=self.n_tasks, _robots=self._robots_now, _fork=self.fork)
+            grid=self.grid, _robots=self._robots_now, _fork=self.fork)
 
     def decide(self, slot: int, view: WarehouseView | None = None, probs=None) -> Decision:
         """Give the task in LA `slot` to the robot `select_robot` picks; returns equation 1's figures."""
@@ -316,8 +316,9 @@ class Warehouse(Part):
         task arrays, and copies the rest. `information` is what it knows of the tasks to come:
         `full` all of them; `arrived` only those that have arrived (it ends when they are
         delivered); `la_only` only the LA's, with the buffer behind the LA and the future
-        redrawn by `sampler(n) -> (t_gen, origin, dest)` (sorted t_gen; free-cell indices), as
-        many as there are tasks not yet chosen outside the LA.
+        replaced by `sampler(t, arrivals, buffered) -> (t_gen, origin, dest)` (sorted t_gen;
+        free-cell indices; as many as it draws): t the step, arrivals the arrival times so far,
+        buffered how many of them wait behind the LA (heural.policies.rollout.ArrivalStream).
         """
         if information not in INFORMATION:
             raise ValueError(f"fork: information={information!r}; allowed {', '.join(INFORMATION)}")
@@ -325,9 +326,14 @@ class Warehouse(Part):
         if information == "arrived":
             new.tasks.keep(self.la.tail)
         elif information == "la_only":
-            # The buffer behind the LA and the future are redrawn; the draws before now have arrived.
-            new.tasks.redraw(self.la.head, sampler, self.distances)
+            # The sampler is told what an online allocator knows (the step, every arrival time so far,
+            # how many wait behind the LA), never the episode's length; the draws before now have arrived.
+            head, tail = self.la.head, self.la.tail
+            new.tasks.redraw(head, sampler(self.t, self.tasks.t_gen[:tail], tail - head), self.distances)
             new.la.redrawn(new.tasks.arrived(self.t))
+            # The fork's tasks may outnumber the episode's: room for the latencies of all of them.
+            done = new.metrics.latencies[:new.metrics.delivered]
+            new.metrics.latencies = np.concatenate([done, np.zeros(len(new.tasks) - done.size, dtype=np.int64)])
         return new
 
     def rebuild(self) -> None:
