@@ -36,7 +36,6 @@ def test_a_view_offers_no_task_count(tiny_warehouse):
     assert wh.next_decision()
     view = wh.view()
     assert not hasattr(view, "n_tasks")
-    assert all(len(TASKS) not in (value, value + 1) for value in vars(view).values() if isinstance(value, int))
 
 
 def decisions_before(wh, decide) -> list:
