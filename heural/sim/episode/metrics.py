@@ -38,6 +38,11 @@ class EpisodeMetrics(Part):
     def __post_init__(self):
         self.latencies = np.zeros(self.n_tasks, dtype=np.int64)
 
+    def make_room(self, n_tasks: int) -> None:
+        """Room for the latencies of `n_tasks` tasks: an la_only fork's own tasks may outnumber the episode's."""
+        done = self.latencies[:self.delivered]
+        self.latencies = np.concatenate([done, np.zeros(n_tasks - done.size, dtype=np.int64)])
+
     def decided(self, cost, total: float) -> None:
         """One decision of equation 1's components `cost` (a StepCost) and step cost `total`."""
         self.decisions += 1

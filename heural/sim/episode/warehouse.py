@@ -331,9 +331,7 @@ class Warehouse(Part):
             head, tail = self.la.head, self.la.tail
             new.tasks.redraw(head, sampler(self.t, self.tasks.t_gen[:tail], tail - head), self.distances)
             new.la.redrawn(new.tasks.arrived(self.t))
-            # The fork's tasks may outnumber the episode's: room for the latencies of all of them.
-            done = new.metrics.latencies[:new.metrics.delivered]
-            new.metrics.latencies = np.concatenate([done, np.zeros(len(new.tasks) - done.size, dtype=np.int64)])
+            new.metrics.make_room(len(new.tasks))
         return new
 
     def rebuild(self) -> None:
