@@ -55,9 +55,7 @@ class Decision(NamedTuple):
 class Warehouse(Part):
     """One episode on a run's `Setup`: `reset` starts it, `next_decision` and `decide` run it.
 
-    The setup (heural.sim.setup.Setup) is taken as it comes, not imported: the setup builds on
-    the motions, which build on the episode's parts, so the episode does not import it back.
-    """
+    The setup (heural.sim.setup) is not imported: it builds on the motions, which build on the episode."""
 
     NUMBERS = ("t", "outstanding")
     PARTS = ("tasks", "fleet", "ledger", "la", "schedule", "metrics", "traffic")
