@@ -47,9 +47,16 @@ RUNS = {
                 "eval.test_seed=7357"],
 }
 SETTINGS = {"charging off": ["charging=false"], "charging on, 0.2 %": ["charging=true", "battery.discharge_per_move=0.2"]}
-# PairNet's committed checkpoint by setting, in each tree's results/.
-PAIRNET = {"charging off": "results/pairnet/gauss_charging-false_seed-0/checkpoints/best.pt",
-           "charging on, 0.2 %": "results/pairnet/gauss_charging-true_seed-0/checkpoints/best.pt"}
+# PairNet's committed checkpoint by setting, in each tree's results/: the sealed stream's run where the
+# tree has it (the network its code builds), else the development set's.
+PAIRNET = {setting: [f"results/{where}pairnet/gauss_charging-{charging}_seed-0/checkpoints/best.pt"
+                     for where in ("sealed/", "")]
+           for setting, charging in (("charging off", "false"), ("charging on, 0.2 %", "true"))}
+
+
+def pairnet_checkpoint(tree: Path, setting: str) -> str:
+    """The first of PAIRNET[setting] that `tree` holds."""
+    return next(path for path in PAIRNET[setting] if (tree / path).is_file())
 FIGURES = ("training decisions / s", "agent ms / decision", "agent choose ms / decision",
            "pairnet ms / decision", "pairnet choose ms / decision", "rollout ms / decision",
            "rollout choose ms / decision", "fork ms", "fifo ms / task", "recording ms / task")
@@ -93,7 +100,7 @@ def measure(tree: Path, setting: str, scratch: Path, probe: Path) -> tuple[dict[
     overrides = SETTINGS[setting]
     probed = {}
     for name, run in RUNS.items():
-        extra = [f"policy.checkpoint={PAIRNET[setting]}"] if name == "pairnet" else []
+        extra = [f"policy.checkpoint={pairnet_checkpoint(tree, setting)}"] if name == "pairnet" else []
         probed[name] = _run(tree, run + overrides + extra, scratch / name, probe)
     frames = {name: pd.read_parquet(scratch / name / "eval.parquet") for name in RUNS}
     log = pd.read_csv(scratch / "train" / "train.csv")
