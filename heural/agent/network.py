@@ -10,6 +10,7 @@ huge wait) goes through the same code with mask 1.
 """
 
 import numpy as np
+from scipy.special import expit
 import torch
 import torch.nn.functional as F
 from torch import Tensor, nn
@@ -111,8 +112,11 @@ class Ops:
 TORCH_OPS = Ops(F.linear, torch.relu, torch.tanh, torch.sigmoid, lambda xs: torch.cat(xs, dim=-1),
                 torch.broadcast_to)
 # numpy's linear takes the weight already transposed (numpy_layers stores it so): PairNet's decisions.
-NUMPY_OPS = Ops(lambda x, wt, b: x @ wt + b, lambda x: np.maximum(x, 0), np.tanh,
-                lambda x: 0.5 * (np.tanh(0.5 * x) + 1), lambda xs: np.concatenate(xs, axis=-1), np.broadcast_to)
+# The sigmoid is scipy's expit, which stays positive down to where torch's does (about -88 in float32):
+# 0.5 (tanh(x / 2) + 1) is exactly 0 below about -17, and an attention whose every gate is 0 divides
+# 0 by 0 (PairNet's robot attention), a NaN logit that argmax would then take.
+NUMPY_OPS = Ops(lambda x, wt, b: x @ wt + b, lambda x: np.maximum(x, 0), np.tanh, expit,
+                lambda xs: np.concatenate(xs, axis=-1), np.broadcast_to)
 
 
 def heural_forward(ops: Ops, layers: dict, tasks, robots, mask):

@@ -99,6 +99,23 @@ def test_the_numpy_and_torch_forwards_agree():
                                    rtol=1e-5, atol=1e-5)
 
 
+def test_gates_far_below_zero_still_give_finite_logits_that_agree_with_torch():
+    """An attention whose every robot gate is far below 0 (here -40) is a weighted mean of tiny weights,
+    not 0 / 0: the numpy forward stays finite and equal to torch's."""
+    torch.manual_seed(0)
+    net = PairNet(**SIZES)
+    with torch.no_grad():
+        net.robot_attention[2].weight.zero_()
+        net.robot_attention[2].bias.fill_(-40.0)
+    obs = random_obs()
+    expected = torch_logits(net, obs)
+    fast = net.inference()
+    for i in range(3):
+        logits = fast.logits({key: value[i] for key, value in obs.items()})
+        assert np.isfinite(logits).all()
+        np.testing.assert_allclose(logits, expected[i], rtol=1e-5, atol=1e-5)
+
+
 def test_robots_are_a_set_slots_permute_and_copies_are_never_chosen():
     torch.manual_seed(1)
     net = PairNet(**SIZES)
