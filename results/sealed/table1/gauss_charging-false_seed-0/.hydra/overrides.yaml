@@ -1,0 +1,3 @@
+- dataset=gauss
+- charging=false
+- seed=0

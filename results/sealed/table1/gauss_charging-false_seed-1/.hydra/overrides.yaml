@@ -1,0 +1,4 @@
+- dataset=gauss
+- charging=false
+- seed=1
+- eval.record=0

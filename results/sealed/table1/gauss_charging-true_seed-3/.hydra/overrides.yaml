@@ -1,0 +1,4 @@
+- dataset=gauss
+- charging=true
+- seed=3
+- eval.record=0
