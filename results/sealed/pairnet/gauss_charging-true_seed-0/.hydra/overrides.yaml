@@ -1,0 +1,5 @@
+- experiment=table1_gauss
+- agent=pairnet
+- charging=true
+- seed=0
+- trainer.workers=1
