@@ -17,6 +17,8 @@ What a fork knows of the tasks to come is `information` (heural.sim.episode.ware
 same draws for every slot, so that slots are compared on the same futures.
 """
 
+import abc
+
 import numpy as np
 
 from heural.errors import ConfigError
@@ -81,7 +83,21 @@ def _make_base(name: str) -> Policy:
     return build_policy(BASELINES[name], rule_options(name))
 
 
-class Rollout(Policy):
+class SlotPlanner(Policy):
+    """A planner that scores every LA slot (`scores`, a cost to go) and takes the cheapest, ties to the lower;
+    a lone task is taken without scoring. The scores are also what DAgger's labels are made of."""
+
+    @abc.abstractmethod
+    def scores(self, view: DecisionView) -> np.ndarray:
+        """float64 [K]: each slot's cost to go."""
+
+    def choose(self, view: DecisionView) -> Choice:
+        if view.la_size == 1:
+            return Choice(0)
+        return Choice(int(np.argmin(self.scores(view))))
+
+
+class Rollout(SlotPlanner):
     """Forks the episode for each LA task, plays `base` for `horizon` decisions, takes the cheapest (module docstring).
 
     Its settings are `options` (`policy=rollout`'s, or DAgger's trainer.teacher); `base`, a Policy,
@@ -108,11 +124,6 @@ class Rollout(Policy):
         self.base.reset(seed)
         if self.sampler is not None:
             self.sampler.reset(seed)
-
-    def choose(self, view: DecisionView) -> Choice:
-        if view.la_size == 1:
-            return Choice(0)
-        return Choice(int(np.argmin(self.scores(view))))
 
     def scores(self, view: DecisionView) -> np.ndarray:
         """float64 [K]: each slot's rollout cost; a copy of slot 0 is scored as slot 0, without a fork of its own."""

@@ -16,13 +16,13 @@ what the first knew, so no deeper fork learns of a later arrival.
 
 import numpy as np
 
-from heural.policies.base import Choice, Policy
-from heural.policies.rollout import Rollout
+from heural.policies.base import Policy
+from heural.policies.rollout import SlotPlanner, Rollout
 from heural.policies.settings import Teacher, TreeConfig
 from heural.sim.episode.view import DecisionView
 
 
-class RolloutTree(Policy):
+class RolloutTree(SlotPlanner):
     """The rollout's scores, the best `width` slots deepened by a second-level search (module docstring)."""
 
     def __init__(self, options: TreeConfig, base: Policy | None = None):
@@ -36,11 +36,6 @@ class RolloutTree(Policy):
 
     def reset(self, seed: int | None) -> None:
         self.first.reset(seed)
-
-    def choose(self, view: DecisionView) -> Choice:
-        if view.la_size == 1:
-            return Choice(0)
-        return Choice(int(np.argmin(self.scores(view))))
 
     def scores(self, view: DecisionView) -> np.ndarray:
         """float64 [K]: the rollout's score of each slot, the `width` best replaced by their two-level score."""
