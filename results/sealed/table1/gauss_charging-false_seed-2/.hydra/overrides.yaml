@@ -1,0 +1,5 @@
+- dataset=gauss
+- charging=false
+- seed=2
+- eval.record=0
+- resume=true
