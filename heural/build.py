@@ -40,7 +40,7 @@ class Run:
 def build(cfg: DictConfig) -> Run:
     """Check the run's config and build the layout, its distances and the episode rules."""
     config = checked(cfg)
-    layout = load_layout(config.layout)
+    layout = load_layout(config.layout, config.fleet)
     starts = int(np.count_nonzero(layout.component)) - len(layout.docks)
     if config.fleet > starts:
         raise ConfigError(f"fleet={config.fleet}: layout {layout.name} has only {starts} free non-dock cells; "

@@ -8,3 +8,6 @@ map: ???
 docks: auto
 # Number of docks placed when docks is auto.
 n_docks: 8
+# Or one dock per this many robots of the fleet (rounded up), with n_docks=null: the scale
+# benchmark's chargers, sized to its fleets (docs/model.md, The battery and the docks).
+robots_per_dock: null

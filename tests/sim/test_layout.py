@@ -69,6 +69,33 @@ def test_warehouse_loads_with_deterministic_auto_docks_on_open_floor():
     assert layout.origins.size == 5699 - 8 and not layout.has_stations
 
 
+def test_robots_per_dock_grows_the_docks_with_the_fleet():
+    fixed = load_layout(LayoutConfig(name="movingai", map="warehouse-10-20-10-2-1.map", docks="auto", n_docks=8))
+    per = LayoutConfig(name="movingai", map="warehouse-10-20-10-2-1.map", docks="auto", robots_per_dock=8)
+    # One dock per 8 robots, rounded up; farthest-point placement is greedy, so the first 8 docks are n_docks=8's.
+    for fleet, n_docks in ((100, 13), (800, 100), (1600, 200), (7, 1)):
+        docks = load_layout(per, fleet).docks
+        assert len(docks) == n_docks == len(set(docks.tolist()))
+        np.testing.assert_array_equal(docks[:min(8, n_docks)], fixed.docks[:min(8, n_docks)])
+    with pytest.raises(ConfigError, match=r"^layout movingai: layout.robots_per_dock places docks by the fleet, "
+                                          r"and none was given$"):
+        load_layout(per)
+
+
+@pytest.mark.parametrize(
+    ("keys", "message"),
+    [
+        ({"docks": "auto", "n_docks": 8, "robots_per_dock": 8}, r"takes layout.n_docks or layout.robots_per_dock, not both"),
+        ({"docks": "auto"}, r"takes layout.n_docks or layout.robots_per_dock, not neither"),
+        ({"docks": "auto", "robots_per_dock": 0}, r"layout.robots_per_dock must be an integer >= 1 or null, got 0"),
+        ({"docks": [[2, 2]], "robots_per_dock": 4}, r"robots_per_dock=4 places docks, so it needs docks: auto"),
+    ],
+)
+def test_the_dock_count_is_given_once(keys, message):
+    with pytest.raises(ConfigError, match=message):
+        LayoutConfig(name="movingai", map="warehouse-10-20-10-2-1.map", **keys)
+
+
 def test_the_shipped_options_are_layout_configs_with_only_their_own_values():
     assert load_option("layout", "sorting64") == config("sorting64")
     assert load_option("layout", "open64") == LayoutConfig(name="open64", map="open64.map", docks=[
@@ -105,7 +132,7 @@ def test_pockets_are_left_out_and_relative_map_paths_resolve(tmp_path, monkeypat
         ({"docks": [[14, 63], [14, 63]]}, r"dock \[14, 63\] is listed twice"),
         ({"docks": [[10, 4]]}, r"dock \[10, 4\] is also a station"),
         ({"docks": [[14, 63]], "n_docks": 3}, r"n_docks=3 but 1 docks are listed"),
-        ({"docks": "auto", "n_docks": 0}, r"layout.n_docks must be an integer >= 1"),
+        ({"docks": "auto", "n_docks": 0}, r"layout.n_docks must be an integer >= 1 or null, got 0"),
         ({"docks": "auto", "n_docks": 5000}, r"n_docks=5000 but only"),
         ({"origins": [[10, 4, 1]]}, r"origins entry \[10, 4, 1\] is not an \[x, y\] pair"),
         ({"destinations": []}, r"destinations must be a non-empty list"),

@@ -1,7 +1,7 @@
 """A layout: a Moving AI map plus the charging docks and task stations on it (docs/model.md, The world).
 
 A `layout` option (heural.sim.world.settings.LayoutConfig, conf/layout/*.yaml) names the map, the
-docks (a list of [x, y] or `auto`) and the stations (`origins`, `destinations`: lists of
+docks (a list of [x, y], or `auto`: a number of them, fixed or per robot of the fleet) and the stations (`origins`, `destinations`: lists of
 [x, y], or null for any free non-dock cell). Moving AI maps can hold enclosed pockets, so docks, stations and (in
 datasets) robots are restricted to the largest connected component of free cells; the grid
 itself stays as the map says.
@@ -9,6 +9,7 @@ itself stays as the map says.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numba
@@ -122,8 +123,18 @@ def _cells(grid: Grid, value, key: str, where: str, component: np.ndarray) -> np
     return np.array(cells, dtype=np.int32)
 
 
-def load_layout(cfg: LayoutConfig) -> Layout:
-    """Build a Layout from a `layout` option (heural.sim.world.settings), its cells checked on the map."""
+def dock_count(cfg: LayoutConfig, fleet: int | None) -> int | None:
+    """How many docks `auto` places: n_docks, or one per `robots_per_dock` robots of `fleet`, rounded up."""
+    if cfg.robots_per_dock is None:
+        return cfg.n_docks
+    if fleet is None:
+        raise ConfigError(f"layout {cfg.name}: layout.robots_per_dock places docks by the fleet, and none was given")
+    return math.ceil(fleet / cfg.robots_per_dock)
+
+
+def load_layout(cfg: LayoutConfig, fleet: int | None = None) -> Layout:
+    """Build a Layout from a `layout` option (heural.sim.world.settings), its cells checked on the map;
+    `fleet` is the run's number of robots, which `robots_per_dock` sizes the docks by."""
     where = f"layout {cfg.name}"
     grid = load_map(resolve_map(cfg.map, where))
     component = largest_component(grid)
@@ -138,7 +149,7 @@ def load_layout(cfg: LayoutConfig) -> Layout:
         if cells is not None:
             station_cells[cells] = True
 
-    n_docks = cfg.n_docks
+    n_docks = dock_count(cfg, fleet)
     if cfg.docks == "auto":
         docks = auto_docks(grid, component & ~station_cells, n_docks, where)
     else:

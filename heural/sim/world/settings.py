@@ -213,8 +213,11 @@ class LayoutConfig:
     # Charging docks: a list of [x, y] (x the column, y the row, origin top-left), or `auto`, which
     # spreads n_docks by farthest-point placement on open floor.
     docks: Any
-    # Number of docks: required with docks `auto`; with a list, null or the list's length.
+    # Number of docks: with docks `auto`, it or robots_per_dock; with a list, null or the list's length.
     n_docks: int | None = None
+    # With docks `auto`: one dock per this many robots of the run's fleet (rounded up), instead of a
+    # fixed n_docks, so that the chargers grow with the fleet (docs/model.md, The battery and the docks).
+    robots_per_dock: int | None = None
     # Task origins as [x, y]; null: any free non-dock cell of the main connected region.
     origins: Any = None
     # Task destinations as [x, y]; null: any free non-dock cell of the main connected region.
@@ -223,10 +226,16 @@ class LayoutConfig:
     def __post_init__(self):
         if not isinstance(self.name, str) or not self.name:
             raise ConfigError(f"layout: layout.name must be a non-empty string, got {self.name!r}")
-        if self.docks == "auto" and (not isinstance(self.n_docks, int) or isinstance(self.n_docks, bool)
-                                     or self.n_docks < 1):
-            raise ConfigError(f"layout {self.name}: layout.n_docks must be an integer >= 1 with docks: auto, "
-                              f"got {self.n_docks!r}")
+        for key in ("n_docks", "robots_per_dock"):
+            value = getattr(self, key)
+            if value is not None and (not isinstance(value, int) or isinstance(value, bool) or value < 1):
+                raise ConfigError(f"layout {self.name}: layout.{key} must be an integer >= 1 or null, got {value!r}")
+        if self.docks == "auto" and (self.n_docks is None) == (self.robots_per_dock is None):
+            raise ConfigError(f"layout {self.name}: docks: auto takes layout.n_docks or layout.robots_per_dock, "
+                              f"not {'both' if self.n_docks is not None else 'neither'} (set the other to null)")
+        if self.docks != "auto" and self.robots_per_dock is not None:
+            raise ConfigError(f"layout {self.name}: layout.robots_per_dock={self.robots_per_dock} places docks, "
+                              "so it needs docks: auto, not a list of docks")
         resolve_map(self.map, f"layout {self.name}")
 
 
