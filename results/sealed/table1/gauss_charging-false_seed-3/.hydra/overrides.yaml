@@ -1,0 +1,5 @@
+- dataset=gauss
+- charging=false
+- seed=3
+- eval.record=0
+- resume=true

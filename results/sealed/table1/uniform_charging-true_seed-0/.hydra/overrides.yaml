@@ -1,0 +1,3 @@
+- dataset=uniform
+- charging=true
+- seed=0
