@@ -1,0 +1,3 @@
+- dataset=uniform
+- charging=false
+- seed=0
