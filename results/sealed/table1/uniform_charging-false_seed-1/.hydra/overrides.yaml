@@ -1,0 +1,4 @@
+- dataset=uniform
+- charging=false
+- seed=1
+- eval.record=0
