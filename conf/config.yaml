@@ -33,6 +33,8 @@ defaults:
   - experiment: null
   # A learned agent other than the paper's: pairnet (policy=pairnet trainer=dagger) | paper; null: the policy and trainer above.
   - agent: null
+  # A hyperparameter search, run with -m (conf/hparams_search/, docs/search.md): ppo | pairnet; null: none.
+  - hparams_search: null
 
 trainer:
   # Seed of action sampling, minibatch order and env resets: the run's seed.

@@ -14,7 +14,9 @@ exit codes:
   naming the step, the robot and its cells: the layout lets robots block each other for good.
 
 In a sweep (`-m`) a job that fails records why in its job.json (`bad input: ...`,
-`stuck: ...`) and the others go on.
+`stuck: ...`) and the others go on. In a search (a sweeper whose config names an `objective`,
+hydra/sweeper=optuna) a job is a trial (heural.sweep.search_trial): it trains, plays no test
+list, and returns the objective, or None when it failed.
 
 What a run says goes through Python's logging, which Hydra's job logging sends to the
 terminal and to run.log in the run directory (conf/config.yaml, `hydra.job_logging`); the
@@ -36,7 +38,7 @@ from omegaconf import DictConfig
 from heural.cli import check_command_line
 from heural.compose import CONF_SEARCH_PATH, CONFIG_NAME, VERSION_BASE
 from heural.errors import ConfigError
-from heural.sweep import write_status
+from heural.sweep import search_trial, write_status
 
 EXIT_BAD_INPUT, EXIT_STUCK = 2, 3
 # By name: run as `python -m heural.run`, this module's __name__ is __main__.
@@ -54,7 +56,7 @@ def __getattr__(name: str):
 
 
 @hydra.main(version_base=VERSION_BASE, config_path=CONF_SEARCH_PATH, config_name=CONFIG_NAME)
-def _hydra_main(cfg: DictConfig) -> None:
+def _hydra_main(cfg: DictConfig) -> float | None:
     # The work's modules (torch, numba, the simulator), now that the command line has passed its check.
     from heural.job import run
     from heural.progress import show_bars
@@ -77,8 +79,9 @@ def _hydra_main(cfg: DictConfig) -> None:
     # A sweep's job: its error goes to job.json and the sweep goes on (heural.sweep).
     _number_terminal_lines(hydra_cfg.job.num)
     started = time.perf_counter()
+    searched = hydra_cfg.sweeper.get("objective") is not None
     try:
-        run(cfg, out_dir)
+        value = search_trial(cfg, out_dir) if searched else run(cfg, out_dir)
     except Exception as err:  # noqa: BLE001 - any failure of one job is reported, not raised
         expected = {ConfigError: "bad input", Stuck: "stuck"}
         kind = next((name for cls, name in expected.items() if isinstance(err, cls)), type(err).__name__)
@@ -86,8 +89,9 @@ def _hydra_main(cfg: DictConfig) -> None:
         if not isinstance(err, tuple(expected)):
             (out_dir / "error.txt").write_text(traceback.format_exc())
         write_status(out_dir, "failed", time.perf_counter() - started, f"{kind}: {err}")
-    else:
-        write_status(out_dir, "ok", time.perf_counter() - started)
+        return None
+    write_status(out_dir, "ok", time.perf_counter() - started)
+    return value if searched else None
 
 
 def _number_terminal_lines(job: int) -> None:

@@ -4,7 +4,8 @@ The check composes a job for the values each swept key can take, so it needs the
 sweeper's reading of the override grammar: the basic sweeper lists every value of `a,b`,
 `choice`, `range`, `glob`, `sort` and `shuffle` and launches every combination, and cannot
 list `interval`; a sweeper that searches (Optuna's, with `interval(...)` and `tag(...)`)
-reads more forms and launches as many trials as it is told. The composed
+reads more forms and launches as many trials as it is told (heural's own, `hydra/sweeper=optuna`:
+its jobs are checked at each end of every interval and at every choice). The composed
 `hydra.sweeper._target_` says which sweeper runs; RULES maps each `hydra/sweeper` option heural
 knows to its rule, and is the one place where another sweeper's rule plugs in.
 """
@@ -20,6 +21,8 @@ from omegaconf import DictConfig
 
 from heural.compose import one_line
 from heural.errors import ConfigError
+from hydra_plugins.heural_optuna._space import dimension
+from hydra_plugins.heural_optuna.optuna_sweeper import check_settings
 
 # More jobs than this is a slip (range(0, 10**6)), not an experiment: Hydra composes every
 # job's config before it launches the first, about 0.1 s each here, and the paper's largest
@@ -72,8 +75,21 @@ class BasicRule:
         return math.prod(len(v) for v in values)
 
 
+class SearchRule:
+    """heural's Optuna sweeper: a searched key stands for its interval's two ends or its choices, a plain
+    override for its value, and the search launches `n_trials` jobs."""
+
+    def values(self, override: Override, options: list[str]) -> list[str]:
+        searched = dimension(override)
+        return searched.endpoints() if searched is not None else listed(override, options)
+
+    def jobs(self, sweeper: DictConfig, values: list[list[str]]) -> int:
+        check_settings(sweeper)
+        return sweeper.n_trials
+
+
 # By the hydra/sweeper option that configures the sweeper.
-RULES: dict[str, SweepRule] = {"basic": BasicRule()}
+RULES: dict[str, SweepRule] = {"basic": BasicRule(), "optuna": SearchRule()}
 
 
 def rule_of(sweeper: DictConfig) -> SweepRule:

@@ -1,0 +1,233 @@
+"""The search: an Optuna study in the sweep's folder, asked for `n_jobs` trials at a time, told what each returned.
+
+- **The study** is the SQLite file study.db in `hydra.sweep.dir` (or `hydra.sweeper.storage`).
+  Its user attrs hold what it searches (the objective, the direction, the space, the fixed
+  overrides); a rerun with the same command and folder resumes it, and one that searches
+  anything else is refused in one line, since its values would not be comparable.
+- **A resume** ends with exactly `n_trials` finished trials: a trial still running in the
+  study when it is opened was killed with its search; it is marked failed, listed as
+  interrupted (in the study's user attrs and in its job folder's job.json) and not counted,
+  and a new trial takes its place. A trial whose job failed is counted: its parameters are an
+  answer too, and counting it keeps a search that cannot succeed from running for ever.
+- **A batch** is `n_jobs` trials asked at once and launched together, on whatever launcher
+  is configured (basic: one after another; joblib: side by side); each job's number is its
+  trial's number, so a job folder and a trial are named alike.
+- **The tables**, trials.csv (number, state, value, duration, parameters, error) and
+  best.yaml (the best trial, its value, its parameters and the overrides that rerun it), are
+  written after every batch, so a kill loses no finished trial's row.
+"""
+
+import csv
+import io
+import logging
+import math
+import sys
+from pathlib import Path
+
+import optuna
+import yaml
+from hydra.core.override_parser.overrides_parser import OverridesParser
+from hydra.core.plugins import Plugins
+from hydra.errors import HydraException
+from omegaconf import OmegaConf
+from optuna.trial import TrialState
+
+from heural.compose import one_line
+from heural.errors import ConfigError
+from heural.files import atomic_write_bytes
+from heural.sweep import JOB_FILE, read_job, write_status
+from hydra_plugins.heural_optuna._space import space_of
+from hydra_plugins.heural_optuna.optuna_sweeper import check_settings
+
+STUDY_FILE, TRIALS_FILE, BEST_FILE = "study.db", "trials.csv", "best.yaml"
+# The study's user attrs: what it searches, and the numbers of the trials a kill interrupted.
+SEARCH, INTERRUPTED = "search", "interrupted"
+# A trial's user attrs: its job's own seconds (job.json), and why its job failed.
+SECONDS, ERROR = "seconds", "error"
+log = logging.getLogger(__name__)
+
+
+class Search:
+    """One `-m` run of the sweeper: its settings, Hydra's launcher, and the sweep's folder."""
+
+    def __init__(self, conf: dict, hydra_context, task_function, config) -> None:
+        self.conf, self.config = conf, config
+        self.launcher = Plugins.instance().instantiate_launcher(hydra_context=hydra_context,
+                                                                task_function=task_function, config=config)
+        self.sweep_dir = Path(config.hydra.sweep.dir)
+
+    def run(self, arguments: list[str]) -> None:
+        """The search, a bad setting, space or study file refused in one line with exit code 2."""
+        try:
+            self._run(arguments)
+        except ConfigError as err:
+            print(f"error: {err}", file=sys.stderr)
+            raise SystemExit(2) from None
+
+    def _run(self, arguments: list[str]) -> None:
+        check_settings(self.conf)
+        params = [f"{key}={value}" for key, value in (self.conf["params"] or {}).items()]
+        try:
+            overrides = OverridesParser.create().parse_overrides([*params, *arguments])
+        except HydraException as err:
+            raise ConfigError(one_line(err)) from None
+        space, fixed = space_of(overrides)
+        self.sweep_dir.mkdir(parents=True, exist_ok=True)
+        OmegaConf.save(self.config, self.sweep_dir / "multirun.yaml")
+        study = self._study({"objective": self.conf["objective"], "direction": self.conf["direction"],
+                             "space": {key: d.describe() for key, d in space.items()}, "fixed": sorted(fixed)})
+        self._interrupt_stale(study)
+        distributions = {key: d.distribution() for key, d in space.items()}
+        n_trials, n_jobs = self.conf["n_trials"], self.conf["n_jobs"]
+        while (to_go := n_trials - len(counted(study))) > 0:
+            trials = [study.ask(distributions) for _ in range(min(n_jobs, to_go))]
+            batch = [[*fixed, *(f"{key}={shown(value)}" for key, value in trial.params.items())] for trial in trials]
+            returns = self.launcher.launch(batch, initial_job_idx=trials[0].number)
+            for trial, ret in zip(trials, returns):
+                job = read_job(Path(ret.hydra_cfg.hydra.runtime.output_dir))
+                value, error = outcome(ret, job)
+                if job is not None:
+                    trial.set_user_attr(SECONDS, job["seconds"])
+                if value is None:
+                    trial.set_user_attr(ERROR, error)
+                    study.tell(trial, state=TrialState.FAIL)
+                    log.warning(f"trial {trial.number} failed: {error}")
+                else:
+                    study.tell(trial, value)
+            write_tables(study, list(space), n_trials, self.sweep_dir)
+        write_tables(study, list(space), n_trials, self.sweep_dir)
+        log.info(summary_line(study, n_trials))
+
+    def _study(self, searches: dict) -> optuna.Study:
+        """The sweep folder's study, made if new; one that searches anything other than `searches` is refused."""
+        path = self.sweep_dir / STUDY_FILE
+        storage = self.conf["storage"] or f"sqlite:///{path}"
+        name = self.conf["study_name"]
+        sampler = self.conf["sampler"]
+        try:
+            if name in optuna.get_all_study_names(storage):
+                study = optuna.load_study(study_name=name, storage=storage, sampler=sampler)
+                refuse_other(study, searches, self.conf["storage"] or str(path))
+                log.info(f"study {name} ({self.conf['storage'] or path}): resumed, "
+                         f"{len(counted(study))} of {self.conf['n_trials']} trials done")
+                return study
+            study = optuna.create_study(study_name=name, storage=storage, sampler=sampler,
+                                        direction=self.conf["direction"])
+        except ConfigError:
+            raise
+        except Exception as err:  # noqa: BLE001 - whatever a storage that is not a study raises is the file's fault
+            raise ConfigError(f"{self.conf['storage'] or path}: not an Optuna study ({one_line(err)}); "
+                              "give a new hydra.sweep.dir") from None
+        study.set_user_attr(SEARCH, searches)
+        study.set_user_attr(INTERRUPTED, [])
+        log.info(f"study {name} ({self.conf['storage'] or path}): new, {self.conf['n_trials']} trials")
+        return study
+
+    def _interrupt_stale(self, study: optuna.Study) -> None:
+        """Mark the trials a kill left running as failed and interrupted, and say so in their job folders."""
+        stale = [t.number for t in study.get_trials(deepcopy=False, states=(TrialState.RUNNING, TrialState.WAITING))]
+        if not stale:
+            return
+        study.set_user_attr(INTERRUPTED, [*study.user_attrs.get(INTERRUPTED, []), *stale])
+        folders = job_folders(self.sweep_dir)
+        for number in stale:
+            study.tell(number, state=TrialState.FAIL)
+            if number in folders and not (folders[number] / JOB_FILE).is_file():
+                write_status(folders[number], "interrupted", 0.0, "killed while running; a later trial replaces it")
+        log.info(f"trials {', '.join(map(str, stale))} were running when the search stopped: "
+                 "marked interrupted, and run again as new trials")
+
+
+def refuse_other(study: optuna.Study, searches: dict, where: str) -> None:
+    """Refuse a study whose stored search differs from `searches`, in one line naming the first difference."""
+    saved = study.user_attrs.get(SEARCH)
+    if saved == searches:
+        return
+    if saved is None:
+        raise ConfigError(f"{where}: holds a study heural did not make; give a new hydra.sweep.dir")
+    for part in ("objective", "direction"):
+        if saved[part] != searches[part]:
+            differs = f"{part} {saved[part]} there, {searches[part]} here"
+            break
+    else:
+        keys = sorted(saved["space"].keys() | searches["space"].keys())
+        spaces = [f"{k}: {saved['space'].get(k, 'not searched')} there, {searches['space'].get(k, 'not searched')} here"
+                  for k in keys if saved["space"].get(k) != searches["space"].get(k)]
+        fixed = [f"{line} there only" for line in saved["fixed"] if line not in searches["fixed"]] + \
+                [f"{line} here only" for line in searches["fixed"] if line not in saved["fixed"]]
+        differs = "; ".join([*spaces, *fixed][:3])
+    raise ConfigError(f"{where}: holds a study of another search ({differs}); rerun the search's own command "
+                      "to resume it, or give a new hydra.sweep.dir")
+
+
+def counted(study: optuna.Study) -> list:
+    """The finished trials that count towards n_trials: all but the interrupted ones."""
+    interrupted = set(study.user_attrs.get(INTERRUPTED, []))
+    return [t for t in study.get_trials(deepcopy=False) if t.state.is_finished() and t.number not in interrupted]
+
+
+def outcome(ret, job: dict | None) -> tuple[float | None, str | None]:
+    """(the trial's value, None), or (None, why its job failed): its own error (its `job` status), or what it
+    returned."""
+    try:
+        value = ret.return_value
+    except Exception as err:  # noqa: BLE001 - a job that raised is a failed trial, whatever it raised
+        return None, f"{type(err).__name__}: {one_line(err)}"
+    if isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value):
+        return float(value), None
+    return None, job["error"] if job and job["error"] else f"the job returned {value!r}, not a finite number"
+
+
+def shown(value) -> str:
+    """A drawn value as an override's value: a float in full (repr), anything else as it is."""
+    return repr(value) if isinstance(value, float) else str(value)
+
+
+def job_folders(sweep_dir: Path) -> dict[int, Path]:
+    """The sweep's job folders by job number, as Hydra wrote it in each job's .hydra/hydra.yaml at its start."""
+    found = {}
+    for path in sweep_dir.glob("*/.hydra/hydra.yaml"):
+        number = OmegaConf.select(OmegaConf.load(path), "hydra.job.num")
+        if isinstance(number, int):
+            found[number] = path.parent.parent
+    return found
+
+
+def write_tables(study: optuna.Study, keys: list[str], n_trials: int, sweep_dir: Path) -> None:
+    """trials.csv, one row per trial, and best.yaml, once a trial is complete (module docstring)."""
+    interrupted = set(study.user_attrs.get(INTERRUPTED, []))
+    buffer = io.StringIO()
+    writer = csv.writer(buffer, lineterminator="\n")
+    writer.writerow(["number", "state", "value", "seconds", *keys, "error"])
+    for t in study.get_trials(deepcopy=False):
+        # The job's own time: a batch's trials are asked together, so the time from ask to tell is the batch's.
+        duration = t.user_attrs.get(SECONDS, "")
+        error = "interrupted: killed while running" if t.number in interrupted else t.user_attrs.get(ERROR, "")
+        writer.writerow([t.number, t.state.name, "" if t.value is None else t.value, duration,
+                         *(t.params.get(key, "") for key in keys), error])
+    atomic_write_bytes(sweep_dir / TRIALS_FILE, buffer.getvalue())
+    complete = study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,))
+    if not complete:
+        return
+    best = study.best_trial
+    summary = {"objective": study.user_attrs[SEARCH]["objective"], "direction": study.direction.name.lower(),
+               "best_trial": best.number, "best_value": best.value,
+               "best_params": {key: typed(value) for key, value in best.params.items()},
+               "overrides": " ".join(f"{key}={shown(value)}" for key, value in best.params.items()),
+               "complete": len(complete), "counted": len(counted(study)), "n_trials": n_trials}
+    atomic_write_bytes(sweep_dir / BEST_FILE, yaml.safe_dump(summary, sort_keys=False, width=10**6))
+
+
+def summary_line(study: optuna.Study, n_trials: int) -> str:
+    """How far the search is, and its best trial."""
+    done = f"search: {len(counted(study))} of {n_trials} trials done"
+    if not study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,)):
+        return f"{done}, none complete"
+    best = study.best_trial
+    return f"{done}; best: trial {best.number}, {best.value:.4f}, " + \
+        " ".join(f"{key}={shown(value)}" for key, value in best.params.items())
+
+
+def typed(value):
+    """A categorical value (kept as the grammar's string) as YAML reads it, so best.yaml shows 128, not '128'."""
+    return yaml.safe_load(value) if isinstance(value, str) else value
