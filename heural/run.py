@@ -90,8 +90,9 @@ def _hydra_main(cfg: DictConfig) -> float | None:
             (out_dir / "error.txt").write_text(traceback.format_exc())
         write_status(out_dir, "failed", time.perf_counter() - started, f"{kind}: {err}")
         return None
-    write_status(out_dir, "ok", time.perf_counter() - started)
-    return value if searched else None
+    value = value if searched else None
+    write_status(out_dir, "ok", time.perf_counter() - started, value=value)
+    return value
 
 
 def _number_terminal_lines(job: int) -> None:

@@ -32,10 +32,13 @@ JOB_FILE = "job.json"
 VALIDATION_COLUMN = "validation_cost"
 
 
-def write_status(out_dir: Path, status: str, seconds: float, error: str | None = None) -> None:
-    """Write the job's `job.json` ({"status": "ok" | "failed" | "interrupted", "seconds", "error"}) atomically."""
+def write_status(out_dir: Path, status: str, seconds: float, error: str | None = None,
+                 value: float | None = None) -> None:
+    """Write the job's `job.json` ({"status": "ok" | "failed" | "interrupted", "seconds", "error", "value"})
+    atomically; `value` is a search trial's objective, which a resumed search reads back when the kill came
+    after the job's end but before the study was told."""
     atomic_write_bytes(out_dir / JOB_FILE, json.dumps({"status": status, "seconds": round(seconds, 3),
-                                                       "error": error}) + "\n")
+                                                       "error": error, "value": value}) + "\n")
 
 
 def read_statuses(sweep_dir: Path) -> list[tuple[str, dict | None]]:

@@ -4,10 +4,11 @@
   Its user attrs hold what it searches (the objective, the direction, the space, the fixed
   overrides); a rerun with the same command and folder resumes it, and one that searches
   anything else is refused in one line, since its values would not be comparable.
-- **A resume** ends with exactly `n_trials` finished trials: a trial still running in the
-  study when it is opened was killed with its search; it is marked failed, listed as
-  interrupted (in the study's user attrs and in its job folder's job.json) and not counted,
-  and a new trial takes its place. A trial whose job failed is counted: its parameters are an
+- **A resume** ends with exactly `n_trials` finished trials. A trial still running in the
+  study when it is opened was stopped with its search: if its job had ended (its job.json
+  says so, with the value), the study is told what it said; if not, the trial is marked
+  failed, listed as interrupted (in the study's user attrs and in its job.json) and not
+  counted, and a new trial takes its place. A trial whose job failed is counted: its parameters are an
   answer too, and counting it keeps a search that cannot succeed from running for ever.
 - **A batch** is `n_jobs` trials asked at once and launched together, on whatever launcher
   is configured (basic: one after another; joblib: side by side); each job's number is its
@@ -42,8 +43,8 @@ from hydra_plugins.heural_optuna.optuna_sweeper import check_settings
 STUDY_FILE, TRIALS_FILE, BEST_FILE = "study.db", "trials.csv", "best.yaml"
 # The study's user attrs: what it searches, and the numbers of the trials a kill interrupted.
 SEARCH, INTERRUPTED = "search", "interrupted"
-# A trial's user attrs: its job's own seconds (job.json), and why its job failed.
-SECONDS, ERROR = "seconds", "error"
+# A failed trial's user attr: why its job failed, when its job.json does not say.
+ERROR = "error"
 log = logging.getLogger(__name__)
 
 
@@ -76,7 +77,7 @@ class Search:
         OmegaConf.save(self.config, self.sweep_dir / "multirun.yaml")
         study = self._study({"objective": self.conf["objective"], "direction": self.conf["direction"],
                              "space": {key: d.describe() for key, d in space.items()}, "fixed": sorted(fixed)})
-        self._interrupt_stale(study)
+        self._settle_stale(study)
         distributions = {key: d.distribution() for key, d in space.items()}
         n_trials, n_jobs = self.conf["n_trials"], self.conf["n_jobs"]
         while (to_go := n_trials - len(counted(study))) > 0:
@@ -84,10 +85,7 @@ class Search:
             batch = [[*fixed, *(f"{key}={shown(value)}" for key, value in trial.params.items())] for trial in trials]
             returns = self.launcher.launch(batch, initial_job_idx=trials[0].number)
             for trial, ret in zip(trials, returns):
-                job = read_job(Path(ret.hydra_cfg.hydra.runtime.output_dir))
-                value, error = outcome(ret, job)
-                if job is not None:
-                    trial.set_user_attr(SECONDS, job["seconds"])
+                value, error = outcome(ret, read_job(Path(ret.hydra_cfg.hydra.runtime.output_dir)))
                 if value is None:
                     trial.set_user_attr(ERROR, error)
                     study.tell(trial, state=TrialState.FAIL)
@@ -123,19 +121,27 @@ class Search:
         log.info(f"study {name} ({self.conf['storage'] or path}): new, {self.conf['n_trials']} trials")
         return study
 
-    def _interrupt_stale(self, study: optuna.Study) -> None:
-        """Mark the trials a kill left running as failed and interrupted, and say so in their job folders."""
+    def _settle_stale(self, study: optuna.Study) -> None:
+        """Tell the study how the trials a kill left running ended: as their job.json says, or interrupted."""
         stale = [t.number for t in study.get_trials(deepcopy=False, states=(TrialState.RUNNING, TrialState.WAITING))]
-        if not stale:
-            return
-        study.set_user_attr(INTERRUPTED, [*study.user_attrs.get(INTERRUPTED, []), *stale])
         folders = job_folders(self.sweep_dir)
+        interrupted = []
         for number in stale:
+            job = read_job(folders[number]) if number in folders else None
+            if job is not None and job["status"] == "ok" and job["value"] is not None:
+                study.tell(number, job["value"])
+                continue
             study.tell(number, state=TrialState.FAIL)
-            if number in folders and not (folders[number] / JOB_FILE).is_file():
-                write_status(folders[number], "interrupted", 0.0, "killed while running; a later trial replaces it")
-        log.info(f"trials {', '.join(map(str, stale))} were running when the search stopped: "
-                 "marked interrupted, and run again as new trials")
+            if job is None:
+                interrupted.append(number)
+                if number in folders:
+                    write_status(folders[number], "interrupted", 0.0, "killed while running; a later trial replaces it")
+        if interrupted:
+            study.set_user_attr(INTERRUPTED, [*study.user_attrs.get(INTERRUPTED, []), *interrupted])
+        if stale:
+            log.info(f"trials {', '.join(map(str, stale))} were running when the search stopped: "
+                     f"{len(stale) - len(interrupted)} had ended, told as their job.json says; "
+                     f"{len(interrupted)} interrupted, run again as new trials")
 
 
 def refuse_other(study: optuna.Study, searches: dict, where: str) -> None:
@@ -196,14 +202,16 @@ def job_folders(sweep_dir: Path) -> dict[int, Path]:
 def write_tables(study: optuna.Study, keys: list[str], n_trials: int, sweep_dir: Path) -> None:
     """trials.csv, one row per trial, and best.yaml, once a trial is complete (module docstring)."""
     interrupted = set(study.user_attrs.get(INTERRUPTED, []))
+    jobs = {number: read_job(folder) or {} for number, folder in job_folders(sweep_dir).items()}
     buffer = io.StringIO()
     writer = csv.writer(buffer, lineterminator="\n")
     writer.writerow(["number", "state", "value", "seconds", *keys, "error"])
     for t in study.get_trials(deepcopy=False):
-        # The job's own time: a batch's trials are asked together, so the time from ask to tell is the batch's.
-        duration = t.user_attrs.get(SECONDS, "")
-        error = "interrupted: killed while running" if t.number in interrupted else t.user_attrs.get(ERROR, "")
-        writer.writerow([t.number, t.state.name, "" if t.value is None else t.value, duration,
+        job = jobs.get(t.number, {})
+        # The job's own time (job.json): a batch's trials are asked together, so Optuna's ask-to-tell time is the batch's.
+        error = "interrupted: killed while running" if t.number in interrupted else \
+            t.user_attrs.get(ERROR) or job.get("error") or ""
+        writer.writerow([t.number, t.state.name, "" if t.value is None else t.value, job.get("seconds", ""),
                          *(t.params.get(key, "") for key in keys), error])
     atomic_write_bytes(sweep_dir / TRIALS_FILE, buffer.getvalue())
     complete = study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,))

@@ -94,10 +94,9 @@ def dimension(override: Override) -> Dimension | None:
 
 def space_of(overrides: list[Override]) -> tuple[dict[str, Dimension], list[str]]:
     """The searched dimensions by key, and the fixed overrides' lines, key by key: a later override of a key
-    wins, as the sweeper reads `hydra.sweeper.params` and then the command line."""
+    wins (in the first one's place), as the sweeper reads `hydra.sweeper.params` and then the command line."""
     by_key: dict[str, Override] = {}
     for override in overrides:
-        by_key.pop(override.get_key_element(), None)
         by_key[override.get_key_element()] = override
     space, fixed = {}, []
     for key, override in by_key.items():
