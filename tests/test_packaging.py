@@ -27,10 +27,13 @@ SMALL_RUN = ["policy=fifo", "tasks=20", "fleet=2", "eval.lists=1", "eval.baselin
 
 
 def test_every_package_of_heural_is_in_the_wheel():
-    """pyproject.toml lists the packages by hand (conf/ is mapped to heural.conf): none may be missing."""
-    found = {".".join(p.parent.relative_to(ROOT).parts) for p in (ROOT / "heural").rglob("__init__.py")}
+    """pyproject.toml lists the packages by hand (conf/ is mapped to heural.conf, and the plugins' folder
+    hydra_plugins is Hydra's namespace package, without an __init__.py): none may be missing."""
+    found = {".".join(p.parent.relative_to(ROOT).parts) for folder in ("heural", "hydra_plugins")
+             for p in (ROOT / folder).rglob("__init__.py")}
     setuptools = PYPROJECT["tool"]["setuptools"]
-    assert sorted(setuptools["packages"]) == sorted(found | {"heural.conf"})
+    assert not (ROOT / "hydra_plugins" / "__init__.py").exists()
+    assert sorted(setuptools["packages"]) == sorted(found | {"heural.conf", "hydra_plugins"})
     assert setuptools["package-dir"] == {"heural.conf": "conf"}
     assert (ROOT / "conf" / "__init__.py").is_file()
 
