@@ -8,7 +8,9 @@ compose API on the same configs (the packaged ones, or --config-path, with --con
 --config-name), Hydra's override parser, and the configured sweeper's reading of each override
 (heural.sweepers: for the basic sweeper `a,b`, `choice`, `range` over ints or floats, `glob`
 over a group's options, `sort`, `shuffle`, quoted values, `~group`, `+key`, `++key`, and the
-sweeper's own `hydra.sweeper.params`). It then refuses, each with one line:
+sweeper's own `hydra.sweeper.params`; for hydra/sweeper=optuna, a search, also `interval`,
+`tag(log, ...)` and `int(interval(...))`, whose jobs are checked at both ends). It then refuses,
+each with one line:
 
 - a deletion of a key (`~fleet`): the run's schema needs every key (a group may be deleted,
   `~experiment`; a group the run needs is then missing, which the schema reports);

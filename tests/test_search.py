@@ -151,7 +151,8 @@ def test_a_study_file_heural_did_not_make_is_refused_in_one_line(tmp_path, monke
     sweep_dir = tmp_path / "search"
     sweep_dir.mkdir()
     optuna.create_study(study_name="search", storage=f"sqlite:///{sweep_dir / STUDY_FILE}")
-    code, err = main_in_process(["-m", *TINY, f"hydra.sweep.dir={sweep_dir}"], monkeypatch, capsys)
+    # Without -m: the search's config sets hydra.mode to MULTIRUN.
+    code, err = main_in_process([*TINY, f"hydra.sweep.dir={sweep_dir}"], monkeypatch, capsys)
     assert code == EXIT_BAD_INPUT
     assert_one_line(err, f"error: {sweep_dir / STUDY_FILE}: holds a study heural did not make")
     assert SEARCH not in study_of(sweep_dir).user_attrs and not study_of(sweep_dir).trials
@@ -169,6 +170,7 @@ def test_a_study_file_heural_did_not_make_is_refused_in_one_line(tmp_path, monke
     ("trainer.reward=choice(paper, shaped)", "trainer.reward='shaped' is unknown; allowed paper, accrued_waiting"),
     ("hydra.sweeper.n_trials=0", "hydra.sweeper.n_trials=0: allowed an integer >= 1"),
     ("hydra.sweeper.direction=lowest", "hydra.sweeper.direction='lowest' is unknown; allowed minimize, maximize"),
+    ("hydra.sweeper.params=null", "the search searches no key: every trial would be the same run"),
 ])
 def test_a_bad_search_space_value_is_refused_in_one_line(override, fragment, tmp_path, monkeypatch, capsys):
     code, err = main_in_process(["-m", *TINY, override, f"hydra.sweep.dir={tmp_path / 'search'}"], monkeypatch, capsys)

@@ -10,6 +10,8 @@ defaults:
   - override /hydra/sweeper: optuna
 
 hydra:
+  # A search is a sweep: -m may be left out.
+  mode: MULTIRUN
   sweep:
     # A trial's folder is its number; its parameters are in trials.csv.
     subdir: ${hydra.job.num}

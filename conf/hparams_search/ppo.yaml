@@ -12,6 +12,8 @@ defaults:
   - override /hydra/sweeper: optuna
 
 hydra:
+  # A search is a sweep: -m may be left out.
+  mode: MULTIRUN
   sweep:
     # A trial's folder is its number; its parameters are in trials.csv (they would make too long a name).
     subdir: ${hydra.job.num}

@@ -73,6 +73,9 @@ class Search:
         except HydraException as err:
             raise ConfigError(one_line(err)) from None
         space, fixed = space_of(overrides)
+        if not space:
+            raise ConfigError("the search searches no key: every trial would be the same run; give a key of "
+                              "hydra.sweeper.params or of the command line an interval(...) or a choice(...)")
         self.sweep_dir.mkdir(parents=True, exist_ok=True)
         OmegaConf.save(self.config, self.sweep_dir / "multirun.yaml")
         study = self._study({"objective": self.conf["objective"], "direction": self.conf["direction"],
