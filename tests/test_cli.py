@@ -139,7 +139,7 @@ REFUSED = [
                                          "tasks=interval(1,2)"], "tasks=interval(1,2): the basic sweeper runs a list"),
     # A sweeper heural's check has no rule for (heural/sweepers.py RULES) is refused, not guessed at.
     ("sweeper_without_a_rule", ["-m", "hydra.sweeper._target_=mine.Sweeper", "seed=0,1"],
-     "hydra.sweeper._target_=mine.Sweeper: heural's check reads the sweeps of the hydra/sweeper options basic only"),
+     "hydra.sweeper._target_=mine.Sweeper: heural's check reads the sweeps of the hydra/sweeper options basic, optuna only"),
     ("range_step_0", ["-m", "seed=range(0,10,0)"], "seed=range(0,10,0): range() arg 3 must not be zero"),
     ("float_range_step_0", ["-m", "reward.alpha=range(0.5,1.0,0.0)"], "Invalid range values (start:0.5, stop:1, step:0)"),
     ("range_too_long", ["-m", "seed=range(0,100000000)"], "seed=range(0,100000000): more than 10000 values; sweep fewer"),

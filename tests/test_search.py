@@ -19,9 +19,11 @@ import optuna
 import pytest
 import torch
 import yaml
+from hydra.types import RunMode
 from omegaconf import OmegaConf
 
 import heural.evaluate
+from heural.cli import check_command_line, compose_run
 from heural.errors import ConfigError
 from heural.run import EXIT_BAD_INPUT
 from heural.sweep import SweepReport, best_validation_cost, search_trial, write_status
@@ -33,6 +35,23 @@ TINY = ["hparams_search=ppo", "tasks=20", "fleet=4", "trainer.episodes=2", "trai
 # The space of conf/hparams_search/ppo.yaml, as trials.csv names its columns.
 PPO_KEYS = ["trainer.lr", "trainer.ent_coef", "trainer.vf_coef", "trainer.clip_coef", "trainer.update_epochs",
             "trainer.num_steps", "trainer.gamma", "trainer.reward_scale", "trainer.reward"]
+PAIRNET_KEYS = ["trainer.lr", "trainer.epochs", "trainer.temperature", "trainer.label_share", "trainer.expert_iteration",
+                "trainer.teacher.base", "trainer.teacher.horizon", "trainer.teacher.information", "trainer.teacher_width"]
+
+
+@pytest.mark.parametrize("option, policy, trainer, keys, episodes", [
+    ("ppo", "ppo", "Trainer", PPO_KEYS, 300), ("pairnet", "pairnet", "DaggerConfig", PAIRNET_KEYS, 56)])
+def test_each_learners_search_passes_the_check_at_every_end_of_its_space(option, policy, trainer, keys, episodes,
+                                                                         tmp_path):
+    # Every end of every interval and every choice composed and checked as a job's value would be.
+    check_command_line([f"hparams_search={option}", f"hydra.sweep.dir={tmp_path}"])
+    cfg = compose_run([f"hparams_search={option}", "seed=7"])
+    sweeper = cfg.hydra.sweeper
+    assert sweeper._target_ == "hydra_plugins.heural_optuna.optuna_sweeper.OptunaSweeper"
+    assert list(sweeper.params) == keys and sweeper.n_trials == 40 and sweeper.direction == "minimize"
+    assert sweeper.sampler._target_ == "optuna.samplers.TPESampler" and sweeper.sampler.seed == 7
+    assert cfg.hydra.mode == RunMode.MULTIRUN and cfg.policy.name == policy and cfg.trainer.episodes == episodes
+    assert OmegaConf.get_type(cfg.trainer).__name__ == trainer
 
 
 def search(sweep_dir, *args: str) -> subprocess.CompletedProcess:
