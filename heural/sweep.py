@@ -78,7 +78,8 @@ class SweepReport(Callback):
                 error = f": {s['error']}" if s["error"] else ""
                 print(f"  {name}: {s['status']} in {s['seconds']:.1f} s{error}")
         if failed:
-            print(f"error: {len(failed)} of {len(statuses)} jobs failed: {', '.join(failed)}", file=sys.stderr)
+            print(f"error: {len(failed)} of {len(statuses) - replaced} jobs failed: {', '.join(failed)}",
+                  file=sys.stderr)
             raise SystemExit(1)
 
 

@@ -35,8 +35,9 @@ TINY = ["hparams_search=ppo", "tasks=20", "fleet=4", "trainer.episodes=2", "trai
 # The space of conf/hparams_search/ppo.yaml, as trials.csv names its columns.
 PPO_KEYS = ["trainer.lr", "trainer.ent_coef", "trainer.vf_coef", "trainer.clip_coef", "trainer.update_epochs",
             "trainer.num_steps", "trainer.gamma", "trainer.reward_scale", "trainer.reward"]
-PAIRNET_KEYS = ["trainer.lr", "trainer.epochs", "trainer.temperature", "trainer.label_share", "trainer.expert_iteration",
-                "trainer.teacher.base", "trainer.teacher.horizon", "trainer.teacher.information", "trainer.teacher_width"]
+PAIRNET_KEYS = ["trainer.lr", "trainer.epochs", "trainer.temperature", "trainer.label_share",
+                "trainer.expert_iteration", "trainer.teacher.base", "trainer.teacher.horizon",
+                "trainer.teacher.information", "trainer.teacher_width"]
 
 
 @pytest.mark.parametrize("option, policy, trainer, keys, episodes", [
@@ -111,8 +112,9 @@ def killed_and_resumed(tmp_path_factory):
     sweep_dir = tmp_path_factory.mktemp("killed") / "search"
     sweep_dir.mkdir()
     started = subprocess.Popen([sys.executable, "-m", "heural.run", "-m", *TINY, "hydra.sweeper.n_trials=2",
-                                "hydra.sweeper.n_jobs=2", f"hydra.sweep.dir={sweep_dir}"], cwd=sweep_dir.parent, env=subprocess_env(),
-                               stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+                                "hydra.sweeper.n_jobs=2", f"hydra.sweep.dir={sweep_dir}"],
+                               cwd=sweep_dir.parent, env=subprocess_env(), stdout=subprocess.DEVNULL,
+                               stderr=subprocess.DEVNULL, start_new_session=True)
     deadline = time.monotonic() + 600
     # Hydra writes overrides.yaml after hydra.yaml (the job's number), as trial 1 starts.
     while not (sweep_dir / "1" / ".hydra" / "overrides.yaml").is_file() and started.poll() is None:

@@ -36,7 +36,7 @@ from optuna.trial import TrialState
 from heural.compose import one_line
 from heural.errors import ConfigError
 from heural.files import atomic_write_bytes
-from heural.sweep import JOB_FILE, read_job, write_status
+from heural.sweep import read_job, write_status
 from hydra_plugins.heural_optuna._space import space_of
 from hydra_plugins.heural_optuna.optuna_sweeper import check_settings
 
@@ -211,7 +211,8 @@ def write_tables(study: optuna.Study, keys: list[str], n_trials: int, sweep_dir:
     writer.writerow(["number", "state", "value", "seconds", *keys, "error"])
     for t in study.get_trials(deepcopy=False):
         job = jobs.get(t.number, {})
-        # The job's own time (job.json): a batch's trials are asked together, so Optuna's ask-to-tell time is the batch's.
+        # The job's own time (job.json): a batch's trials are asked together, so the time from ask to tell
+        # is the batch's.
         error = "interrupted: killed while running" if t.number in interrupted else \
             t.user_attrs.get(ERROR) or job.get("error") or ""
         writer.writerow([t.number, t.state.name, "" if t.value is None else t.value, job.get("seconds", ""),
