@@ -1,0 +1,138 @@
+"""What a screenshot of the Rerun viewer shows of an episode: where the floor is, and how much of it is robot.
+
+heural.replay draws the floor as a thin outline in OBSTACLE_COLOR and every robot as a disc
+(and its id) in the colour of its state of charge on SOC_CMAP. So the floor view is found as
+the largest box whose four sides are long lines of the outline's colour (a time cursor or a
+plot's line is one side at most), and a pixel inside it is a robot's when its chromaticity
+(its colour divided by its brightest channel, which the viewer's shading of a disc leaves as it
+is) lies on SOC_CMAP's and on no other colour the floor view draws: the tasks' orange, the
+origins' brown and the legs' colours come close to the map's reds and yellows, and are not
+robots.
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+from matplotlib import colormaps
+from matplotlib.colors import to_rgb
+
+from heural.replay import (DESTINATION_COLOR, DOCK_COLOR, LEG_COLORS, OBSTACLE_COLOR, ORIGIN_COLOR, SOC_CMAP,
+                           TASK_COLORS, TRAIL_COLOR)
+
+# How far (0..1, per channel) an anti-aliased or blended pixel of the outline may be from OBSTACLE_COLOR.
+OUTLINE_TOLERANCE = 0.08
+# The shortest side, in pixels, of a floor view worth looking at; a robot is a few pixels across in
+# one of 300 pixels on a 64 x 64 map.
+MIN_SIDE = 150
+# A side of the box is a line: this share of its pixels has the outline's colour.
+SIDE_SHARE = 0.9
+# How far (per channel of the chromaticity) a pixel may be from a colour and still be drawn in it.
+CHROMA_TOLERANCE = 0.06
+# A robot's pixel is no shadow and no near-white: the viewer's background and labels' boxes are grey.
+MIN_BRIGHTNESS = 0.25
+MIN_SATURATION = 0.2
+# Fewer robot pixels than this is no robot: a disc of 0.45 cells is about 50 pixels at the size above.
+MIN_ROBOT_PIXELS = 20
+
+
+@dataclass(frozen=True)
+class Box:
+    """The floor's outline in the image: rows top..bottom and columns left..right, the outline included."""
+
+    top: int
+    bottom: int
+    left: int
+    right: int
+
+    def inside(self, image: np.ndarray) -> np.ndarray:
+        """The pixels strictly inside the outline."""
+        return image[self.top + 1:self.bottom, self.left + 1:self.right]
+
+
+def rgb(image: np.ndarray) -> np.ndarray:
+    """An image as floats 0..1 without alpha (matplotlib.image.imread gives PNG's RGBA so)."""
+    image = np.asarray(image)
+    if image.dtype == np.uint8:
+        image = image / 255.0
+    return image[..., :3]
+
+
+def _share(cumulative: np.ndarray, start: int, stop: int) -> np.ndarray:
+    """The share of outline pixels in lines start..stop-1 of a cumulative count along them, for every line across."""
+    return (cumulative[stop] - cumulative[start]) / (stop - start)
+
+
+def floor_box(image: np.ndarray) -> Box | None:
+    """The floor's outline: the largest box, at least MIN_SIDE a side, whose four sides are lines of the
+    outline's colour (a dock or a robot on the outline hides a little of it), or None.
+
+    Every pair of rows long enough in that colour is tried as top and bottom; the box's left and
+    right are then the outermost columns that are a line between them, and its top and bottom
+    must be lines between those.
+    """
+    outline = (np.abs(rgb(image) - np.array(to_rgb(OBSTACLE_COLOR))) <= OUTLINE_TOLERANCE).all(axis=-1)
+    by_column = np.vstack([np.zeros((1, outline.shape[1]), np.int64), np.cumsum(outline, axis=0)])
+    by_row = np.hstack([np.zeros((outline.shape[0], 1), np.int64), np.cumsum(outline, axis=1)])
+    rows = np.flatnonzero(outline.sum(axis=1) >= MIN_SIDE)
+    best, area = None, 0
+    for i, top in enumerate(rows):
+        for bottom in rows[i + 1:]:
+            if bottom - top < MIN_SIDE:
+                continue
+            sides = np.flatnonzero(_share(by_column, top, bottom + 1) >= SIDE_SHARE)
+            if len(sides) < 2 or sides[-1] - sides[0] < MIN_SIDE:
+                continue
+            left, right = int(sides[0]), int(sides[-1])
+            lines = _share(by_row.T, left, right + 1)
+            if lines[top] >= SIDE_SHARE and lines[bottom] >= SIDE_SHARE and (bottom - top) * (right - left) > area:
+                best, area = Box(int(top), int(bottom), left, right), (bottom - top) * (right - left)
+    return best
+
+
+def _chromaticity(colors: np.ndarray) -> np.ndarray:
+    return colors / np.maximum(colors.max(axis=-1, keepdims=True), 1e-9)
+
+
+def _near(colors: np.ndarray, palette: np.ndarray) -> np.ndarray:
+    """For each chromaticity in `colors`, whether one of `palette` is within CHROMA_TOLERANCE in every channel."""
+    return (np.abs(colors[:, None, :] - palette[None, :, :]).max(axis=-1) <= CHROMA_TOLERANCE).any(axis=1)
+
+
+# SOC_CMAP from 0 % to 100 %, finely enough that no robot's colour falls between two samples.
+ROBOT_CHROMAS = _chromaticity(colormaps[SOC_CMAP](np.linspace(0.0, 1.0, 512))[:, :3])
+# Everything else the floor view draws in colour (heural.replay).
+OTHER_CHROMAS = _chromaticity(np.array([to_rgb(c) for c in (*TASK_COLORS.values(), *LEG_COLORS.values(), DOCK_COLOR,
+                                                             ORIGIN_COLOR, DESTINATION_COLOR, TRAIL_COLOR)]))
+
+
+def robot_mask(pixels: np.ndarray) -> np.ndarray:
+    """Which of the pixels (..., 3 floats 0..1) are drawn in a robot's colour, judged once per distinct colour."""
+    pixels = rgb(pixels)
+    codes = np.round(pixels * 255).astype(np.int64) @ np.array([1 << 16, 1 << 8, 1])
+    distinct, index = np.unique(codes.ravel(), return_inverse=True)
+    colors = np.stack([distinct >> 16, (distinct >> 8) & 255, distinct & 255], axis=-1) / 255.0
+    brightest, faintest = colors.max(axis=-1), colors.min(axis=-1)
+    saturation = 1 - faintest / np.maximum(brightest, 1e-9)
+    chroma = _chromaticity(colors)
+    robot = ((brightest >= MIN_BRIGHTNESS) & (saturation >= MIN_SATURATION) & _near(chroma, ROBOT_CHROMAS)
+             & ~_near(chroma, OTHER_CHROMAS))
+    return robot[index].reshape(codes.shape)
+
+
+@dataclass(frozen=True)
+class FloorView:
+    """What a screenshot shows: the floor's outline (None when it shows no floor) and its robot pixels."""
+
+    box: Box | None
+    robot_pixels: int
+
+    @property
+    def robots_seen(self) -> bool:
+        return self.box is not None and self.robot_pixels >= MIN_ROBOT_PIXELS
+
+
+def look(image: np.ndarray) -> FloorView:
+    """Find the floor in a screenshot and count the robot-coloured pixels inside it."""
+    image = rgb(image)
+    box = floor_box(image)
+    return FloorView(box, int(robot_mask(box.inside(image)).sum()) if box else 0)
