@@ -1,4 +1,4 @@
-"""`python -m heural.replay_check FILE.rrd [--screenshot PNG] [--step N]`: does Rerun's web viewer show the robots?
+"""`python -m heural.replay_check FILE.rrd [--screenshot PNG]`: does Rerun's web viewer show the robots?
 
 The native viewer draws black frames on a machine without a GPU; the web viewer renders in
 headless Chromium on its software rasterizer (SwiftShader, through WebGL 2). So this serves the
@@ -6,7 +6,8 @@ recording with the installed rerun (`rerun --serve-web`, on free localhost ports
 viewer in the system's Chromium, driven through Playwright, waits until the viewer has drawn the
 floor and stopped changing, and judges the last screenshot by its pixels (heural.replay_view):
 exit 0 when the floor view shows robots, 1 when it does not (or the viewer never drew the floor
-within --timeout), 2 on bad input. `--step N` opens the recording at step N instead of the end.
+within --timeout), 2 on bad input. The viewer follows the recording as it streams in, so it
+settles on the episode's last step.
 
 Nothing comes from outside the machine: the viewer is the one the rerun package serves, and the
 browser resolves no name but localhost. The requests the page makes elsewhere (the viewer asks
@@ -130,14 +131,14 @@ def serve(rrd: Path, processes: Processes, folder: Path) -> str:
 def launch(chromium: str, processes: Processes, folder: Path) -> str:
     """Start headless Chromium, resolving no name but localhost; its DevTools address.
 
-    `--enable-unsafe-swiftshader`: Chromium no longer falls back to SwiftShader for WebGL by itself.
-    `--no-sandbox`, as Playwright's own launch passes: Chromium refuses its sandbox to root, and the
-    page is the viewer served here.
+    No GPU flag: headless, Chromium draws WebGL 2 on ANGLE over SwiftShader by itself. `--no-sandbox`,
+    as Playwright's own launch passes it: Chromium refuses its sandbox to root, and the page is the
+    viewer served here.
     """
     profile = folder / "profile"
     log = folder / "chromium.log"
     browser = processes.start([
-        chromium, "--headless", "--no-sandbox", "--enable-unsafe-swiftshader", f"--user-data-dir={profile}",
+        chromium, "--headless", "--no-sandbox", f"--user-data-dir={profile}",
         "--remote-debugging-port=0", "--no-first-run", "--no-default-browser-check", "--disable-background-networking",
         "--disable-component-update", "--host-resolver-rules=MAP * ~NOTFOUND, EXCLUDE localhost, EXCLUDE 127.0.0.1",
         f"--window-size={VIEWPORT['width']},{VIEWPORT['height']}", "about:blank"], log)
@@ -188,14 +189,14 @@ def watch(page_url: str, devtools: str, deadline: float, seen: Seen) -> None:
         browser.close()
 
 
-def check(rrd: Path, screenshot: Path | None, step: int | None, timeout: float, chromium: str | None) -> Seen:
+def check(rrd: Path, screenshot: Path | None, timeout: float, chromium: str | None) -> Seen:
     """Serve `rrd`, open it in Chromium and look until the viewer settles or `timeout` s pass."""
     if not rrd.is_file():
         raise ConfigError(f"{rrd}: no such file")
     if rrd.suffix != ".rrd":
         raise ConfigError(f"{rrd}: not a Rerun recording (.rrd)")
     if timeout <= 0:
-        raise ConfigError(f"--timeout {timeout}: must be positive")
+        raise ConfigError(f"--timeout {timeout:g}: must be positive")
     chromium = find_chromium(chromium)
     try:
         import playwright  # noqa: F401
@@ -209,8 +210,7 @@ def check(rrd: Path, screenshot: Path | None, step: int | None, timeout: float, 
         try:
             viewer, recording = serve(rrd, processes, Path(folder))
             devtools = launch(chromium, processes, Path(folder))
-            when = f"#when=step@{step}" if step is not None else ""
-            watch(viewer + quote(recording + when, safe=""), devtools, deadline, seen)
+            watch(viewer + quote(recording, safe=""), devtools, deadline, seen)
         except Exception as err:  # the watchdog's stop shows as whatever the browser's driver raises then
             if time.monotonic() < deadline:
                 raise
@@ -240,13 +240,11 @@ def main(argv: list[str] | None = None) -> int:
     parser = OneLineParser(prog="python -m heural.replay_check", description=__doc__.splitlines()[0])
     parser.add_argument("rrd", type=Path, help="a Rerun recording, e.g. runs/.../episode.rrd")
     parser.add_argument("--screenshot", type=Path, help="write the last screenshot here (PNG)")
-    parser.add_argument("--step", type=int, help="open the recording at this step (default: follow it to the end)")
     parser.add_argument("--timeout", type=float, default=180.0, help="seconds for the whole check (default 180)")
     parser.add_argument("--chromium", help="the Chromium to drive (default: chromium on PATH)")
     args = parser.parse_args(argv)
     seen = []
-    if code := exit_code(lambda: seen.append(check(args.rrd, args.screenshot, args.step, args.timeout,
-                                                   args.chromium))):
+    if code := exit_code(lambda: seen.append(check(args.rrd, args.screenshot, args.timeout, args.chromium))):
         return code
     code, line = verdict(seen[0])
     print(line)

@@ -57,35 +57,35 @@ def rgb(image: np.ndarray) -> np.ndarray:
     return image[..., :3]
 
 
-def _share(cumulative: np.ndarray, start: int, stop: int) -> np.ndarray:
-    """The share of outline pixels in lines start..stop-1 of a cumulative count along them, for every line across."""
-    return (cumulative[stop] - cumulative[start]) / (stop - start)
-
-
 def floor_box(image: np.ndarray) -> Box | None:
     """The floor's outline: the largest box, at least MIN_SIDE a side, whose four sides are lines of the
     outline's colour (a dock or a robot on the outline hides a little of it), or None.
 
-    Every pair of rows long enough in that colour is tried as top and bottom; the box's left and
-    right are then the outermost columns that are a line between them, and its top and bottom
-    must be lines between those.
+    Every pair of rows long enough in that colour is tried as top and bottom; between them, every
+    pair of columns that are lines, widest first, as left and right, until the top and the bottom
+    are lines between those too (a plot's time cursor beside the floor is a line of its height too).
     """
     outline = (np.abs(rgb(image) - np.array(to_rgb(OBSTACLE_COLOR))) <= OUTLINE_TOLERANCE).all(axis=-1)
     by_column = np.vstack([np.zeros((1, outline.shape[1]), np.int64), np.cumsum(outline, axis=0)])
     by_row = np.hstack([np.zeros((outline.shape[0], 1), np.int64), np.cumsum(outline, axis=1)])
+
+    def line(row: int, left: int, right: int) -> bool:
+        return by_row[row, right + 1] - by_row[row, left] >= SIDE_SHARE * (right + 1 - left)
+
     rows = np.flatnonzero(outline.sum(axis=1) >= MIN_SIDE)
     best, area = None, 0
     for i, top in enumerate(rows):
         for bottom in rows[i + 1:]:
             if bottom - top < MIN_SIDE:
                 continue
-            sides = np.flatnonzero(_share(by_column, top, bottom + 1) >= SIDE_SHARE)
-            if len(sides) < 2 or sides[-1] - sides[0] < MIN_SIDE:
-                continue
-            left, right = int(sides[0]), int(sides[-1])
-            lines = _share(by_row.T, left, right + 1)
-            if lines[top] >= SIDE_SHARE and lines[bottom] >= SIDE_SHARE and (bottom - top) * (right - left) > area:
-                best, area = Box(int(top), int(bottom), left, right), (bottom - top) * (right - left)
+            sides = np.flatnonzero(by_column[bottom + 1] - by_column[top] >= SIDE_SHARE * (bottom + 1 - top))
+            pairs = sorted(((a, b) for a in sides for b in sides if b - a >= MIN_SIDE), key=lambda p: p[0] - p[1])
+            for left, right in pairs:
+                if (bottom - top) * (right - left) <= area:
+                    break
+                if line(top, left, right) and line(bottom, left, right):
+                    best, area = Box(int(top), int(bottom), int(left), int(right)), (bottom - top) * (right - left)
+                    break
     return best
 
 
