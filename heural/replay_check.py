@@ -9,8 +9,8 @@ exit 0 when the floor view shows robots, 1 when it does not (or the viewer never
 within --timeout), 2 on bad input. The viewer follows the recording as it streams in, so it
 settles on the episode's last step.
 
-Nothing comes from outside the machine: the viewer is the one the rerun package serves, and the
-browser resolves no name but localhost. The requests the page makes elsewhere (the viewer asks
+Nothing comes from outside the machine: the viewer is the one the rerun package serves, the
+browser resolves no name but localhost, and the server, its analytics off, resolves none. The requests the page makes elsewhere (the viewer asks
 for a web font and its list of examples; it draws with its own font without them) are refused
 and counted. Chromium is started here, in its own session like the server, so that both are
 stopped, their children with them, however the check ends; a watchdog stops them at --timeout
@@ -19,6 +19,7 @@ even while a call into the browser hangs.
 
 import base64
 import io
+import json
 import os
 import shutil
 import signal
@@ -67,7 +68,7 @@ def free_port() -> int:
 
 
 def _wait_until(ready, process: subprocess.Popen, what: str, log: Path) -> None:
-    """Poll `ready()` until it holds; one line naming `what` and its last word if `process` ends first or START passes."""
+    """Poll `ready()` until it holds; if `process` ends first or START s pass, one line: `what` and its log's last line."""
     deadline = time.monotonic() + START
     while not ready():
         if process.poll() is not None or time.monotonic() > deadline:
@@ -88,10 +89,10 @@ class Processes:
         self.started: list[subprocess.Popen] = []
         self.lock = threading.Lock()
 
-    def start(self, command: list[str], log: Path) -> subprocess.Popen:
+    def start(self, command: list[str], log: Path, env: dict | None = None) -> subprocess.Popen:
         with open(log, "wb") as out:
             process = subprocess.Popen(command, stdin=subprocess.DEVNULL, stdout=out, stderr=subprocess.STDOUT,
-                                       start_new_session=True)
+                                       env=env, start_new_session=True)
         self.started.append(process)
         return process
 
@@ -115,15 +116,23 @@ def _signal_group(process: subprocess.Popen, signum: int) -> None:
         pass
 
 
-def serve(rrd: Path, processes: Processes, folder: Path) -> str:
-    """Serve `rrd` with the installed rerun; the web viewer's address that opens it, drawing with WebGL.
+def serve(rrd: Path, processes: Processes, folder: Path) -> tuple[str, str]:
+    """Serve `rrd` with the installed rerun: (the viewer's page, which the recording's address, quoted, completes;
+    the recording's address).
 
-    WebGL 2 straight away: headless Chromium offers WebGPU no adapter, and the viewer would ask first.
+    The viewer draws with WebGL 2 straight away: headless Chromium offers WebGPU no adapter, and the
+    viewer would ask first. The server reads its config from a folder of its own (XDG_CONFIG_HOME),
+    whose analytics are off: with the user's, it looks up its analytics host on starting.
     """
     web, grpc = free_port(), free_port()
     log = folder / "rerun.log"
+    analytics = folder / "config" / "rerun" / "analytics.json"
+    analytics.parent.mkdir(parents=True)
+    analytics.write_text(json.dumps({"analytics_enabled": False, "analytics_id": "0" * 32, "metadata": {},
+                                     "config_file_path": str(analytics), "data_dir_path": str(folder / "data")}))
     server = processes.start([sys.executable, "-m", "rerun_cli", "--serve-web", str(rrd), "--bind", "127.0.0.1",
-                              "--web-viewer-port", str(web), "--port", str(grpc)], log)
+                              "--web-viewer-port", str(web), "--port", str(grpc)], log,
+                             env={**os.environ, "XDG_CONFIG_HOME": str(folder / "config")})
     _wait_until(lambda: _listening(web) and _listening(grpc), server, "rerun --serve-web", log)
     return f"http://127.0.0.1:{web}/?renderer=webgl&hide_welcome_screen&url=", f"rerun+http://127.0.0.1:{grpc}/relay"
 
