@@ -10,11 +10,11 @@ within --timeout), 2 on bad input. The viewer follows the recording as it stream
 settles on the episode's last step.
 
 Nothing comes from outside the machine: the viewer is the one the rerun package serves, the
-browser resolves no name but localhost, and the server, its analytics off, resolves none. The requests the page makes elsewhere (the viewer asks
-for a web font and its list of examples; it draws with its own font without them) are refused
-and counted. Chromium is started here, in its own session like the server, so that both are
-stopped, their children with them, however the check ends; a watchdog stops them at --timeout
-even while a call into the browser hangs.
+browser resolves no name but localhost, and the server, its analytics off, resolves none. The
+requests the page makes elsewhere (its loading screen asks for a web font; the viewer draws with
+fonts of its own) are refused and counted. Chromium is started here, in its own session like the
+server, so that both are stopped, their children with them, however the check ends; a watchdog
+stops them at --timeout even while a call into the browser hangs.
 """
 
 import base64
@@ -249,7 +249,8 @@ def main(argv: list[str] | None = None) -> int:
     parser = OneLineParser(prog="python -m heural.replay_check", description=__doc__.splitlines()[0])
     parser.add_argument("rrd", type=Path, help="a Rerun recording, e.g. runs/.../episode.rrd")
     parser.add_argument("--screenshot", type=Path, help="write the last screenshot here (PNG)")
-    parser.add_argument("--timeout", type=float, default=180.0, help="seconds for the whole check (default 180)")
+    parser.add_argument("--timeout", type=float, default=300.0,
+                        help="seconds for the whole check (default 300: an episode of 5,000 steps takes 3 minutes here)")
     parser.add_argument("--chromium", help="the Chromium to drive (default: chromium on PATH)")
     args = parser.parse_args(argv)
     seen = []
