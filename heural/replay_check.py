@@ -158,12 +158,14 @@ def launch(chromium: str, processes: Processes, folder: Path) -> str:
 
 @dataclass
 class Seen:
-    """What the check saw: the last screenshot and what it shows, whether the viewer had settled, what was refused."""
+    """What the check saw: the last screenshot and what it shows, whether the viewer had settled, what was
+    refused, and the seconds after which the watchdog stopped it (None when it ended by itself)."""
 
     view: FloorView | None = None
     png: bytes | None = None
     settled: bool = False
     refused: list[str] = field(default_factory=list)
+    stopped: float | None = None
 
 
 def watch(page_url: str, devtools: str, deadline: float, seen: Seen) -> None:
@@ -220,10 +222,10 @@ def check(rrd: Path, screenshot: Path | None, timeout: float, chromium: str | No
             viewer, recording = serve(rrd, processes, Path(folder))
             devtools = launch(chromium, processes, Path(folder))
             watch(viewer + quote(recording, safe=""), devtools, deadline, seen)
-        except Exception as err:  # the watchdog's stop shows as whatever the browser's driver raises then
+        except Exception:  # the watchdog's stop shows as whatever the browser's driver or the start raises then
             if time.monotonic() < deadline:
                 raise
-            print(f"stopped after --timeout {timeout:g} s ({type(err).__name__})", file=sys.stderr)
+            seen.stopped = timeout
         finally:
             watchdog.cancel()
             processes.stop()
@@ -235,7 +237,8 @@ def check(rrd: Path, screenshot: Path | None, timeout: float, chromium: str | No
 def verdict(seen: Seen) -> tuple[int, str]:
     """(exit code, the line saying what the viewer showed)."""
     refused = f"; refused {len(seen.refused)} request(s) beyond localhost" if seen.refused else ""
-    settled = "" if seen.settled else " (the viewer had not settled)"
+    settled = "" if seen.settled else " (the viewer had not settled" + (
+        f", stopped at --timeout {seen.stopped:g} s)" if seen.stopped else ")")
     if seen.view is None or seen.view.box is None:
         return 1, f"no robots: the viewer drew no floor{settled}{refused}"
     box = seen.view.box

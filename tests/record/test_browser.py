@@ -144,3 +144,11 @@ def test_the_web_viewer_shows_the_robots_of_a_real_episode_and_none_once_they_ar
     # It fails for the robots' sake: the viewer drew the floor, and the floor shows none of them.
     assert line.startswith("no robots: 0 robot-coloured pixels in the floor view"), line
     assert not left_behind(str(tmp_path)) and not left_behind("heural-replay-check-")
+
+
+@pytest.mark.slow
+def test_a_check_out_of_time_says_so_and_leaves_no_process_behind(episode, tmp_path, capsys):
+    assert main([str(episode), "--timeout", "2"]) == 1
+    assert capsys.readouterr().out.startswith(
+        "no robots: the viewer drew no floor (the viewer had not settled, stopped at --timeout 2 s)")
+    assert not left_behind(str(tmp_path)) and not left_behind("heural-replay-check-")
