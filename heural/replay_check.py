@@ -173,7 +173,7 @@ def watch(page_url: str, devtools: str, deadline: float, seen: Seen) -> None:
     the floor, or the deadline passes.
 
     Screenshots go through the DevTools protocol: Playwright's own wait for the page's fonts first,
-    which a viewer busy loading a long episode does not let happen for minutes.
+    and a viewer busy loading a long episode holds that wait up for minutes.
     """
     from playwright.sync_api import sync_playwright
 

@@ -21,8 +21,7 @@ from heural.replay import (DESTINATION_COLOR, DOCK_COLOR, LEG_COLORS, OBSTACLE_C
 
 # How far (0..1, per channel) an anti-aliased or blended pixel of the outline may be from OBSTACLE_COLOR.
 OUTLINE_TOLERANCE = 0.08
-# The shortest side, in pixels, of a floor view worth looking at; a robot is a few pixels across in
-# one of 300 pixels on a 64 x 64 map.
+# The shortest side, in pixels, of a floor view worth judging (at 150, a robot of a 64 x 64 map is 2 pixels across).
 MIN_SIDE = 150
 # A side of the box is a line: this share of its pixels has the outline's colour.
 SIDE_SHARE = 0.9
@@ -31,7 +30,8 @@ CHROMA_TOLERANCE = 0.06
 # A robot's pixel is no shadow and no near-white: the viewer's background and labels' boxes are grey.
 MIN_BRIGHTNESS = 0.25
 MIN_SATURATION = 0.2
-# Fewer robot pixels than this is no robot: a disc of 0.45 cells is about 50 pixels at the size above.
+# Fewer robot pixels than this is no robot: each robot (its disc and its id) gives about 60 in the check's
+# floor view of a 64 x 64 map, some 670 pixels square.
 MIN_ROBOT_PIXELS = 20
 
 
