@@ -23,8 +23,13 @@ from heural.replay import (DESTINATION_COLOR, DOCK_COLOR, LEG_COLORS, OBSTACLE_C
 OUTLINE_TOLERANCE = 0.08
 # The shortest side, in pixels, of a floor view worth judging (at 150, a robot of a 64 x 64 map is 2 pixels across).
 MIN_SIDE = 150
-# A side of the box is a line: this share of its pixels has the outline's colour.
-SIDE_SHARE = 0.9
+# A side of the box is a line: this share of its pixels has the outline's colour. On the sorting
+# centre the destinations stand on the right edge, every third cell, and hide an eighth of it;
+# robots queueing there hide more.
+SIDE_SHARE = 0.6
+# ... in each of this many equal parts of it: the floor's side and the time panel's dark bar below it
+# are no side together.
+PARTS = 4
 # How far (per channel of the chromaticity) a pixel may be from a colour and still be drawn in it.
 CHROMA_TOLERANCE = 0.06
 # A robot's pixel is no shadow and no near-white: the viewer's background and labels' boxes are grey.
@@ -57,33 +62,37 @@ def rgb(image: np.ndarray) -> np.ndarray:
     return image[..., :3]
 
 
+def _lines(cumulative: np.ndarray, start: int, stop: int) -> np.ndarray:
+    """Whether each line across a cumulative count of outline pixels (along axis 0) is a side from start
+    to stop, inclusive: SIDE_SHARE of each of its PARTS in the outline's colour."""
+    cuts = np.linspace(start, stop + 1, PARTS + 1).round().astype(int)
+    counts = cumulative[cuts[1:]] - cumulative[cuts[:-1]]
+    return (counts >= SIDE_SHARE * np.diff(cuts)[:, None]).all(axis=0)
+
+
 def floor_box(image: np.ndarray) -> Box | None:
     """The floor's outline: the largest box, at least MIN_SIDE a side, whose four sides are lines of the
-    outline's colour (a dock or a robot on the outline hides a little of it), or None.
+    outline's colour (docks, stations and robots on the outline hide some of it), or None.
 
     Every pair of rows long enough in that colour is tried as top and bottom; between them, every
-    pair of columns that are lines, widest first, as left and right, until the top and the bottom
-    are lines between those too (a plot's time cursor beside the floor is a line of its height too).
+    pair of columns that are sides, widest first, as left and right, until the top and the bottom
+    are sides between those too (a plot's time cursor beside the floor is a line of its height too).
     """
     outline = (np.abs(rgb(image) - np.array(to_rgb(OBSTACLE_COLOR))) <= OUTLINE_TOLERANCE).all(axis=-1)
     by_column = np.vstack([np.zeros((1, outline.shape[1]), np.int64), np.cumsum(outline, axis=0)])
-    by_row = np.hstack([np.zeros((outline.shape[0], 1), np.int64), np.cumsum(outline, axis=1)])
-
-    def line(row: int, left: int, right: int) -> bool:
-        return by_row[row, right + 1] - by_row[row, left] >= SIDE_SHARE * (right + 1 - left)
-
+    by_row = np.vstack([np.zeros((1, outline.shape[0]), np.int64), np.cumsum(outline.T, axis=0)])
     rows = np.flatnonzero(outline.sum(axis=1) >= MIN_SIDE)
     best, area = None, 0
     for i, top in enumerate(rows):
         for bottom in rows[i + 1:]:
             if bottom - top < MIN_SIDE:
                 continue
-            sides = np.flatnonzero(by_column[bottom + 1] - by_column[top] >= SIDE_SHARE * (bottom + 1 - top))
+            sides = np.flatnonzero(_lines(by_column, top, bottom))
             pairs = sorted(((a, b) for a in sides for b in sides if b - a >= MIN_SIDE), key=lambda p: p[0] - p[1])
             for left, right in pairs:
                 if (bottom - top) * (right - left) <= area:
                     break
-                if line(top, left, right) and line(bottom, left, right):
+                if _lines(by_row[:, [top, bottom]], left, right).all():
                     best, area = Box(int(top), int(bottom), int(left), int(right)), (bottom - top) * (right - left)
                     break
     return best

@@ -46,11 +46,15 @@ FLOOR = Box(top=40, bottom=340, left=100, right=420)
 
 
 def test_the_floor_is_the_largest_outlined_box_also_with_a_dock_on_its_edge_and_lines_beside_it():
-    image = blank()
+    image = blank(height=460)
     outline(image, FLOOR)
     image[120:130, 98:104] = to_rgb("#17becf")  # a dock on the left edge hides 10 rows of it
+    for y in range(45, 340, 10):  # destinations along the right edge, and robots at them, hide a third of it
+        image[y:y + 3, 418:423] = to_rgb("#e377c2")
     image[30:390, 500] = to_rgb(OBSTACLE_COLOR)  # a time cursor: one long side, no box
-    image[370:380, 50:590] = to_rgb(OBSTACLE_COLOR)  # the time panel's dark bar: a block, no box with the floor
+    # The time panel's dark bar below: with the floor's sides it makes a box whose sides are 80 % outline,
+    # but their last quarter is not.
+    image[420:440, 50:590] = to_rgb(OBSTACLE_COLOR)
     assert floor_box(image) == FLOOR
     assert floor_box(blank()) is None
 
