@@ -243,9 +243,10 @@ def verdict(seen: Seen) -> tuple[int, str]:
         return 1, f"no robots: the viewer drew no floor{settled}{refused}"
     box = seen.view.box
     where = f"the floor view ({box.right - box.left} x {box.bottom - box.top} px)"
+    found = f"{seen.view.robots} robot discs ({seen.view.robot_pixels} robot-coloured pixels) in {where}"
     if seen.view.robots_seen:
-        return 0, f"robots seen: {seen.view.robot_pixels} robot-coloured pixels in {where}{settled}{refused}"
-    return 1, f"no robots: {seen.view.robot_pixels} robot-coloured pixels in {where}{settled}{refused}"
+        return 0, f"robots seen: {found}{settled}{refused}"
+    return 1, f"no robots: {found}{settled}{refused}"
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -7,7 +7,7 @@ plot's line is one side at most), and a pixel inside it is a robot's when its ch
 (its colour divided by its brightest channel, which the viewer's shading of a disc leaves as it
 is) lies on SOC_CMAP's and on no other colour the floor view draws: the tasks' orange, the
 origins' brown and the legs' colours come close to the map's reds and yellows, and are not
-robots.
+robots. A robot is then a disc of such pixels, which no line is.
 """
 
 from dataclasses import dataclass
@@ -15,6 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 from matplotlib import colormaps
 from matplotlib.colors import to_rgb
+from scipy import ndimage
 
 from heural.replay import (DESTINATION_COLOR, DOCK_COLOR, LEG_COLORS, OBSTACLE_COLOR, ORIGIN_COLOR, SOC_CMAP,
                            TASK_COLORS, TRAIL_COLOR)
@@ -35,9 +36,10 @@ CHROMA_TOLERANCE = 0.06
 # A robot's pixel is no shadow and no near-white: the viewer's background and labels' boxes are grey.
 MIN_BRIGHTNESS = 0.25
 MIN_SATURATION = 0.2
-# Fewer robot pixels than this is no robot: each robot (its disc and its id) gives about 60 in the check's
-# floor view of a 64 x 64 map, some 670 pixels square.
-MIN_ROBOT_PIXELS = 20
+# A robot's disc is at least this many pixels across, where the legs and the arrows are less: a disc of
+# 0.45 cells is 8 pixels across in the check's floor view of a 64 x 64 map (some 670 pixels square),
+# still 3 on a map of 160 cells; a leg is 2, an arrow 3 at most, and the blends where they cross less.
+CORE = 3
 
 
 @dataclass(frozen=True)
@@ -128,20 +130,34 @@ def robot_mask(pixels: np.ndarray) -> np.ndarray:
     return robot[index].reshape(codes.shape)
 
 
+def robot_discs(mask: np.ndarray) -> int:
+    """How many robots' discs a mask of robot-coloured pixels holds: its parts that are CORE pixels
+    across in every direction, as a disc of a few pixels' radius is and a line, an arrow or a
+    letter is not (where the tasks' grey arrows cross the legs' orange, the blend can take the
+    colour of a robot's, along a line)."""
+    _, count = ndimage.label(ndimage.binary_erosion(mask, np.ones((CORE, CORE), bool)))
+    return int(count)
+
+
 @dataclass(frozen=True)
 class FloorView:
-    """What a screenshot shows: the floor's outline (None when it shows no floor) and its robot pixels."""
+    """What a screenshot shows: the floor's outline (None when it shows no floor), its robot-coloured
+    pixels, and the robots' discs among them."""
 
     box: Box | None
     robot_pixels: int
+    robots: int
 
     @property
     def robots_seen(self) -> bool:
-        return self.box is not None and self.robot_pixels >= MIN_ROBOT_PIXELS
+        return self.box is not None and self.robots > 0
 
 
 def look(image: np.ndarray) -> FloorView:
-    """Find the floor in a screenshot and count the robot-coloured pixels inside it."""
+    """Find the floor in a screenshot, and the robots' colour and discs inside it."""
     image = rgb(image)
     box = floor_box(image)
-    return FloorView(box, int(robot_mask(box.inside(image)).sum()) if box else 0)
+    if box is None:
+        return FloorView(None, 0, 0)
+    mask = robot_mask(box.inside(image))
+    return FloorView(box, int(mask.sum()), robot_discs(mask))

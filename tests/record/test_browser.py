@@ -16,8 +16,9 @@ import pytest
 from matplotlib.colors import to_rgb
 
 from heural.replay import OBSTACLE_COLOR, TASK_COLORS, soc_colors
+from heural.replay import main as replay_main
 from heural.replay_check import CHROMIUM_NAMES, main
-from heural.replay_view import MIN_ROBOT_PIXELS, Box, floor_box, look, robot_mask
+from heural.replay_view import CORE, Box, FloorView, floor_box, look, robot_mask
 from heural.run import run
 from tests.commandline import assert_one_line
 
@@ -64,28 +65,29 @@ def test_robots_are_counted_by_their_soc_colour_and_tasks_are_not():
     outline(image, FLOOR)
     robots = sum(disc(image, 100 + 40 * k, 200, soc_colors([soc])[0, :3] / 255) for k, soc in enumerate((5, 50, 95)))
     task = disc(image, 100, 300, to_rgb(TASK_COLORS["picked"]))
-    assert robots >= 3 * MIN_ROBOT_PIXELS and task > 0
+    assert task > 0
     mask = robot_mask(FLOOR.inside(image))
     # The pale yellow of 50 % is as saturated as a robot's colour gets: its rim still counts.
     assert mask.sum() == pytest.approx(robots, rel=0.1)
     assert not mask[:, 300 - FLOOR.left - 1 - 4:].any()
     seen = look(image)
-    assert seen.box == FLOOR and seen.robots_seen
+    assert (seen.box, seen.robots, seen.robots_seen) == (FLOOR, 3, True)
 
 
-def test_a_floor_without_robots_or_with_too_few_of_their_pixels_shows_none():
+def test_a_floor_without_robots_or_with_only_lines_of_their_colour_shows_none():
     image = blank()
     outline(image, FLOOR)
     disc(image, 100, 300, to_rgb(TASK_COLORS["in LA"]))
-    assert look(image).robot_pixels == 0 and not look(image).robots_seen
-    image[60, 150:150 + MIN_ROBOT_PIXELS - 1] = soc_colors([80])[0, :3] / 255
-    assert look(image).robot_pixels == MIN_ROBOT_PIXELS - 1 and not look(image).robots_seen
-    image[61, 150] = soc_colors([80])[0, :3] / 255
-    assert look(image).robots_seen
+    assert look(image) == FloorView(FLOOR, 0, 0) and not look(image).robots_seen
+    # A line 2 pixels wide in a robot's colour (an orange leg under a grey arrow can blend to one) is no robot.
+    image[200:202, 150:300] = soc_colors([30])[0, :3] / 255
+    assert look(image) == FloorView(FLOOR, 300, 0) and not look(image).robots_seen
+    disc(image, 250, 150, soc_colors([30])[0, :3] / 255, radius=CORE)
+    assert look(image).robots == 1 and look(image).robots_seen
     # Robots off the floor, or no floor at all, are not robots on the floor.
     alone = blank()
     disc(alone, 100, 200, soc_colors([95])[0, :3] / 255)
-    assert not look(alone).robots_seen and look(alone).box is None
+    assert look(alone) == FloorView(None, 0, 0) and not look(alone).robots_seen
 
 
 @pytest.mark.parametrize("args, fragment", [
@@ -135,18 +137,26 @@ def test_the_web_viewer_shows_the_robots_of_a_real_episode_and_none_once_they_ar
     shot = tmp_path / "shot.png"
     assert main([str(episode), "--screenshot", str(shot)]) == 0
     line = capsys.readouterr().out
-    assert line.startswith("robots seen: ") and "in the floor view" in line, line
+    # The episode ends with its 4 robots apart on the floor.
+    assert line.startswith("robots seen: 4 robot discs (") and "in the floor view" in line, line
     assert shot.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert not left_behind(str(tmp_path)) and not left_behind("heural-replay-check-")
+    capsys.readouterr()
 
+    # The same episode cut at 60 % of its record, so that the viewer settles mid-episode with tasks and
+    # legs on the floor, and its robots dropped.
+    torn = tmp_path / "torn.mcap"
+    record = (episode.parent / "episodes" / "fifo_gauss_0.mcap").read_bytes()
+    torn.write_bytes(record[:len(record) * 6 // 10])
+    assert replay_main([str(torn)]) == 0
     robotless = tmp_path / "robotless.rrd"
     subprocess.run([sys.executable, "-m", "rerun_cli", "rrd", "filter", "--drop-entity", "/robots",
-                    "--drop-entity", "/robots/trails", "-o", str(robotless), str(episode)], check=True,
-                   capture_output=True)
+                    "--drop-entity", "/robots/trails", "-o", str(robotless), str(torn.with_suffix(".rrd"))],
+                   check=True, capture_output=True)
     assert main([str(robotless)]) == 1
     line = capsys.readouterr().out
     # It fails for the robots' sake: the viewer drew the floor, and the floor shows none of them.
-    assert line.startswith("no robots: 0 robot-coloured pixels in the floor view"), line
+    assert line.startswith("no robots: 0 robot discs (0 robot-coloured pixels) in the floor view"), line
     assert not left_behind(str(tmp_path)) and not left_behind("heural-replay-check-")
 
 
