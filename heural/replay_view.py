@@ -40,6 +40,9 @@ MIN_SATURATION = 0.2
 # 0.45 cells is 8 pixels across in the check's floor view of a 64 x 64 map (some 670 pixels square),
 # still 3 on a map of 160 cells; a leg is 2, an arrow 3 at most, and the blends where they cross less.
 CORE = 3
+# ... and it keeps this many pixels at least once its rim is taken off (CORE), where the tip of an
+# orange arrow under a label's grey box keeps one: the robots' discs measured here keep 8 to 32.
+CORE_PIXELS = 4
 
 
 @dataclass(frozen=True)
@@ -132,11 +135,11 @@ def robot_mask(pixels: np.ndarray) -> np.ndarray:
 
 def robot_discs(mask: np.ndarray) -> int:
     """How many robots' discs a mask of robot-coloured pixels holds: its parts that are CORE pixels
-    across in every direction, as a disc of a few pixels' radius is and a line, an arrow or a
-    letter is not (where the tasks' grey arrows cross the legs' orange, the blend can take the
-    colour of a robot's, along a line)."""
-    _, count = ndimage.label(ndimage.binary_erosion(mask, np.ones((CORE, CORE), bool)))
-    return int(count)
+    across in every direction over CORE_PIXELS of them, as a disc of a few pixels' radius is and a
+    line, an arrow or a letter is not (where the tasks' grey arrows cross the legs' orange, or a
+    label's box lies over an arrow, the blend can take the colour of a robot's)."""
+    parts, count = ndimage.label(ndimage.binary_erosion(mask, np.ones((CORE, CORE), bool)))
+    return int((np.bincount(parts.ravel(), minlength=count + 1)[1:] >= CORE_PIXELS).sum())
 
 
 @dataclass(frozen=True)

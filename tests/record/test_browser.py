@@ -82,6 +82,9 @@ def test_a_floor_without_robots_or_with_only_lines_of_their_colour_shows_none():
     # A line 2 pixels wide in a robot's colour (an orange leg under a grey arrow can blend to one) is no robot.
     image[200:202, 150:300] = soc_colors([30])[0, :3] / 255
     assert look(image) == FloorView(FLOOR, 300, 0) and not look(image).robots_seen
+    # Nor is a blob 3 pixels across (an arrow's tip under a label's box can blend to one): its core is a pixel.
+    image[300:303, 150:153] = soc_colors([30])[0, :3] / 255
+    assert look(image).robots == 0
     disc(image, 250, 150, soc_colors([30])[0, :3] / 255, radius=CORE)
     assert look(image).robots == 1 and look(image).robots_seen
     # Robots off the floor, or no floor at all, are not robots on the floor.
@@ -141,7 +144,6 @@ def test_the_web_viewer_shows_the_robots_of_a_real_episode_and_none_once_they_ar
     assert line.startswith("robots seen: 4 robot discs (") and "in the floor view" in line, line
     assert shot.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert not left_behind(str(tmp_path)) and not left_behind("heural-replay-check-")
-    capsys.readouterr()
 
     # The same episode cut at 60 % of its record, so that the viewer settles mid-episode with tasks and
     # legs on the floor, and its robots dropped.
@@ -149,6 +151,7 @@ def test_the_web_viewer_shows_the_robots_of_a_real_episode_and_none_once_they_ar
     record = (episode.parent / "episodes" / "fifo_gauss_0.mcap").read_bytes()
     torn.write_bytes(record[:len(record) * 6 // 10])
     assert replay_main([str(torn)]) == 0
+    capsys.readouterr()
     robotless = tmp_path / "robotless.rrd"
     subprocess.run([sys.executable, "-m", "rerun_cli", "rrd", "filter", "--drop-entity", "/robots",
                     "--drop-entity", "/robots/trails", "-o", str(robotless), str(torn.with_suffix(".rrd"))],
