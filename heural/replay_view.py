@@ -4,8 +4,8 @@ heural.replay draws the floor as a thin outline in OBSTACLE_COLOR and every robo
 (and its id) in the colour of its state of charge on SOC_CMAP. So the floor view is found as
 the largest box whose four sides are long lines of the outline's colour (a time cursor or a
 plot's line is one side at most), and a pixel inside it is a robot's when its chromaticity
-(its colour divided by its brightest channel, which the viewer's shading of a disc leaves as it
-is) lies on SOC_CMAP's and on no other colour the floor view draws: the tasks' orange, the
+(its colour divided by its brightest channel, which the viewer's shading of a disc leaves
+nearly as it is) lies on SOC_CMAP's and on no other colour the floor view draws: the tasks' orange, the
 origins' brown and the legs' colours come close to the map's reds and yellows, and are not
 robots. A robot is then a disc of such pixels, which no line is.
 """
@@ -22,7 +22,7 @@ from heural.replay import (DESTINATION_COLOR, DOCK_COLOR, LEG_COLORS, OBSTACLE_C
 
 # How far (0..1, per channel) an anti-aliased or blended pixel of the outline may be from OBSTACLE_COLOR.
 OUTLINE_TOLERANCE = 0.08
-# The shortest side, in pixels, of a floor view worth judging (at 150, a robot of a 64 x 64 map is 2 pixels across).
+# The shortest side, in pixels, of a floor view worth looking for: a smaller box is a button's frame.
 MIN_SIDE = 150
 # A side of the box is a line: this share of its pixels has the outline's colour. On the sorting
 # centre the destinations stand on the right edge, every third cell, and hide an eighth of it;
@@ -38,7 +38,8 @@ MIN_BRIGHTNESS = 0.25
 MIN_SATURATION = 0.2
 # A robot's disc is at least this many pixels across, where the legs and the arrows are less: a disc of
 # 0.45 cells is 8 pixels across in the check's floor view of a 64 x 64 map (some 670 pixels square),
-# still 3 on a map of 160 cells; a leg is 2, an arrow 3 at most, and the blends where they cross less.
+# 6 on a map of 100 cells, about as large a map as the check can judge; a leg is 2 pixels wide, an
+# arrow 3 at most, and the blends where they cross less.
 CORE = 3
 # ... and it keeps this many pixels at least once its rim is taken off (CORE), where the tip of an
 # orange arrow under a label's grey box keeps one: the robots' discs measured here keep 8 to 32.
