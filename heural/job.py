@@ -10,11 +10,14 @@ import logging
 from pathlib import Path
 
 import pandas as pd
+from hydra.core.hydra_config import HydraConfig
+from hydra.types import RunMode
 from omegaconf import DictConfig
 
 from heural.agent import dagger, scalars
 from heural.agent.learned import load_agent
-from heural.agent.settings import AgentSpec, DaggerConfig, PairSpec, Trainer
+from heural.agent.settings import AgentSpec, DaggerConfig, MLflow, PairSpec, TensorBoard, Trainer
+from heural.agent.tracking import Tracked, open_run
 from heural.agent.train import train
 from heural.agent.training import TrainingJob, flat_keys
 from heural.build import Run, build, validation_lists
@@ -40,8 +43,10 @@ def run(cfg: DictConfig, out_dir: Path) -> pd.DataFrame:
     learns = isinstance(config.policy, AgentSpec | PairSpec)
     continues = check_run_folder(out_dir, config.resume, trains=learns and not config.policy.checkpoint)
     write_provenance(out_dir, stream_name(config.eval.test_seed), resumed=continues)
+    tracking = open_run(config.logger, flat_keys(built.composed), out_dir, config.resume, sweep_folder(out_dir)) \
+        if isinstance(config.logger, MLflow) else None
     if learns:
-        policies = trained_agent(built, out_dir, continues)
+        policies = trained_agent(built, out_dir, continues, tracking)
     else:
         policy = make_policy(config.policy, setup, config.dataset)
         policies = {policy.name: policy}
@@ -65,12 +70,23 @@ def run(cfg: DictConfig, out_dir: Path) -> pd.DataFrame:
             # The first recorded episode (the first test set's first list), ready for `rerun FILE`.
             replay(recorded[0], out_dir / "episode.rrd")
             log.info(f"replay: rerun {out_dir / 'episode.rrd'}  (episode {recorded[0].name})")
+    if tracking is not None:
+        tracking.finish(frame, out_dir)
     return frame
 
 
-def trained_agent(built: Run, out_dir: Path, continues: bool) -> dict:
+def sweep_folder(out_dir: Path) -> str | None:
+    """The folder of the sweep whose job writes to `out_dir` (it names the job's MLflow experiment); None
+    for a single run, or for a run Hydra did not start (the compose API's)."""
+    if not HydraConfig.initialized() or HydraConfig.get().mode != RunMode.MULTIRUN:
+        return None
+    hydra_cfg = HydraConfig.get()
+    return str(hydra_cfg.sweep.dir) if Path(hydra_cfg.runtime.output_dir).resolve() == out_dir.resolve() else None
+
+
+def trained_agent(built: Run, out_dir: Path, continues: bool, tracking: Tracked | None = None) -> dict:
     """The agent (ppo or pairnet), greedy and sampled: trained here (continuing checkpoints/last.pt if
-    `continues`), or loaded from policy.checkpoint."""
+    `continues`, its curves to the MLflow run `tracking` if any), or loaded from policy.checkpoint."""
     config, setup = built.config, built.setup
     spec, trainer = config.policy, config.trainer
     wanted = DaggerConfig if isinstance(spec, PairSpec) else Trainer
@@ -87,11 +103,11 @@ def trained_agent(built: Run, out_dir: Path, continues: bool) -> dict:
         trained_on = TrainedOn(fleet=setup.fleet, tasks=setup.n_tasks, dataset=config.dataset.name,
                                charging=config.charging, seed=config.seed, variant=variant(config))
         job = TrainingJob(setup=setup, dataset=config.dataset, validation=validation_lists(built), out_dir=out_dir,
-                          trained_on=trained_on, config=built.composed, resume=continues)
+                          trained_on=trained_on, config=built.composed, resume=continues, tracking=tracking)
         if isinstance(spec, PairSpec):
             path = dagger.train(job, spec, trainer)
         else:
-            tensorboard = out_dir / scalars.FOLDER if config.logger is not None else None
+            tensorboard = out_dir / scalars.FOLDER if isinstance(config.logger, TensorBoard) else None
             path = train(job, spec, trainer, tensorboard=tensorboard)
     return {spec.name: load_agent(setup, spec, path, greedy=True),
             f"{spec.name}_sampled": load_agent(setup, spec, path, greedy=False)}

@@ -18,7 +18,7 @@ when heural.config turns the composed config into objects (`checked`).
 | `trainer` | `heural.agent.settings.Trainer` (PPOConfig, Budget); `DaggerConfig` | `ppo`; `dagger` |
 | `policy` | `heural.agent.settings.AgentSpec`; `PairSpec`; `heural.policies.settings.Rule`; `AgingRule`; `RolloutConfig`; `TreeConfig` | `ppo`; `pairnet`; `fifo`, `lifo`, `bruteforce`, `random`, `greedy_cost`; `bruteforce_aging`; `rollout` (conf/policy/rollout_la_only.yaml extends it); `rollout_tree` (conf/policy/rollout_tree_full.yaml extends it) |
 | `eval` | `EvalConfig` | `eval=default` (the sealed stream, 25 lists); `eval=development`; `eval=paper5` (conf/eval/) |
-| `logger` | `heural.agent.settings.TensorBoard` | `logger=tensorboard` (default: none) |
+| `logger` | `heural.agent.settings.TensorBoard`; `MLflow` | `logger=tensorboard`; `logger=mlflow` (conf/logger/mlflow.yaml extends it) (default: none) |
 
 The groups `dataset`, `planner`, `policy` and `trainer` have options of different dataclasses, so
 their node is typed `Any` here and each option carries its own type. A user's `--config-dir` may
@@ -35,7 +35,7 @@ from typing import Any
 from hydra.core.config_store import ConfigStore
 from omegaconf import MISSING
 
-from heural.agent.settings import AgentSpec, DaggerConfig, PairSpec, TensorBoard, Trainer
+from heural.agent.settings import AgentSpec, DaggerConfig, MLflow, PairSpec, TensorBoard, Trainer
 from heural.checks import boolean, integer
 from heural.errors import ConfigError
 from heural.planning.settings import PLANNERS
@@ -49,6 +49,8 @@ from heural.sim.world.settings import DATASETS, LayoutConfig
 RUN_SCHEMA = "run_schema"
 # The group of the dataset kinds' schemas, which the dataset option files extend (`/schema/dataset/gauss@_here_`).
 DATASET_SCHEMAS = "schema/dataset"
+# The group of the logger options' schemas that an option file extends (`/schema/logger/mlflow@_here_`).
+LOGGER_SCHEMAS = "schema/logger"
 
 # First entropy words of the seed streams (docs/choices.md, "Which stream each choice was made on").
 # The sealed test stream, the default eval.test_seed: drawn once from the operating system's entropy
@@ -189,6 +191,7 @@ def register() -> None:
     store.store(group="trainer", name="dagger", node=DaggerConfig)
     store.store(group="eval", name="default", node=EvalConfig)
     store.store(group="logger", name="tensorboard", node=TensorBoard)
+    store.store(group=LOGGER_SCHEMAS, name="mlflow", node=MLflow)
 
 
 register()

@@ -1,5 +1,5 @@
 """The agent's config dataclasses: the `policy` group's options `ppo` and `pairnet`, the `trainer` group's
-`ppo` and `dagger`, and the `logger` group's `tensorboard`.
+`ppo` and `dagger`, and the `logger` group's `tensorboard` and `mlflow`.
 
 They sit apart from the code that trains and runs the agent so that the config schema (heural.schema)
 and its check import no torch, numba or simulator: an agent's network, env and observation are
@@ -8,6 +8,7 @@ imported by the methods that build them, when a run first needs them.
 
 from __future__ import annotations
 
+import importlib.util
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
@@ -249,3 +250,34 @@ class TensorBoard:
         one_of(self.name, "logger.name", ("tensorboard",))
 
 
+
+
+# The extra that brings MLflow in (pyproject.toml): heavy, so only logger=mlflow needs it.
+TRACKING_EXTRA = "pip install -e '.[tracking]'"
+
+
+@dataclass
+class MLflow:
+    """The `logger` group's option `mlflow`: the run in an MLflow store with no server (heural.agent.tracking),
+    for `mlflow ui --backend-store-uri TRACKING_URI` (docs/tracking.md).
+
+    Whether MLflow is installed is checked here, with the config, so that a run without it stops
+    with one line before anything is trained, and without importing it.
+    """
+
+    # Logger name.
+    name: str = "mlflow"
+    # The store: SQLite, MLflow's recommended local backend (its file store is deprecated); a relative
+    # path is from the directory the run is started in, as runs/ is.
+    tracking_uri: str = "sqlite:///runs/mlruns/mlflow.db"
+    # The experiment the run joins (null: a sweep's folder names the experiment of its jobs, a single run's is heural).
+    experiment: str | None = None
+
+    def __post_init__(self):
+        one_of(self.name, "logger.name", ("mlflow",))
+        if not self.tracking_uri:
+            raise ConfigError("logger.tracking_uri='': allowed an MLflow tracking URI, e.g. sqlite:///runs/mlruns/mlflow.db")
+        if self.experiment == "":
+            raise ConfigError("logger.experiment='': allowed a name, or null (the sweep's folder, or heural)")
+        if importlib.util.find_spec("mlflow") is None:
+            raise ConfigError(f"logger=mlflow needs MLflow, which is not installed: {TRACKING_EXTRA}")

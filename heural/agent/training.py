@@ -12,7 +12,8 @@ the run folder, what the checkpoints record, the config a resume must match); a
   keys) is refused with one line.
 - **train.csv:** a step's rows are written only after the checkpoint that counts them, and
   a resumed run rewrites the file from the checkpoint's own rows, so the file never holds an
-  episode the last checkpoint lacks (nor, with `logger=tensorboard`, do the event files).
+  episode the last checkpoint lacks (nor, with `logger=tensorboard`, do the event files, nor, with
+  `logger=mlflow`, the MLflow run's curves: heural.agent.tracking).
 - **Validation and the best:** the greedy agent is scored on the validation lists; each new
   best is `checkpoints/best.pt`, the one a run evaluates.
 - **Progress:** one episode at a time, with an ETA (heural.progress).
@@ -37,6 +38,7 @@ from heural.agent import checkpoint
 from heural.agent.learned import Learned
 from heural.agent.scalars import Scalars
 from heural.agent.settings import AgentSpec, PairSpec
+from heural.agent.tracking import Tracked
 from heural.errors import ConfigError
 from heural.files import atomic_write_bytes
 from heural.policies.base import TrainedOn
@@ -67,6 +69,8 @@ class TrainingJob:
     config: dict
     # Continue from checkpoints/last.pt instead of starting afresh.
     resume: bool = False
+    # The MLflow run that gets train.csv's rows as they are written (logger=mlflow), or None.
+    tracking: Tracked | None = None
 
 
 def validate(policy: Learned, setup: Setup, lists: list) -> float:
@@ -149,6 +153,9 @@ class TrainingRun:
             log.info(f"resumed from {self.last}: {len(rows)} episodes done")
         self.train_csv = TrainLog(self.out_dir / "train.csv", rows, self.columns)
         self.scalars = Scalars(self.tensorboard, rows) if self.tensorboard is not None else None
+        if self.job.tracking is not None:
+            # A resumed run's rows that its MLflow history lacks (a kill between the checkpoint and the log).
+            self.job.tracking.write(rows)
         return state
 
     def progress(self, total: int, every: int) -> Progress:
@@ -167,13 +174,15 @@ class TrainingRun:
 
     def checkpoint(self, net: torch.nn.Module, own: dict, new: list[dict]) -> None:
         """Save last.pt (the learner's `own` state beside the weights, the best and the rows), then
-        hand the step's `new` rows to train.csv (and TensorBoard)."""
+        hand the step's `new` rows to train.csv (and TensorBoard, and MLflow)."""
         checkpoint.save(self.last, {"policy": net.state_dict(), **own, "best": self.best,
                                     "trained_on": dataclasses.asdict(self.job.trained_on),
                                     "rows": self.train_csv.rows + new, "config": self.job.config})
         self.train_csv.flush(new)
         if self.scalars is not None:
             self.scalars.write(new)
+        if self.job.tracking is not None:
+            self.job.tracking.write(new)
 
     def finish(self) -> Path:
         """Close the event files and say where the best agent is; returns best.pt's path."""
