@@ -26,7 +26,8 @@ defaults:
   - trainer: ppo
   # Test sets, the baselines run beside the policy, and what is recorded (heural/schema.py EvalConfig).
   - eval: default
-  # Live training curves: null (none) | tensorboard (event files in the run directory, heural/agent/scalars.py).
+  # Live training curves: null (none) | tensorboard (event files in the run directory, heural/agent/scalars.py)
+  # | mlflow (a local MLflow store, heural/agent/tracking.py; the extra `.[tracking]`).
   - logger: null
   - _self_
   # A paper setup bundling the choices above (conf/experiment/, one file per table); null: none.
@@ -71,7 +72,7 @@ hydra:
   job:
     config:
       override_dirname:
-        # A path would nest folders (a checkpoint, a map, a task list); the job number keeps such jobs apart.
-        exclude_keys: [policy.checkpoint, layout.map, dataset.file]
+        # A path would nest folders (a checkpoint, a map, a task list, a store); the job number keeps such jobs apart.
+        exclude_keys: [policy.checkpoint, layout.map, dataset.file, logger.tracking_uri]
     # Stay in the directory the run was started from; outputs go to the run directory.
     chdir: false
