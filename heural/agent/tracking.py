@@ -1,8 +1,9 @@
 """A run in an MLflow store (`logger=mlflow`): what MLflow users expect to find of a training run.
 
 - **Params:** the composed config, by its dotted keys (trainer.lr), when the run opens.
-- **Metrics:** every train.csv column but the episode, with the episode as the step (the x
-  axis of train.csv and of TensorBoard's curves), written when train.csv gets the rows; then,
+- **Metrics:** every train.csv column of numbers (PPO's all but the episode; DAgger's all but the
+  episode and the player), with the episode as the step (the x axis of train.csv and of
+  TensorBoard's curves), written when train.csv gets the rows; then,
   once the run is evaluated, the mean cost (x 10^3) per policy and test set, keyed by the test
   stream (`development/similar/ppo/cost`) so that a development figure is never read as a
   sealed-test one, at the step of the last trained episode.
@@ -56,13 +57,14 @@ class Tracked:
         atexit.register(self._fail_unfinished)
 
     def write(self, rows: list[dict]) -> None:
-        """Each row's columns (an empty validation cost left out) at its episode, unless that episode is logged."""
+        """Each row's numbers at its episode, unless that episode is logged: an empty validation cost and a
+        text column (DAgger's player) are no metric."""
         from mlflow.entities import Metric
 
         stamp = int(time.time() * 1000)
         metrics = [Metric(column, float(value), stamp, int(row["episode"]))
                    for row in rows if int(row["episode"]) > self.logged
-                   for column, value in row.items() if column != "episode" and value != ""]
+                   for column, value in row.items() if column != "episode" and not isinstance(value, str)]
         self.log_batches(metrics=metrics)
         self.logged = max([self.logged, *(int(row["episode"]) for row in rows)])
 
@@ -151,8 +153,9 @@ def experiment_id(client, name: str, uri: str) -> str:
 
 
 def last_step(client, run_id: str) -> int:
-    """The last episode of the run's curves (0 before any): the return is in every train.csv row."""
-    history = client.get_metric_history(run_id, "return")
+    """The last episode of the run's curves (0 before any): the episode's cost is in every train.csv row,
+    PPO's and DAgger's."""
+    history = client.get_metric_history(run_id, "cost")
     return max((metric.step for metric in history), default=0)
 
 

@@ -116,3 +116,26 @@ def test_mlflow_is_imported_only_when_a_run_opens_one(tmp_path):
     done = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, timeout=300,
                           env=subprocess_env(), cwd=tmp_path)
     assert done.stdout.split("\n")[:2] == ["MLflow", "[]"], done.stderr
+
+
+def test_a_continued_run_logs_only_the_episodes_past_its_history_and_no_text_column(tmp_path):
+    settings, out = MLflow(tracking_uri=store(tmp_path)), tmp_path / "run"
+    out.mkdir()
+    rows_ = [{"episode": e, "player": "teacher" if e < 3 else "student", "cost": 1.0 + e,
+              "validation_cost": "" if e % 2 else 0.5 * e} for e in (1, 2, 3, 4)]
+    first = open_run(settings, {"fleet": 4, "trainer.episodes": 2}, out, resume=False, sweep="multirun/a")
+    first.write(rows_[:2])
+    # As after a kill between a checkpoint of 3 episodes and their log: the resumed run hands in all 3, then the 4th.
+    again = open_run(settings, {"fleet": 4, "trainer.episodes": 4}, out, resume=True, sweep=None)
+    assert again.run_id == first.run_id and again.logged == 2
+    again.write(rows_[:3])
+    again.write(rows_[3:])
+    client = MlflowClient(tracking_uri=store(tmp_path))
+    assert sorted((m.step, m.value) for m in client.get_metric_history(first.run_id, "cost")) == \
+        [(1, 2.0), (2, 3.0), (3, 4.0), (4, 5.0)]
+    assert sorted((m.step, m.value) for m in client.get_metric_history(first.run_id, "validation_cost")) == \
+        [(2, 1.0), (4, 2.0)]
+    found = client.get_run(first.run_id)
+    assert set(found.data.metrics) == {"cost", "validation_cost"}
+    assert found.data.params == {"fleet": "4", "trainer.episodes": "2"} and found.data.tags["trainer.episodes"] == "4"
+    assert client.get_experiment(found.info.experiment_id).name == "multirun/a" and found.info.status == "RUNNING"
