@@ -4,9 +4,9 @@
 - **Metrics:** every train.csv column of numbers (PPO's all but the episode; DAgger's all but the
   episode and the player), with the episode as the step (the x axis of train.csv and of
   TensorBoard's curves), written when train.csv gets the rows; then,
-  once the run is evaluated, the mean cost (x 10^3) per policy and test set, keyed by the test
-  stream (`development/similar/ppo/cost`) so that a development figure is never read as a
-  sealed-test one, at the step of the last trained episode.
+  once the run is evaluated, the mean cost (x 10^3) per test set and policy under the test
+  stream's name (`development/cost.similar.ppo`, one section of MLflow's charts), so that a
+  development figure is never read as a sealed-test one, at the step of the last trained episode.
 - **Artifacts:** eval.parquet, checkpoints/best.pt and episode.rrd, as the run folder has them.
 
 The store is a local one by default (SQLite under runs/mlruns, artifacts beside it), so no
@@ -23,6 +23,7 @@ MLflow is imported only here, and only when a run opens: a run without logger=ml
 import atexit
 import fcntl
 import json
+import logging
 import time
 from contextlib import contextmanager
 from pathlib import Path
@@ -42,14 +43,15 @@ DEFAULT_EXPERIMENT = "heural"
 ARTIFACTS = ("eval.parquet", "checkpoints/best.pt", "episode.rrd")
 # At most this many metrics and params go in one request (MLflow's log_batch limits: 1000 and 100).
 BATCH_METRICS, BATCH_PARAMS = 1000, 100
+log = logging.getLogger(__name__)
 
 
 class Tracked:
     """One heural run as an MLflow run: opened (or continued) by `open_run`, fed train.csv's rows by
     `write`, closed by `finish` with the evaluation."""
 
-    def __init__(self, client, run_id: str, logged: int):
-        self.client, self.run_id = client, run_id
+    def __init__(self, client, uri: str, run_id: str, logged: int):
+        self.client, self.uri, self.run_id = client, uri, run_id
         # The last episode in the run's metric history.
         self.logged = logged
         self.finished = False
@@ -74,7 +76,7 @@ class Tracked:
 
         stamp, stream = int(time.time() * 1000), frame["stream"].iloc[0]
         means = frame.groupby(["test_set", "policy"], sort=False)["cost"].mean()
-        self.log_batches(metrics=[Metric(f"{stream}/{test_set}/{policy}/cost", float(cost), stamp, self.logged)
+        self.log_batches(metrics=[Metric(f"{stream}/cost.{test_set}.{policy}", float(cost), stamp, self.logged)
                                for (test_set, policy), cost in means.items()])
         for name in ARTIFACTS:
             path = Path(out_dir) / name
@@ -83,6 +85,7 @@ class Tracked:
                 self.client.log_artifact(self.run_id, str(path), artifact_path=None if parent == "." else parent)
         self.client.set_terminated(self.run_id, "FINISHED")
         self.finished = True
+        log.info(f"mlflow: run {self.run_id} in {self.uri}; to browse: mlflow ui --backend-store-uri {self.uri}")
 
     def _fail_unfinished(self) -> None:
         if not self.finished:
@@ -122,7 +125,7 @@ def open_run(settings: MLflow, params: dict[str, object], out_dir: Path, resume:
                                           indent=2) + "\n")
     shown = {key: str(value) for key, value in params.items()}
     had = run.data.params
-    tracked = Tracked(client, run_id, logged=last_step(client, run_id))
+    tracked = Tracked(client, uri, run_id, logged=last_step(client, run_id))
     tracked.log_batches(params=[Param(key, value) for key, value in shown.items() if key not in had])
     for key in sorted(key for key in shown if key in had and had[key] != shown[key]):
         client.set_tag(run_id, key, shown[key])

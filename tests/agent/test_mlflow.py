@@ -53,11 +53,11 @@ def test_a_run_and_its_resume_are_one_mlflow_run_with_params_curves_and_artifact
         history = sorted((m.step, m.value) for m in client.get_metric_history(first, column))
         assert history == [(int(r["episode"]), pytest.approx(float(r[column]))) for r in log if r[column] != ""], column
     assert [m.step for m in client.get_metric_history(first, "validation_cost")] == [2, 4, 6]
-    # The mean test cost per test set and policy, keyed by the stream, after each evaluation (4, then 6 episodes).
+    # The mean test cost per test set and policy, under the stream's name, after each evaluation (4, then 6 episodes).
     means = frame.groupby(["test_set", "policy"])["cost"].mean()
     assert len(means) == 6
     for (test_set, policy), cost in means.items():
-        history = client.get_metric_history(first, f"development/{test_set}/{policy}/cost")
+        history = client.get_metric_history(first, f"development/cost.{test_set}.{policy}")
         assert [m.step for m in history] == [4, 6] and history[-1].value == pytest.approx(cost), (test_set, policy)
     # The artifacts, byte for byte as the run folder has them.
     assert sorted(a.path for a in client.list_artifacts(first)) == ["checkpoints", "episode.rrd", "eval.parquet"]
@@ -85,7 +85,7 @@ def test_a_sweeps_jobs_side_by_side_are_runs_of_one_experiment_named_after_the_s
         assert r.info.status == "FINISHED"
         frame = pd.read_parquet(sweep / r.info.run_name / "eval.parquet")
         assert r.data.params["seed"] == str(frame["seed"].iloc[0])
-        assert r.data.metrics["development/similar/fifo/cost"] == pytest.approx(
+        assert r.data.metrics["development/cost.similar.fifo"] == pytest.approx(
             frame[frame["test_set"] == "similar"]["cost"].mean())
     assert sorted(r.data.params["seed"] for r in found) == ["0", "1"]
 
