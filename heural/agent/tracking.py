@@ -27,7 +27,6 @@ import logging
 import time
 from contextlib import contextmanager
 from pathlib import Path
-from urllib.parse import urlparse
 
 import pandas as pd
 
@@ -104,23 +103,28 @@ def open_run(settings: MLflow, params: dict[str, object], out_dir: Path, resume:
     of the experiment (logger.experiment; else the sweep's folder `sweep`, or DEFAULT_EXPERIMENT) named
     after the run folder, with `params` (the composed config's dotted keys) as its params."""
     from mlflow.entities import Param
+    from mlflow.exceptions import MlflowException
     from mlflow.tracking import MlflowClient
 
     out_dir = Path(out_dir)
     uri = absolute(settings.tracking_uri)
     record = out_dir / RUN_FILE
     with store_lock(uri):
-        # MLflow creates the database's tables on first use: one job at a time (a sweep's run side by side).
-        client = MlflowClient(tracking_uri=uri)
-        if resume and record.is_file():
-            run_id = json.loads(record.read_text())["run_id"]
-            run = continued(client, run_id, uri, record)
-            experiment = client.get_experiment(run.info.experiment_id).name
-        else:
-            experiment = settings.experiment or sweep or DEFAULT_EXPERIMENT
-            run = client.create_run(experiment_id(client, experiment, uri), run_name=out_dir.name,
-                                    tags={"heural.run_dir": str(out_dir.resolve())})
-            run_id = run.info.run_id
+        try:
+            # MLflow creates the database's tables on first use: one job at a time (a sweep's runs side by side).
+            client = MlflowClient(tracking_uri=uri)
+            if resume and record.is_file():
+                run_id = json.loads(record.read_text())["run_id"]
+                run = continued(client, run_id, uri, record)
+                experiment = client.get_experiment(run.info.experiment_id).name
+            else:
+                experiment = settings.experiment or sweep or DEFAULT_EXPERIMENT
+                run = client.create_run(experiment_id(client, experiment, uri), run_name=out_dir.name,
+                                        tags={"heural.run_dir": str(out_dir.resolve())})
+                run_id = run.info.run_id
+        except MlflowException as err:
+            # A store MLflow will not open (its file store, unless asked for), in one line.
+            raise ConfigError(f"logger.tracking_uri={uri}: {str(err).splitlines()[0]}") from None
     atomic_write_bytes(record, json.dumps({"tracking_uri": uri, "experiment": experiment, "run_id": run_id},
                                           indent=2) + "\n")
     shown = {key: str(value) for key, value in params.items()}
@@ -168,14 +172,10 @@ def sqlite_path(uri: str) -> Path | None:
 
 
 def absolute(uri: str) -> str:
-    """A local store's URI with its path made absolute (from the directory the run is started in), so that a
-    resumed run, or `mlflow ui` in the repository's root, finds the same store; another URI as it is."""
+    """A SQLite store's URI with its path made absolute (from the directory the run is started in), so that
+    RUN_FILE and the run's last line name the store wherever they are read; another URI as it is."""
     database = sqlite_path(uri)
-    if database is not None:
-        return f"sqlite:///{database.resolve()}"
-    if not urlparse(uri).scheme:
-        return str(Path(uri).resolve())
-    return uri
+    return f"sqlite:///{database.resolve()}" if database is not None else uri
 
 
 @contextmanager

@@ -139,3 +139,12 @@ def test_a_continued_run_logs_only_the_episodes_past_its_history_and_no_text_col
     assert set(found.data.metrics) == {"cost", "validation_cost"}
     assert found.data.params == {"fleet": "4", "trainer.episodes": "2"} and found.data.tags["trainer.episodes"] == "4"
     assert client.get_experiment(found.info.experiment_id).name == "multirun/a" and found.info.status == "RUNNING"
+
+
+def test_a_store_mlflow_will_not_open_is_one_line(tmp_path, monkeypatch):
+    # MLflow's file store, deprecated: it opens only when asked for by MLFLOW_ALLOW_FILE_STORE.
+    monkeypatch.delenv("MLFLOW_ALLOW_FILE_STORE", raising=False)
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(ConfigError, match=r"^logger.tracking_uri=./mlruns: The filesystem tracking backend .*"
+                                          r"MLFLOW_ALLOW_FILE_STORE=true"):
+        open_run(MLflow(tracking_uri="./mlruns"), {"fleet": 4}, tmp_path, resume=False, sweep=None)
