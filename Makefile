@@ -65,7 +65,7 @@ reproduce: $(STAMP) ## Install, then train RUN=results/... again from its record
 
 lock: ## Refresh requirements.lock from pyproject.toml (UPGRADE=1: newest allowed versions); the next target reinstalls
 	test -x $(LOCK_VENV)/bin/pip-compile || ($(PYTHON) -m venv $(LOCK_VENV) && $(LOCK_VENV)/bin/pip install --quiet $(PIP_TOOLS))
-	$(LOCK_VENV)/bin/pip-compile --quiet --generate-hashes --allow-unsafe --extra test --all-build-deps --strip-extras \
+	$(LOCK_VENV)/bin/pip-compile --quiet --generate-hashes --allow-unsafe --extra test --extra tracking --extra browser --all-build-deps --strip-extras \
 	    --no-emit-index-url --no-emit-find-links $(if $(UPGRADE),--upgrade) --output-file $(LOCK) pyproject.toml
 
 clean: ## Remove the virtual environment and caches (runs/ is kept)

@@ -43,9 +43,15 @@ def parse_lock(text: str) -> dict[str, dict]:
 LOCKED = parse_lock(LOCK.read_text())
 
 
+# The extras `make lock` locks into the project's venv (its --extra options): the test suite's, and the
+# optional logger=mlflow and replay check, so that their tests run too.
+LOCKED_EXTRAS = ("test", "tracking", "browser")
+
+
 def declared() -> list[Requirement]:
-    """Everything pyproject.toml asks for: the dependencies, the test extra, and the build's own requirements."""
-    lines = [*PYPROJECT["project"]["dependencies"], *PYPROJECT["project"]["optional-dependencies"]["test"],
+    """Everything pyproject.toml asks for: the dependencies, the locked extras, and the build's own requirements."""
+    extras = PYPROJECT["project"]["optional-dependencies"]
+    lines = [*PYPROJECT["project"]["dependencies"], *(line for name in LOCKED_EXTRAS for line in extras[name]),
              *PYPROJECT["build-system"]["requires"]]
     return [r for r in map(Requirement, lines) if r.marker is None or r.marker.evaluate()]
 
@@ -99,3 +105,9 @@ def test_the_environment_is_the_lock():
         if installed is None or Version(installed) != Version(entry["version"]):
             drifted[name] = (installed, entry["version"])
     assert not drifted, f"installed vs locked: {drifted}; make test installs the lock into a fresh .venv"
+
+
+def test_make_lock_locks_every_extra_the_venv_installs():
+    makefile = (ROOT / "Makefile").read_text()
+    assert re.findall(r"--extra (\S+)", makefile) == list(LOCKED_EXTRAS)
+    assert set(LOCKED_EXTRAS) == set(PYPROJECT["project"]["optional-dependencies"])

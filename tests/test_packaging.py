@@ -39,7 +39,8 @@ def test_every_package_of_heural_is_in_the_wheel():
 
 
 @pytest.mark.parametrize("requirement", [*PYPROJECT["project"]["dependencies"],
-                                         *PYPROJECT["project"]["optional-dependencies"]["test"]])
+                                         *(line for lines in PYPROJECT["project"]["optional-dependencies"].values()
+                                           for line in lines)])
 def test_the_installed_version_satisfies_the_declared_one(requirement):
     required = Requirement(requirement)
     installed = importlib.metadata.version(required.name)
