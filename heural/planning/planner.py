@@ -110,7 +110,6 @@ class Planner:
         self._bfs_mark = 0
         self._avoid = np.zeros(n, dtype=np.int32)
         self._avoid_mark = 0
-        self.searches = 0
 
     def new_table(self) -> ReservationTable:
         """An empty reservation table for an episode on this map."""
@@ -122,14 +121,22 @@ class Planner:
 
         `movable[k]` says robot k is parked and may be sent aside; a robot sent aside is
         cleared in it. On success the leg and the asides are reserved; on failure nothing
-        has changed (the robot keeps holding `start`).
+        has changed (the robot keeps holding `start`). The first two steps (`held_by`, then the
+        search with its reservation) are also what a compiled caller runs itself before it calls
+        `plan_around`.
         """
-        holder = int(tb.hold_robot[goal])
-        if holder >= 0 and holder != robot and not movable[holder]:
+        holder = int(held_by(tb.cells, movable, robot, goal))
+        if holder >= 0:
             return PlanResult(None, blocked_by=holder)
         leg = self._search(tb, robot, start, goal, t0, movable, ALWAYS, reserve=True)
         if leg is not None:
             return PlanResult(leg)
+        return self.plan_around(tb, robot, start, goal, t0, movable)
+
+    def plan_around(self, tb: ReservationTable, robot: int, start: int, goal: int, t0: int,
+                    movable: np.ndarray) -> PlanResult:
+        """`plan` once the plain search has failed: plan through the parked robots and send them aside
+        (the module docstring), or nothing (and then nothing has changed)."""
         # Through parked robots: if they were what blocked the way, the path is close to
         # free and quick to find, so this search gets a quarter of the budget.
         probe = self._search(tb, robot, start, goal, t0, movable, t0 + self.clear_steps,
@@ -240,15 +247,13 @@ class Planner:
         Safe right after `plan`: the goal-hold rule already keeps every other plan off the
         goal from `leg.t_end` on.
         """
-        goal = leg.cells[-1]
-        tb.reserve(leg.robot, leg.t_end, np.full(steps + 1, goal, dtype=leg.cells.dtype))
-        return Leg(leg.robot, leg.t0, np.concatenate([leg.cells, np.full(steps, goal, dtype=leg.cells.dtype)]))
+        return Leg(leg.robot, leg.t0, extended(tb.stamp, tb.owner, tb.base, tb.cells, leg.robot, leg.t0, leg.cells,
+                                               steps))
 
     def _search(self, tb, robot, start, goal, t0, movable, movable_until, budget=None,
                 reserve: bool = False) -> Leg | None:
         """Space-time A* for `robot`; with `reserve`, the path found is reserved too (in the same
         compiled call: this is the common case, once per leg)."""
-        self.searches += 1
         sp = self.space
         n = _plan_leg(self.neighbors, self.distances.row(goal), tb.stamp, tb.owner, tb.base, tb.cells, movable,
                       movable_until, robot, start, goal, t0, self.slack, budget or sp.max_expansions, sp.nodes,
@@ -268,6 +273,28 @@ class Planner:
             if movable[k] and all(k != other for other, _ in found):
                 found.append((int(k), int(cell)))
         return found
+
+
+@njit(cache=True)
+def held_by(cells, movable, robot, goal):
+    """The robot that holds `goal` and cannot be moved (on its way there, or charging on it), or -1:
+    then no plan to `goal` can succeed until it moves (`cells` the table's per-cell arrays)."""
+    holder = cells[1, goal]
+    if holder >= 0 and holder != robot and not movable[holder]:
+        return holder
+    return -1
+
+
+@njit(cache=True)
+def extended(stamp, owner, base, cells, robot, t0, path, steps):
+    """The path (from step t0) with the robot staying `steps` more steps on its goal, those reserved
+    (`Planner.extend`)."""
+    n = path.shape[0]
+    out = np.empty(n + steps, dtype=path.dtype)
+    out[:n] = path
+    out[n:] = path[n - 1]
+    _reserve(stamp, owner, base, cells, robot, t0 + n - 1, out[n - 1:])
+    return out
 
 
 @njit(cache=True)

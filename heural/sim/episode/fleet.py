@@ -27,35 +27,15 @@ vectorised look-up, and copying the fleet is copying arrays. Each robot's queue 
 assigned and not yet started is a row of another such buffer (`queue`, `queue_len`).
 """
 
-from enum import IntEnum
-
 import numpy as np
 from numba import njit
 
 from heural.planning.planner import Leg
 from heural.sim.rules import battery as _battery
 from heural.sim.episode.parts import Part
+from heural.sim.episode.states import (ASIDE, CHARGING, IDLE, STATE_NAMES, TASK_LEGS, TO_DEST, TO_DOCK,  # noqa: F401
+                                       TO_ORIGIN, RobotState)
 
-
-class RobotState(IntEnum):
-    """What a robot is doing; the lower-case names are the MCAP record's `state` values."""
-
-    IDLE = 0
-    TO_ORIGIN = 1
-    TO_DEST = 2
-    TO_DOCK = 3
-    CHARGING = 4
-    ASIDE = 5
-
-    @property
-    def label(self) -> str:
-        return self.name.lower()
-
-
-STATE_NAMES = tuple(s.label for s in RobotState)
-# Plain ints for the simulator's hot loop: comparing a numpy integer with an enum member is slow.
-IDLE, TO_ORIGIN, TO_DEST, TO_DOCK, CHARGING, ASIDE = (int(s) for s in RobotState)
-TASK_LEGS = (TO_ORIGIN, TO_DEST)
 NONE = -1
 
 # Per-robot arrays: name -> (dtype, initial value).
@@ -126,14 +106,13 @@ class Fleet(Part):
     # ----------------------------------------------------------------- what a robot does
     def head_for(self, j: int, state: int) -> None:
         """Robot j is to head for a goal in `state` (it sets off, or waits for its turn)."""
-        self.state[j] = state
+        head_for(self.state, j, state)
 
     def set_off(self, j: int, leg: Leg, t: int) -> int:
         """Robot j sets off along `leg` at step t, towards its goal: returns the steps it waited first."""
-        waited = self._stop_waiting(j, t)
-        self.intent_state[j] = self.intent_goal[j] = NONE
-        self._start_leg(j, leg)
-        return waited
+        self.room(len(leg.cells))
+        return int(set_off(self.waiting, self.wait_since, self.intent_state, self.intent_goal, self.leg_t0,
+                           self.leg_len, self.leg_cells, self.leg_moves, j, leg.t0, leg.cells, t))
 
     def send_aside(self, j: int, leg: Leg, t: int) -> int:
         """The planner sends parked robot j along `leg` from step t; a waiting robot resumes its intent
@@ -176,10 +155,14 @@ class Fleet(Part):
     # ----------------------------------------------------------------- legs
     def _start_leg(self, j: int, leg: Leg) -> None:
         """Robot j follows `leg` from its first step on."""
-        if len(leg.cells) > self.leg_cells.shape[1]:
-            self._widen(len(leg.cells))
-        self.leg_t0[j], self.leg_len[j] = leg.t0, len(leg.cells)
-        _store(leg.cells, self.leg_cells[j], self.leg_moves[j])
+        self.room(len(leg.cells))
+        begin_leg(self.leg_t0, self.leg_len, self.leg_cells, self.leg_moves, j, leg.t0, leg.cells)
+
+    def room(self, cells: int) -> None:
+        """The leg buffer holds legs of `cells` cells (widened if it did not); a compiled caller
+        is given legs that fit (a plan spans at most the width it starts with, heural.planning.settings)."""
+        if cells > self.leg_cells.shape[1]:
+            self._widen(cells)
 
     def follow(self, cells: np.ndarray) -> None:
         """Every robot on a leg stands on `cells[j]` one step after its leg's last: the leg grows by that cell."""
@@ -230,16 +213,11 @@ class Fleet(Part):
     # ----------------------------------------------------------------- waiting
     def wait(self, j: int, state: int, goal: int, t: int) -> None:
         """Robot j holds its cell from step t (or from when it began to wait) until it may head for `goal` in `state`."""
-        if not self.waiting[j]:
-            self.wait_since[j] = t
-        self.waiting[j] = True
-        self.intent_state[j], self.intent_goal[j] = state, goal
+        wait(self.waiting, self.wait_since, self.intent_state, self.intent_goal, j, state, goal, t)
 
     def _stop_waiting(self, j: int, t: int) -> int:
         """Robot j sets off at step t: the steps it waited (0 if it was not waiting)."""
-        waited = t - int(self.wait_since[j]) if self.waiting[j] else 0
-        self.waiting[j] = False
-        return waited
+        return int(stop_waiting(self.waiting, self.wait_since, j, t))
 
     # ----------------------------------------------------------------- who may be moved
     def movable(self, planning: int) -> np.ndarray:
@@ -267,6 +245,45 @@ class Fleet(Part):
                 out.append(f"robot {j}: state {st.label}, waiting {waiting}, leg {leg}, "
                            f"intent {intent}, task {task}")
         return out
+
+@njit(cache=True)
+def head_for(state, j, s):
+    """Robot j is to head for a goal in RobotState `s`."""
+    state[j] = s
+
+
+@njit(cache=True)
+def wait(waiting, wait_since, intent_state, intent_goal, j, state, goal, t):
+    """Robot j holds its cell from step t (or from when it began to wait) until it may head for `goal` in `state`."""
+    if not waiting[j]:
+        wait_since[j] = t
+    waiting[j] = True
+    intent_state[j], intent_goal[j] = state, goal
+
+
+@njit(cache=True)
+def stop_waiting(waiting, wait_since, j, t):
+    """Robot j sets off at step t: the steps it waited (0 if it was not waiting)."""
+    waited = t - wait_since[j] if waiting[j] else 0
+    waiting[j] = False
+    return waited
+
+
+@njit(cache=True)
+def begin_leg(leg_t0, leg_len, leg_cells, leg_moves, j, t0, path):
+    """Robot j follows `path` from step t0 on (it fits the leg buffer: `Fleet.room`)."""
+    leg_t0[j], leg_len[j] = t0, path.shape[0]
+    _store(path, leg_cells[j], leg_moves[j])
+
+
+@njit(cache=True)
+def set_off(waiting, wait_since, intent_state, intent_goal, leg_t0, leg_len, leg_cells, leg_moves, j, t0, path, t):
+    """Robot j sets off along `path` (from step t0) at step t, towards its goal: returns the steps it waited."""
+    waited = stop_waiting(waiting, wait_since, j, t)
+    intent_state[j] = intent_goal[j] = NONE
+    begin_leg(leg_t0, leg_len, leg_cells, leg_moves, j, t0, path)
+    return waited
+
 
 @njit(cache=True)
 def _store(path, cells, moves):

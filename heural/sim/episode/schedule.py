@@ -1,14 +1,13 @@
 """When each robot next needs the simulator's attention: the end of a leg or a charge, or a retry.
 
-A robot has at most one pending event: scheduling a new one replaces the old (the heap keeps
-stale entries, told apart by a version, and skips them). Events are handled in order of
-time, then robot id. `due` is the whole state; the heap is rebuilt from it on a fork or a
-restore (`rebuild`), which keeps that order.
+A robot has at most one pending event: scheduling a new one replaces the old. Events are
+handled in order of time, then robot id. `due` is the whole state, and the next event is
+found by a scan of it (a fleet is tens of robots, and the scan runs compiled), so a fork or a
+restore has nothing to rebuild and compiled code schedules by writing one number (`at`).
 """
 
-import heapq
-
 import numpy as np
+from numba import njit
 
 from heural.sim.episode.parts import Part
 
@@ -16,39 +15,54 @@ NONE = -1
 
 
 class Schedule(Part):
-    """Each robot's next event time (`due`, NONE for none) and a heap over them."""
+    """Each robot's next event time (`due`, NONE for none)."""
 
     ARRAYS = ("due",)
 
     def __init__(self, n: int):
         self.due = np.full(n, NONE, dtype=np.int64)
-        self.rebuild()
-
-    def rebuild(self) -> None:
-        """The heap of the events `due` holds, every version afresh."""
-        self._version = [0] * len(self.due)
-        self._heap = [(t, j, 0) for j, t in enumerate(self.due.tolist()) if t != NONE]
-        heapq.heapify(self._heap)
 
     def at(self, t: int, j: int) -> None:
         """Robot j's next event is at step t (replacing any other)."""
-        self._version[j] += 1
-        self.due[j] = t
-        heapq.heappush(self._heap, (t, j, self._version[j]))
+        at(self.due, t, j)
 
     def pop(self, now: int) -> int:
         """The robot whose event is next, if it is due by `now`; NONE otherwise."""
-        heap = self._heap
-        while heap and heap[0][0] <= now:
-            _, j, version = heapq.heappop(heap)
-            if version == self._version[j]:
-                self.due[j] = NONE
-                return j
-        return NONE
+        return int(pop(self.due, now))
 
     def next_time(self) -> int:
         """The step of the next pending event, NONE if there is none."""
-        heap = self._heap
-        while heap and heap[0][2] != self._version[heap[0][1]]:
-            heapq.heappop(heap)
-        return heap[0][0] if heap else NONE
+        return int(next_time(self.due))
+
+
+@njit(cache=True)
+def at(due, t, j):
+    """Robot j's next event is at step t, replacing any other."""
+    due[j] = t
+
+
+@njit(cache=True)
+def pop(due, now):
+    """The robot with the earliest event (then the lowest id), if due by `now`: its event is taken off."""
+    j = first(due)
+    if j == NONE or due[j] > now:
+        return NONE
+    due[j] = NONE
+    return j
+
+
+@njit(cache=True)
+def first(due):
+    """The robot with the earliest pending event, the lowest id on a tie; NONE if none is pending."""
+    best = NONE
+    for j in range(due.shape[0]):
+        if due[j] != NONE and (best == NONE or due[j] < due[best]):
+            best = j
+    return best
+
+
+@njit(cache=True)
+def next_time(due):
+    """The step of the next pending event, NONE if there is none."""
+    j = first(due)
+    return NONE if j == NONE else due[j]

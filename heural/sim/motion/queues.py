@@ -19,7 +19,9 @@ queues: waking a robot, joining and leaving a dock's queue.
 """
 
 import numpy as np
+from numba import njit
 
+from heural.sim.episode import schedule
 from heural.sim.episode.parts import Part
 
 NONE = -1
@@ -43,28 +45,13 @@ class Queues(Part):
 
     def queue_for(self, cell: int, j: int) -> None:
         """Robot j queues for `cell`, at the end, unless it already does."""
-        queued = self.goal_of[j]
-        if queued == cell:
-            return
+        queued = queue_for(self.goal_first, self.goal_next, self.goal_of, cell, j)
         if queued != NONE:
             raise RuntimeError(f"robot {j} queues for cell {queued} and cannot queue for cell {cell} as well")
-        last = self.goal_first[cell]
-        if last == NONE:
-            self.goal_first[cell] = j
-        else:
-            while self.goal_next[last] != NONE:
-                last = self.goal_next[last]
-            self.goal_next[last] = j
-        self.goal_of[j] = cell
 
     def claim(self, cell: int) -> int:
         """The first robot queued for `cell` heads there: it leaves the queue; returns the next one, or NONE."""
-        j = self.goal_first[cell]
-        if j == NONE:
-            return NONE
-        nxt = self.goal_next[j]
-        self.goal_first[cell], self.goal_next[j], self.goal_of[j] = nxt, NONE, NONE
-        return int(nxt)
+        return int(claim(self.goal_first, self.goal_next, self.goal_of, cell))
 
     def waiting_for(self, cell: int) -> list[int]:
         """The robots queued for `cell`, first first (what a test or a debugger reads)."""
@@ -103,8 +90,7 @@ class Queuing(Part):
 
     def wake(self, j: int, t: int) -> None:
         """Let waiting robot j try its leg again at step t (NONE: nobody; a robot on its way aside tries on arrival)."""
-        if j != NONE and self.fleet.waiting[j]:
-            self.schedule.at(t, j)
+        wake(self.fleet.waiting, self.schedule.due, j, t)
 
     def join_dock(self, k: int, j: int) -> None:
         """Robot j queues for dock k (it heads there when it is the queue's head)."""
@@ -113,3 +99,41 @@ class Queuing(Part):
     def leave_dock(self, k: int) -> int:
         """The head of dock k's queue has charged and leaves it; returns the next robot in it, or NONE."""
         return self.queues.leave_dock(k)
+
+
+@njit(cache=True)
+def queue_for(goal_first, goal_next, goal_of, cell, j):
+    """Robot j queues for `cell` at the end, unless it already does; returns NONE, or the other cell
+    it queues for (and then it does not queue)."""
+    queued = goal_of[j]
+    if queued == cell:
+        return NONE
+    if queued != NONE:
+        return queued
+    last = goal_first[cell]
+    if last == NONE:
+        goal_first[cell] = j
+    else:
+        while goal_next[last] != NONE:
+            last = goal_next[last]
+        goal_next[last] = j
+    goal_of[j] = cell
+    return NONE
+
+
+@njit(cache=True)
+def claim(goal_first, goal_next, goal_of, cell):
+    """The first robot queued for `cell` heads there and leaves the queue; returns the next one, or NONE."""
+    j = goal_first[cell]
+    if j == NONE:
+        return NONE
+    nxt = goal_next[j]
+    goal_first[cell], goal_next[j], goal_of[j] = nxt, NONE, NONE
+    return nxt
+
+
+@njit(cache=True)
+def wake(waiting, due, j, t):
+    """Waiting robot j tries its leg again at step t (NONE: nobody; a robot not waiting tries on arrival)."""
+    if j != NONE and waiting[j]:
+        schedule.at(due, t, j)

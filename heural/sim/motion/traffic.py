@@ -24,14 +24,17 @@ being looked at.
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
 
-from heural.planning.planner import Leg, PlanResult
-from heural.planning.reservation import ReservationTable
-from heural.sim.episode.fleet import ASIDE, NONE, STATE_NAMES, TASK_LEGS, TO_DOCK, Fleet
+from heural.planning.planner import Leg, PlanResult, _plan_leg, extended, held_by
+from heural.planning.reservation import ALWAYS, ReservationTable
+from heural.sim.episode import fleet as _fleet, schedule as _schedule
+from heural.sim.episode.fleet import ASIDE, NONE, STATE_NAMES, TASK_LEGS, TO_DEST, TO_DOCK, TO_ORIGIN, Fleet
 from heural.sim.episode.ledger import Ledger
 from heural.sim.episode.metrics import EpisodeMetrics
 from heural.sim.motion.protocol import MotionSetup, Stuck
 from heural.sim.episode.events import UNLOGGED
+from heural.sim.motion import queues as _queues
 from heural.sim.motion.queues import Queues, Queuing
 from heural.sim.episode.schedule import Schedule
 
@@ -72,30 +75,47 @@ class Traffic(Queuing):
     # ----------------------------------------------------------------- moving robots
     def start_leg(self, j: int, state: int, goal: int, t: int) -> bool:
         """Robot j heads for `goal` in `state` at step t, when its turn in the queues comes; whether it
-        got a plan (if not, it waits and tries again)."""
-        f = self.fleet
-        f.head_for(j, state)
-        if not self.may_plan(j, state, goal):
-            self._wait(j, state, goal, t, retry=None)
+        got a plan (if not, it waits and tries again).
+
+        One compiled call (`start_leg`, below) takes the common case to its end: j's turn, the
+        plain search and the leg set off. What it leaves (the goal's holder cannot move, or the plain
+        search failed) goes on here: the planner's way around parked robots, the asides, the back-off.
+        """
+        f, q, tb, sp = self.fleet, self.queues, self.table, self.planner.space
+        status, value = start_leg(
+            f.state, f.waiting, f.wait_since, f.intent_state, f.intent_goal, f.dock_of, f.cell, f.leg_t0, f.leg_len,
+            f.leg_cells, f.leg_moves, q.goal_first, q.goal_next, q.goal_of, q.dock_first, self.schedule.due,
+            self.fail_since, self.planner.neighbors, self.planner.distances.row(goal), tb.stamp, tb.owner, tb.base,
+            tb.cells, self.planner.slack, sp.max_expansions, sp.nodes, sp.index, sp.seen, sp.mark, sp.buckets,
+            sp.path, j, state, goal, t, self.service_steps)
+        if status == SET_OFF:
+            self._set_off(j, state, t, value)
+            return True
+        if status == WAITS:
             return False
         start = int(f.cell[j])
-        result = self.plan(j, goal, t)
+        result = PlanResult(None, blocked_by=value) if status == BLOCKED else \
+            self.planner.plan_around(tb, j, start, goal, t, f.movable(j))
+        if result.leg is None and result.blocked_by >= 0 and q.first_for(goal) == NONE:
+            q.queue_for(goal, j)
         for aside in result.asides:
             self._begin_aside(aside, t)
-        leg = result.leg
-        if leg is None:
+        if result.leg is None:
             self._fail(j, state, goal, result.blocked_by, t)
             return False
-        # j leaves the goal's queue, and the cell it leaves may be the next robot's goal.
-        self.wake(self.queues.claim(goal), t)
-        if goal != start:
-            self.wake(self.queues.first_for(start), t)
-        if state in TASK_LEGS and self.service_steps:
-            leg = self.extend(leg, self.service_steps)
-        self._got_plan(j, f.set_off(j, leg, t))
-        self.log.plan(leg, state)
-        self.schedule.at(leg.t_end, j)
+        f.room(len(result.leg.cells) + self.service_steps)
+        self._set_off(j, state, t, got_leg(
+            f.waiting, f.wait_since, f.intent_state, f.intent_goal, f.leg_t0, f.leg_len, f.leg_cells, f.leg_moves,
+            q.goal_first, q.goal_next, q.goal_of, self.schedule.due, self.fail_since, tb.stamp, tb.owner, tb.base,
+            tb.cells, j, state, goal, start, t, result.leg.cells, self.service_steps))
         return True
+
+    def _set_off(self, j: int, state: int, t: int, waited: int) -> None:
+        """j set off at step t after waiting `waited` steps: they are counted, and its leg is logged."""
+        self.metrics.waited(waited)
+        if self.log is not UNLOGGED:
+            f = self.fleet
+            self.log.plan(Leg(j, t, f.leg_cells[j, :f.leg_len[j]]), state)
 
     def leg_end(self, j: int) -> tuple[int, int]:
         """(step, moves) at the end of robot j's planned leg."""
@@ -145,28 +165,6 @@ class Traffic(Queuing):
         """Robot j stands on `cell` from step t on (episode start)."""
         self.table.hold(j, cell, t)
 
-    def may_plan(self, j: int, state: int, goal: int) -> bool:
-        """Whether j is at the head of the queue for `goal` (and its dock's); if not, it joins the goal's."""
-        queues = self.queues
-        first = queues.first_for(goal)
-        if (state == TO_DOCK and queues.first_at_dock(self.fleet.dock_of[j]) != j) or first not in (NONE, j):
-            if first != NONE:
-                queues.queue_for(goal, j)
-            return False
-        return True
-
-    def plan(self, j: int, goal: int, t: int) -> PlanResult:
-        """Plan robot j from its cell to `goal` at step t. If the goal's holder cannot move, j
-        starts the goal's queue (when nobody queues for it yet)."""
-        fleet = self.fleet
-        result = self.planner.plan(self.table, j, int(fleet.cell[j]), goal, t, fleet.movable(j))
-        if result.leg is None and result.blocked_by >= 0 and self.queues.first_for(goal) == NONE:
-            self.queues.queue_for(goal, j)
-        return result
-
-    def extend(self, leg, steps: int):
-        return self.planner.extend(self.table, leg, steps)
-
     def retry_at(self, j: int, state: int, goal: int, t: int, blocked_until: int) -> int:
         """When robot j, whose plan just failed, tries again (module docstring); raises Stuck past the bound.
 
@@ -180,3 +178,56 @@ class Traffic(Queuing):
                         f"for {t - self.fail_since[j]} steps ({STATE_NAMES[state]})")
         waited = t - int(self.fail_since[j])
         return max(t + min(max(1, waited), self.max_backoff), blocked_until + 1)
+
+
+# What the compiled `start_leg` did: j set off (the value: the steps it waited), waits for its turn,
+# cannot plan while the goal's holder cannot move (the value: that robot), or found no plain path.
+SET_OFF, WAITS, BLOCKED, NO_PATH = range(4)
+
+
+@njit(cache=True)
+def start_leg(state, waiting, wait_since, intent_state, intent_goal, dock_of, cell, leg_t0, leg_len, leg_cells,
+              leg_moves, goal_first, goal_next, goal_of, dock_first, due, fail_since, neighbors, h, stamp, owner,
+              base, cells, slack, max_expansions, nodes, index, seen, mark, buckets, path, j, s, goal, t,
+              service_steps):
+    """Robot j heads for `goal` in RobotState s at step t: the goal and dock queues' turn (module
+    docstring), then the planner's holder rule and plain search (heural.planning.planner.Planner.plan),
+    and the leg set off (`got_leg`). Returns (status, value): the statuses above."""
+    _fleet.head_for(state, j, s)
+    first = goal_first[goal]
+    if (s == TO_DOCK and dock_first[dock_of[j]] != j) or (first != NONE and first != j):
+        if first != NONE:
+            _queues.queue_for(goal_first, goal_next, goal_of, goal, j)
+        _fleet.wait(waiting, wait_since, intent_state, intent_goal, j, s, goal, t)
+        return WAITS, 0
+    movable = _fleet._movable(state, waiting, j)
+    holder = held_by(cells, movable, j, goal)
+    if holder >= 0:
+        return BLOCKED, holder
+    n = _plan_leg(neighbors, h, stamp, owner, base, cells, movable, ALWAYS, j, cell[j], goal, t, slack,
+                  max_expansions, nodes, index, seen, mark, buckets, path, True)
+    if n < 0:
+        return NO_PATH, 0
+    return SET_OFF, got_leg(waiting, wait_since, intent_state, intent_goal, leg_t0, leg_len, leg_cells, leg_moves,
+                            goal_first, goal_next, goal_of, due, fail_since, stamp, owner, base, cells, j, s, goal,
+                            cell[j], t, path[:n], service_steps)
+
+
+@njit(cache=True)
+def got_leg(waiting, wait_since, intent_state, intent_goal, leg_t0, leg_len, leg_cells, leg_moves, goal_first,
+            goal_next, goal_of, due, fail_since, stamp, owner, base, cells, j, s, goal, start, t, path,
+            service_steps):
+    """Robot j, on `start`, got `path` (reserved, from step t) to `goal` in RobotState s: it leaves the
+    goal's queue, and the cell it leaves may be the next robot's goal; on a task leg it stays its
+    service on the goal; it sets off, its back-off starts afresh, and its event is the leg's end.
+    Returns the steps it waited."""
+    _queues.wake(waiting, due, _queues.claim(goal_first, goal_next, goal_of, goal), t)
+    if goal != start:
+        _queues.wake(waiting, due, goal_first[start], t)
+    if (s == TO_ORIGIN or s == TO_DEST) and service_steps:
+        path = extended(stamp, owner, base, cells, j, t, path, service_steps)
+    waited = _fleet.set_off(waiting, wait_since, intent_state, intent_goal, leg_t0, leg_len, leg_cells, leg_moves,
+                            j, t, path, t)
+    fail_since[j] = NONE
+    _schedule.at(due, t + path.shape[0] - 1, j)
+    return waited
