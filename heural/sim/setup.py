@@ -59,5 +59,13 @@ class Setup:
         return 2 * self.distances.diameter(np.flatnonzero(self.layout.component))
 
     @cached_property
+    def all_distances(self) -> np.ndarray:
+        """The all-pairs table, d(a, b) = table[b, a], that the compiled loop reads (heural.sim.episode.loop);
+        empty (0 x 0) on a map too large for one, where the loop searches each row it needs."""
+        if not self.distances.all_pairs:
+            return np.zeros((0, 0), dtype=np.uint16)
+        return self.distances.rows_for(np.zeros(1, dtype=np.int64))[0]
+
+    @cached_property
     def dispatcher(self) -> Dispatcher:
         return Dispatcher(self.distances, self.layout.docks, self.params.battery, self.params.charging)

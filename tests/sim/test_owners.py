@@ -1,7 +1,7 @@
 """Every piece of episode state has one owner, which alone writes it; forks and saves cover all of it.
 
 The owner of a field is the module of the part that declares it (heural.sim.episode.parts): other
-modules ask the part by the rule (`fleet.begin_charge(j, t, end)`) and never assign into its
+modules ask the part by the rule (`fleet.set_off(j, leg, t)`) and never assign into its
 arrays or numbers. The scan reads every module of the package for assignments (`=`, `+=`, ...)
 to such a field of a part reached by the name it is held under (`wh.fleet.state[j] = ...`),
 also through a local name for it (`f = self.fleet; f.state[j] = ...`). Writes inside a numba
@@ -120,12 +120,12 @@ def test_no_module_writes_into_a_part_it_does_not_own():
 
 def test_the_scan_finds_a_write_through_a_local_name_and_a_bare_number_and_only_into_parts():
     owned = owners()
-    source = ("def f(self, j):\n    f, m = self.fleet, 0\n    f.state[j], x = 1, 2\n    self.metrics.moves += 1\n"
+    source = ("def f(self, j):\n    f, m = self.fleet, 0\n    f.state[j], x = 1, 2\n    self.metrics.cost += 1\n"
               "    self.table.cells[0] = m\n")
     assert foreign_writes(source, "sim/traffic.py", owned) == [
-        "sim/traffic.py:3: f.state[j], x = (1, 2)", "sim/traffic.py:4: self.metrics.moves += 1"]
+        "sim/traffic.py:3: f.state[j], x = (1, 2)", "sim/traffic.py:4: self.metrics.cost += 1"]
     # The owner writes its own fields, also on another object of its kind (a copy it builds).
-    assert foreign_writes("def f(self, new):\n    self.moves += 1\n    new.moves = 0\n", "sim/metrics.py", owned) == []
+    assert foreign_writes("def f(self, new):\n    self.cost += 1\n    new.cost = 0\n", "sim/metrics.py", owned) == []
 
 
 def test_every_part_declares_the_fields_the_fleet_and_queues_hold():

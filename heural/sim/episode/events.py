@@ -15,6 +15,7 @@ An unwatched episode (training, a rollout's fork) has `UNLOGGED`, which writes n
 from typing import NamedTuple
 
 import numpy as np
+from numba import njit
 
 # What a row is: a task event (the task's event names, in their codes' order), a plan or a decision.
 TASK_EVENTS = ("arrived", "la_enter", "assigned", "picked", "delivered")
@@ -107,8 +108,14 @@ class EventLog:
 
     def task(self, t: int, task: int, kind: int, robot: int) -> None:
         """Task `task` had event `kind` (a TASK_EVENTS code) at step t; `robot` is -1 until it is assigned."""
-        i = self._row()  # first: it may replace the array
-        self.rows[i] = (t, kind, task, robot, 0, 0, 0, 0, 0, -1, 0.0, 0.0, 0.0, 0.0)
+        self.n = int(task_row(self.table(1), self.n, t, task, kind, robot))
+
+    def table(self, room: int) -> np.ndarray:
+        """The rows as an int64 table [rows, fields] (`joined`), with room for `room` more rows past
+        `n`: what compiled code writes task rows into (`task_row`), moving `n` on itself."""
+        if self.n + room > len(self.rows):
+            self.rows = _grown(self.rows, self.n + room)
+        return self.rows.view(np.int64).reshape(-1, _WIDTH)
 
     def plan(self, leg, state: int) -> None:
         """A leg was planned (heural.planning.planner.Leg) for a robot in RobotState `state`: its cells are copied."""
@@ -147,6 +154,12 @@ class EventLog:
 class Unlogged:
     """The log of an unwatched episode: it writes nothing and has nobody to tell."""
 
+    n = 0
+
+    def table(self, room: int) -> np.ndarray:
+        """No room: compiled code is told the episode is unwatched and writes no row."""
+        return _NO_ROWS
+
     def task(self, t: int, task: int, kind: int, robot: int) -> None:
         """Nothing is logged."""
 
@@ -164,3 +177,14 @@ class Unlogged:
 
 
 UNLOGGED = Unlogged()
+_NO_ROWS = np.zeros((0, _WIDTH), dtype=np.int64)
+_PHI = ROW.names.index("phi")
+
+
+@njit(cache=True)
+def task_row(table, n, t, task, kind, robot):
+    """Row n of `table` (`EventLog.table`) is task `task`'s event `kind` at step t; returns n + 1."""
+    table[n, :] = 0
+    table[n, 0], table[n, 1], table[n, 2], table[n, 3] = t, kind, task, robot
+    table[n, _PHI] = -1
+    return n + 1

@@ -33,8 +33,8 @@ from numba import njit
 from heural.planning.planner import Leg
 from heural.sim.rules import battery as _battery
 from heural.sim.episode.parts import Part
-from heural.sim.episode.states import (ASIDE, CHARGING, IDLE, STATE_NAMES, TASK_LEGS, TO_DEST, TO_DOCK,  # noqa: F401
-                                       TO_ORIGIN, RobotState)
+from heural.sim.episode.states import (CHARGING, IDLE, STATE_NAMES, TASK_LEGS, TO_DEST, TO_DOCK,  # noqa: F401
+                                       TO_ORIGIN, ASIDE, RobotState, violations)
 
 NONE = -1
 
@@ -89,20 +89,6 @@ class Fleet(Part):
         """The tasks queued for robot j, in order (a view: valid until the queue changes)."""
         return self.queue[j, :self.queue_len[j]]
 
-    def take_task(self, j: int) -> int:
-        """Robot j starts the first task of its queue: it carries it out from now; returns it."""
-        m = int(self.queue_len[j])
-        task = int(self.queue[j, 0])
-        if m > 1:
-            self.queue[j, :m - 1] = self.queue[j, 1:m]
-        self.queue_len[j] = m - 1
-        self.task[j] = task
-        return task
-
-    def deliver(self, j: int) -> None:
-        """Robot j delivered its task."""
-        self.task[j] = NONE
-
     # ----------------------------------------------------------------- what a robot does
     def head_for(self, j: int, state: int) -> None:
         """Robot j is to head for a goal in `state` (it sets off, or waits for its turn)."""
@@ -123,29 +109,6 @@ class Fleet(Part):
         self.state[j] = ASIDE
         self._start_leg(j, leg)
         return waited
-
-    def stand_idle(self, j: int) -> None:
-        """Robot j has nothing to do: idle, with no intent."""
-        self.state[j] = IDLE
-        self.intent_state[j] = self.intent_goal[j] = NONE
-
-    def book_dock(self, j: int, k: int, end: int) -> None:
-        """Robot j booked dock k for a charge that ends at step `end`."""
-        self.dock_of[j], self.charge_end[j] = k, end
-
-    def begin_charge(self, j: int, t: int, end: int) -> None:
-        """Robot j, on its dock, charges from step t to step `end`."""
-        self.state[j] = CHARGING
-        self.charge_start[j], self.charge_end[j] = t, end
-
-    def charged(self, j: int, soc: float) -> None:
-        """Robot j's charge ended with `soc`: it is idle on its dock."""
-        self.soc[j] = soc
-        self.stand_idle(j)
-
-    def spent(self, j: int, soc: float) -> None:
-        """Robot j stands at the end of its leg with `soc` (what the leg's moves left it)."""
-        self.soc[j] = soc
 
     def pushed(self, rows: np.ndarray, cells: np.ndarray, charging: bool, rate: float) -> int:
         """Parked robots `rows` were pushed one move, onto cells[j], and stay there; returns how many
@@ -173,13 +136,6 @@ class Fleet(Part):
     def _widen(self, width: int) -> None:
         grow = ((0, 0), (0, width - self.leg_cells.shape[1]))
         self.leg_cells, self.leg_moves = np.pad(self.leg_cells, grow), np.pad(self.leg_moves, grow)
-
-    def end_leg(self, j: int) -> tuple[int, int]:
-        """Robot j stands on its leg's last cell, leg done; returns (moves, steps) of the leg."""
-        m = int(self.leg_len[j])
-        self.cell[j] = self.leg_cells[j, m - 1]
-        self.leg_len[j] = 0
-        return int(self.leg_moves[j, m - 1]), m - 1
 
     def leg_end(self, j: int) -> tuple[int, int, int]:
         """(step, cell, moves) at the end of robot j's current leg."""
@@ -227,24 +183,67 @@ class Fleet(Part):
     # ----------------------------------------------------------------- invariants
     def violations(self) -> list[str]:
         """The robots whose fields break the table of the module docstring, one line each."""
-        out = []
-        for j in range(self.n):
-            st, waiting, leg = RobotState(self.state[j]), bool(self.waiting[j]), bool(self.leg_len[j])
-            intent, task = int(self.intent_state[j]), int(self.task[j])
-            ok = {
-                IDLE: not waiting and not leg and intent == NONE and task == NONE,
-                TO_ORIGIN: leg != waiting and (intent == NONE) != waiting and task != NONE,
-                TO_DEST: leg != waiting and (intent == NONE) != waiting and task != NONE,
-                TO_DOCK: leg != waiting and (intent == NONE) != waiting and task == NONE,
-                CHARGING: not waiting and not leg and intent == NONE and task == NONE,
-                ASIDE: not waiting and leg and (task == NONE) == (intent in (NONE, TO_DOCK)),
-            }[st]
-            if ok and waiting and intent != st:
-                ok = False
-            if not ok:
-                out.append(f"robot {j}: state {st.label}, waiting {waiting}, leg {leg}, "
-                           f"intent {intent}, task {task}")
-        return out
+        return violations(self)
+
+
+@njit(cache=True)
+def take_task(queue, queue_len, task, j):
+    """Robot j starts the first task of its queue: it carries it out from now; returns it."""
+    m = queue_len[j]
+    first = queue[j, 0]
+    queue[j, :m - 1] = queue[j, 1:m].copy()
+    queue_len[j] = m - 1
+    task[j] = first
+    return first
+
+
+@njit(cache=True)
+def deliver(task, j):
+    """Robot j delivered its task."""
+    task[j] = NONE
+
+
+@njit(cache=True)
+def stand_idle(state, intent_state, intent_goal, j):
+    """Robot j has nothing to do: idle, with no intent."""
+    state[j] = IDLE
+    intent_state[j] = intent_goal[j] = NONE
+
+
+@njit(cache=True)
+def book_dock(dock_of, charge_end, j, k, end):
+    """Robot j booked dock k for a charge that ends at step `end`."""
+    dock_of[j], charge_end[j] = k, end
+
+
+@njit(cache=True)
+def begin_charge(state, charge_start, charge_end, j, t, end):
+    """Robot j, on its dock, charges from step t to step `end`."""
+    state[j] = CHARGING
+    charge_start[j], charge_end[j] = t, end
+
+
+@njit(cache=True)
+def charged(soc, state, intent_state, intent_goal, j, charge_to):
+    """Robot j's charge ended at `charge_to`: it is idle on its dock."""
+    soc[j] = charge_to
+    stand_idle(state, intent_state, intent_goal, j)
+
+
+@njit(cache=True)
+def end_leg(cell, leg_len, leg_cells, leg_moves, j):
+    """Robot j stands on its leg's last cell, leg done; returns (moves, steps) of the leg."""
+    m = leg_len[j]
+    cell[j] = leg_cells[j, m - 1]
+    leg_len[j] = 0
+    return leg_moves[j, m - 1], m - 1
+
+
+@njit(cache=True)
+def spent(soc, j, left):
+    """Robot j stands at the end of its leg with SOC `left` (what the leg's moves left it)."""
+    soc[j] = left
+
 
 @njit(cache=True)
 def head_for(state, j, s):

@@ -5,13 +5,14 @@ everything it was given (heural.sim.rules.dispatch). The summary is set from the
 task is assigned, and re-anchored (`reanchor`) on the real plan when a leg is planned or a
 charge begins, since a plan may be longer than `d`: the queue of tasks still waiting for
 the robot is then folded onto that real end. `dock_free_at[k]` is when dock k's last booked
-charge ends. The ledger alone writes these arrays; the other parts ask it by the rule.
+charge ends. The ledger alone writes these arrays; the other parts ask it by the rule, and the
+compiled loop (heural.sim.episode.loop) by this module's kernels (`free`, `book_dock`, `reanchor`).
 """
 
 import numpy as np
+from numba import njit
 
-from heural.sim.rules.battery import Battery
-from heural.sim.rules.dispatch import Dispatcher, Estimates
+from heural.sim.rules.dispatch import Dispatcher, Estimates, _after_moves, _best_dock, _charge_steps, _fold
 from heural.sim.episode.fleet import CHARGING, TO_DOCK, TO_ORIGIN
 from heural.sim.episode.parts import Part
 
@@ -40,10 +41,6 @@ class Ledger(Part):
         self.end_cell[j] = dest
         self.end_soc[j] = est.end_soc[i, j]
 
-    def free(self, j: int, t: int, cell: int, soc: float) -> None:
-        """Robot j is free from step t, on `cell` with `soc`."""
-        self.free_at[j], self.end_cell[j], self.end_soc[j] = t, cell, soc
-
     def aside(self, j: int, t: int, cell: int) -> None:
         """Idle robot j was sent aside: it is free where its aside leg ends, at step t on `cell`."""
         self.free_at[j], self.end_cell[j] = t, cell
@@ -52,42 +49,47 @@ class Ledger(Part):
         """Idle robots `rows` were pushed aside: each is free where it landed, cells[j] with socs[j]."""
         self.end_cell[rows], self.end_soc[rows] = cells[rows], socs[rows]
 
-    def book_dock(self, cell: int, soc: float, t: int, battery: Battery) -> tuple[int, int]:
-        """Book the dock where a robot on `cell` with `soc`, free at t, starts charging earliest.
+@njit(cache=True)
+def free(free_at, end_cell, end_soc, j, t, cell, soc):
+    """Robot j is free from step t, on `cell` with `soc`."""
+    free_at[j], end_cell[j], end_soc[j] = t, cell, soc
 
-        Returns (dock index, the step its charge ends). The robot sets off once the robot
-        booked before it has charged, so its charge begins `d(cell, dock)` steps after the
-        later of t and the dock's last booking.
-        """
-        k = self.dispatcher.nearest_dock(cell, t, self.dock_free_at)
-        dist = int(self.dispatcher.dock_rows[k, cell])
-        begin = max(t, int(self.dock_free_at[k])) + dist
-        self.dock_free_at[k] = begin + battery.charge_steps(battery.after_moves(soc, dist))
-        return k, int(self.dock_free_at[k])
 
-    def reanchor(self, j: int, fleet, leg_end, tasks, docks, distances, battery: Battery) -> None:
-        """Re-anchor robot j's summary on its leg or charge, then fold its queue onto it.
+@njit(cache=True)
+def book_dock(dock_rows, dock_free_at, cell, soc, t, bat):
+    """Book the dock where a robot on `cell` with `soc`, free at t, starts charging earliest: (dock index,
+    the step its charge ends). It sets off once the robot booked before it has charged, so its charge
+    begins `d(cell, dock)` steps after the later of t and the dock's last booking."""
+    k = _best_dock(dock_rows[:, cell], t, dock_free_at)
+    dist = dock_rows[k, cell]
+    begin = max(t, dock_free_at[k]) + dist
+    dock_free_at[k] = begin + _charge_steps(_after_moves(soc, dist, bat[0]), bat[3], bat[1])
+    return k, dock_free_at[k]
 
-        select_robot compares robots by these figures; a leg that just got planned knows its
-        real end, which may be later than the estimate made when the task was assigned.
-        `leg_end(j)` is (step, moves) at the end of j's leg (heural.sim.motion.protocol.Motion.leg_end).
-        A robot on its way to a dock, or queuing for one, is free when its booked charge ends.
-        """
-        st = int(fleet.state[j])
-        if st == CHARGING:
-            t, cell, soc = int(fleet.charge_end[j]), int(fleet.cell[j]), battery.charge_to
-        elif st == TO_DOCK:
-            t, cell, soc = int(fleet.charge_end[j]), int(docks[fleet.dock_of[j]]), battery.charge_to
-        else:
-            task = int(fleet.task[j])
-            cell = int(tasks.dest[task])
-            t, moves = leg_end(j)
-            soc = battery.after_moves(fleet.soc[j], moves)
-            if st == TO_ORIGIN:
-                carry = distances.d(int(tasks.origin[task]), cell)
-                t, soc = t + carry, battery.after_moves(soc, carry)
-        if fleet.queue_len[j]:
-            queue = fleet.queued(j)
-            t, cell, soc = self.dispatcher.fold(tasks.origin[queue], tasks.dest[queue], tasks.carry[queue], t, cell, soc,
-                                                self.dock_free_at)
-        self.free(j, t, cell, soc)
+
+@njit(cache=True)
+def reanchor(state, charge_end, cell, dock_of, task, soc, queue, queue_len, docks, t_end, moves, origin, dest, carry,
+             rows, row_of, dock_rows, dock_free_at, charging, bat, free_at, end_cell, end_soc, j):
+    """Re-anchor robot j's summary on its leg (ending at step t_end after `moves` moves) or charge, then
+    fold its queue onto it (rows[row_of[i]]: the distances to its i-th queued task's origin).
+
+    select_robot compares robots by these figures; a leg that just got planned knows its real end,
+    which may be later than the estimate made when the task was assigned. A robot on its way to a
+    dock, or queuing for one, is free when its booked charge ends."""
+    st = state[j]
+    if st == CHARGING:
+        t, end, end_charge = charge_end[j], cell[j], bat[3]
+    elif st == TO_DOCK:
+        t, end, end_charge = charge_end[j], docks[dock_of[j]], bat[3]
+    else:
+        k = task[j]
+        t, end, end_charge = t_end, dest[k], _after_moves(soc[j], moves, bat[0])
+        if st == TO_ORIGIN:
+            # carry[k] = d(origin, destination): the loaded part of the task.
+            t, end_charge = t + carry[k], _after_moves(end_charge, carry[k], bat[0])
+    m = queue_len[j]
+    if m:
+        q = queue[j, :m]
+        t, end, end_charge = _fold(rows, row_of, origin[q], carry[q], dest[q], dock_rows, t, end, end_charge,
+                                   dock_free_at, docks, charging, bat)
+    free_at[j], end_cell[j], end_soc[j] = t, end, end_charge

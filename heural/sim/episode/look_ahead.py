@@ -9,7 +9,8 @@ its copies go with it.
 Tasks arrive in id order (a dataset is sorted by t_gen) and leave the buffer in the same
 order, so the buffer is always the id range [`head`, `tail`): the whole queue is two
 integers, and the LA two arrays of K (`tasks`, `stamps`, the first `size` of them real), cheap
-to copy and to save.
+to copy and to save. The three numbers (`size`, `head`, `tail`) are one small array, `bounds`, so
+that the compiled loop (heural.sim.episode.loop) moves them with this module's kernels.
 """
 
 import numpy as np
@@ -18,40 +19,49 @@ from numba import njit
 from heural.sim.episode.parts import Part
 
 NONE = -1
+# Where `LookAhead.bounds` keeps its numbers.
+SIZE, HEAD, TAIL = range(3)
 
 
 class LookAhead(Part):
     """The K-slot look-ahead and the buffer [head, tail) feeding it."""
 
-    ARRAYS = ("tasks", "stamps")
-    NUMBERS = ("size", "head", "tail")
+    ARRAYS = ("tasks", "stamps", "bounds")
 
     def __init__(self, k: int, head: int = 0, tail: int = 0):
-        self.k, self.size, self.head, self.tail = k, 0, head, tail
+        self.k = k
+        self.bounds = np.array([0, head, tail], dtype=np.int64)
         self.tasks = np.full(k, NONE, dtype=np.int64)
         self.stamps = np.full(k, NONE, dtype=np.int64)
         # Which LA place each slot shows, by how many tasks the LA holds: the real ones, then the first's.
         self._slot_of = [np.array([*range(m), *[0] * (k - m)], dtype=np.int64) for m in range(k + 1)]
 
+    @property
+    def size(self) -> int:
+        """How many real tasks the LA holds."""
+        return int(self.bounds[SIZE])
+
+    @property
+    def head(self) -> int:
+        """The first task id in the buffer."""
+        return int(self.bounds[HEAD])
+
+    @property
+    def tail(self) -> int:
+        """One past the last task id that has arrived."""
+        return int(self.bounds[TAIL])
+
     def arrive(self, n: int) -> range:
         """Tasks up to id `n` (exclusive) have arrived; returns the ids that just did."""
-        arrived = range(self.tail, n)
-        self.tail = max(self.tail, n)
-        return arrived
+        return range(*arrive(self.bounds, n))
 
     def redrawn(self, tail: int) -> None:
         """The tasks behind the LA were redrawn (a fork that knows only the LA): those before `tail` have arrived."""
-        self.tail = tail
+        self.bounds[TAIL] = tail
 
     def fill(self, now: int) -> range:
         """Move tasks from the buffer into free LA places; returns the tasks that entered."""
-        entered = range(self.head, min(self.tail, self.head + self.k - self.size))
-        tasks, stamps = self.tasks, self.stamps
-        for i, task in enumerate(entered, self.size):
-            tasks[i], stamps[i] = task, now
-        self.size += len(entered)
-        self.head = entered.stop
-        return entered
+        return range(*fill(self.tasks, self.stamps, self.bounds, now))
 
     def entered(self) -> np.ndarray:
         """The LA's real tasks, in order of entry (a view: valid until the LA changes)."""
@@ -75,7 +85,7 @@ class LookAhead(Part):
         if not 0 <= slot < (self.k if self.size else 0):
             raise IndexError(f"LA slot {slot} outside 0..{(self.k if self.size else 0) - 1}")
         i = slot if slot < self.size else 0
-        self.size -= 1
+        self.bounds[SIZE] -= 1
         return _take(self.tasks, self.stamps, i, self.size + 1)
 
     def __len__(self) -> int:
@@ -85,6 +95,26 @@ class LookAhead(Part):
     def pending(self) -> int:
         """Tasks that arrived and were not yet chosen (LA and buffer)."""
         return self.size + self.tail - self.head
+
+
+@njit(cache=True)
+def arrive(bounds, n):
+    """Tasks up to id `n` (exclusive) have arrived: (first, stop) of the ids that just did."""
+    first = bounds[TAIL]
+    bounds[TAIL] = max(first, n)
+    return first, max(first, n)
+
+
+@njit(cache=True)
+def fill(tasks, stamps, bounds, now):
+    """Move tasks from the buffer into free LA places, stamped `now`: (first, stop) of the ids that entered."""
+    size, head = bounds[SIZE], bounds[HEAD]
+    stop = min(bounds[TAIL], head + tasks.shape[0] - size)
+    for task in range(head, stop):
+        tasks[size], stamps[size] = task, now
+        size += 1
+    bounds[SIZE], bounds[HEAD] = size, stop
+    return head, stop
 
 
 @njit(cache=True)

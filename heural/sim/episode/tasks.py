@@ -9,6 +9,7 @@ look-ahead (`redraw`).
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from heural.sim.episode.parts import Part
 
@@ -56,7 +57,7 @@ class Tasks(Part):
 
     def start(self, task: int, t: int) -> None:
         """`task` was started at step t."""
-        self.started[task] = t
+        start(self.started, task, t)
 
     def keep(self, n: int) -> None:
         """Only the first n tasks exist."""
@@ -73,3 +74,21 @@ class Tasks(Part):
         self.dest = np.concatenate([self.dest[:head], np.asarray(dest, dtype=np.int64)])
         self.carry = np.concatenate([self.carry[:head], distances.pairs(self.origin[head:], self.dest[head:])])
         self.started = np.concatenate([self.started[:head], np.zeros(len(self.t_gen) - head, dtype=np.int64)])
+
+
+@njit(cache=True)
+def start(started, task, t):
+    """`task` was started at step t."""
+    started[task] = t
+
+
+@njit(cache=True)
+def arrival(t_gen, i):
+    """The step task i arrives; NONE if there is no task i (i is past the last)."""
+    return t_gen[i] if i < t_gen.shape[0] else NONE
+
+
+@njit(cache=True)
+def arrived(t_gen, t):
+    """How many tasks have arrived by step t (t_gen <= t)."""
+    return np.searchsorted(t_gen, t, side="right")

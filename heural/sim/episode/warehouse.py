@@ -7,13 +7,17 @@ the running figures (`EpisodeMetrics`); the floor, the distances, the planner an
 are the run's `Setup`, shared. Everything that changes during an episode is in those parts,
 as arrays and numbers, so an episode can be forked (`fork`) and saved (`state_dict`) by one
 mechanism over what each part declares (heural.sim.episode.parts). Each part alone writes its own
-data: the warehouse asks it by the rule (`fleet.begin_charge(j, t, end)`, `ledger.assign`, ...).
+data: the warehouse asks it by the rule (`fleet.assign(j, task)`, `ledger.assign`, ...), and the
+compiled loop by the kernels of its module (`fleet.begin_charge`, `ledger.reanchor`, ...).
 
 It jumps from event to event (a task arrival, the end of a leg or a charge, a retry) instead
 of stepping every second: with A* nothing changes between events but positions along planned
 paths; a step-wise planner has it step while robots are under way (Motion.next_step). Each
 step t is handled in a fixed order: robots' events (in order of time, then robot id), then
-arrivals into the buffer and the LA, then decisions while one is due (docs/model.md, The episode loop):
+arrivals into the buffer and the LA, then decisions while one is due (docs/model.md, The episode loop).
+That loop runs compiled (heural.sim.episode.loop), one call from one decision to the next; it
+stops for what the motion does (start a leg, a dock's queue, the steps between events) and the
+warehouse asks the motion (`_advance`), so the Python side is the policy, the view and the motion:
 
     while wh.next_decision():
         view = wh.view()
@@ -26,12 +30,12 @@ from typing import NamedTuple
 
 import numpy as np
 
-from heural.sim.episode import parts
-from heural.sim.episode.fleet import ASIDE, CHARGING, IDLE, NONE, TO_DEST, TO_DOCK, TO_ORIGIN, Fleet
+from heural.sim.episode import loop, parts
+from heural.sim.episode.fleet import NONE, TASK_LEGS, TO_DOCK, Fleet
 from heural.sim.episode.ledger import Ledger
 from heural.sim.episode.look_ahead import LookAhead
 from heural.sim.episode.metrics import EpisodeMetrics
-from heural.sim.episode.events import ARRIVED, ASSIGNED, DELIVERED, LA_ENTER, PICKED, UNLOGGED, EventLog
+from heural.sim.episode.events import ASSIGNED, UNLOGGED, EventLog
 from heural.sim.episode.observer import NULL, Observer
 from heural.sim.episode.parts import Part
 from heural.sim.rules.reward import StepCost, step_cost, step_costs
@@ -102,20 +106,52 @@ class Warehouse(Part):
     # ----------------------------------------------------------------- the loop
     def next_decision(self) -> bool:
         """Advance to the next moment a decision is due; False once every task is delivered."""
-        cap, n_tasks = self.n * self.params.outstanding_per_robot, self.n_tasks
+        return self._advance(loop.ON, NONE, False) == loop.DECIDE
+
+    def _advance(self, cont: int, j: int, deciding: bool) -> int:
+        """Run the compiled loop from `cont` (heural.sim.episode.loop), doing for it what the motion does,
+        until a decision is due, the episode ends or (`deciding`) a decision's bookkeeping is done."""
+        setup, f, ledger, la, m, tasks, traffic = self.setup, self.fleet, self.ledger, self.la, self.metrics, \
+            self.tasks, self.traffic
+        dispatcher, cap = ledger.dispatcher, self.n * self.params.outstanding_per_robot
+        room = 2 * (len(tasks) + la.k) + 8 * self.n + 64
+        got = t_end = moves = step = 0
         while True:
-            while (j := self.schedule.pop(self.t)) != NONE:
-                self._on_event(j)
-            self._admit_arrivals()
-            if self.la.size and self.outstanding < cap:
-                return True
-            if self.metrics.delivered == n_tasks:
-                self._finish()
-                return False
-            nxt = self._next_time()
-            self.log.advance(self, nxt)
-            self.traffic.move(self.t, nxt)
-            self.t = nxt
+            log = self.log
+            status, self.t, self.outstanding, rows, j, a, b = loop.advance(
+                f.cell, f.soc, f.state, f.task, f.waiting, f.intent_state, f.intent_goal, f.charge_start,
+                f.charge_end, f.dock_of, f.leg_len, f.leg_cells, f.leg_moves, f.queue, f.queue_len, ledger.free_at,
+                ledger.end_cell, ledger.end_soc, ledger.dock_free_at, la.tasks, la.stamps, la.bounds,
+                self.schedule.due, m.counts, m.latencies, tasks.t_gen, tasks.origin, tasks.dest, tasks.carry,
+                tasks.started, setup.all_distances, self.grid.neighbors, self.layout.docks, dispatcher.dock_rows,
+                dispatcher.bat, self.params.charging, setup.longest_trip, cap, traffic.MOVES_BETWEEN_EVENTS,
+                log.table(room), log.n, self.t, self.outstanding, cont, j, got, t_end, moves, step, deciding)
+            if log is not UNLOGGED:
+                log.n = int(rows)
+            j, a, b = int(j), int(a), int(b)
+            if status == loop.START_LEG:
+                got = traffic.start_leg(j, a, b, self.t)
+                t_end, moves = traffic.leg_end(j) if got and a in TASK_LEGS else (0, 0)
+                cont = loop.LEG_DONE
+            elif status == loop.DOCK_LEG:
+                traffic.join_dock(a, j)
+                got, cont = traffic.start_leg(j, TO_DOCK, int(self.layout.docks[a]), self.t), loop.DOCK_DONE
+            elif status == loop.LEAVE_DOCK:
+                traffic.wake(traffic.leave_dock(a), self.t)
+                cont = loop.DOCK_LEFT
+            elif status == loop.ADVANCE:
+                step, cont = traffic.next_step(self.t, a), loop.STEP
+            elif status == loop.MOVE:
+                log.advance(self, a)
+                traffic.move(self.t, a)
+                step, cont = a, loop.MOVED
+            elif status == loop.NOTHING_LEFT:
+                raise RuntimeError(f"step {self.t}: nothing left to happen but {self.n_tasks - self.metrics.delivered} "
+                                   "tasks undelivered")
+            else:
+                if status == loop.FINISH:
+                    self._finish()
+                return status
 
     def view(self) -> WarehouseView:
         """The decision due now, as policies see it (heural.sim.episode.view)."""
@@ -144,9 +180,8 @@ class Warehouse(Part):
         decision = Decision(self.t, tuple(view.slots.tolist()), int(slot), int(task), j, cost)
         self.log.task(self.t, task, ASSIGNED, j)
         self.log.decision(decision, probs)
-        if self.fleet.state[j] == IDLE and not self.fleet.waiting[j]:
-            self._next_job(j)
-        self._fill_la()
+        # An idle robot starts the task now; the LA fills up again (heural.sim.episode.loop).
+        self._advance(loop.AFTER_DECISION, j, True)
         return decision
 
     def summary(self) -> dict:
@@ -171,134 +206,6 @@ class Warehouse(Part):
         ledger = self.ledger
         return Robots(cells[0], self.grid.xy[cells[0]], socs[0], ledger.free_at.copy(), ledger.end_cell.copy(),
                       ledger.end_soc.copy())
-
-    # ----------------------------------------------------------------- events
-    def _next_time(self) -> int:
-        t = self.schedule.next_time()
-        arrival = self.tasks.arrival(self.la.tail)
-        if arrival != NONE:
-            t = arrival if t == NONE else min(t, arrival)
-        t = self.traffic.next_step(self.t, t)
-        if t == NONE:
-            raise RuntimeError(f"step {self.t}: nothing left to happen but {self.n_tasks - self.metrics.delivered} "
-                               "tasks undelivered")
-        return max(t, self.t + 1)
-
-    def _on_event(self, j: int) -> None:
-        f = self.fleet
-        if f.waiting[j]:
-            self._start_leg(j, int(f.intent_state[j]), int(f.intent_goal[j]))
-            return
-        st = int(f.state[j])
-        if st == CHARGING:
-            f.charged(j, self.params.battery.charge_to)
-            self.traffic.wake(self.traffic.leave_dock(int(f.dock_of[j])), self.t)
-            self._next_job(j)
-            return
-        self._end_leg(j)
-        task = int(f.task[j])
-        if st == TO_ORIGIN:
-            self.log.task(self.t, task, PICKED, j)
-            self._start_leg(j, TO_DEST, int(self.tasks.dest[task]))
-        elif st == TO_DEST:
-            self.log.task(self.t, task, DELIVERED, j)
-            f.deliver(j)
-            self.outstanding -= 1
-            self.metrics.deliver(self.t, int(self.tasks.t_gen[task]), int(self.tasks.started[task]))
-            self._next_job(j)
-        elif st == TO_DOCK:
-            end = self.t + self.params.battery.charge_steps(f.soc[j])
-            f.begin_charge(j, self.t, end)
-            self.metrics.charge_visit()
-            self.schedule.at(end, j)
-            self._reanchor(j)
-        elif st == ASIDE:
-            if f.intent_state[j] != NONE:
-                self._start_leg(j, int(f.intent_state[j]), int(f.intent_goal[j]))
-            else:
-                f.stand_idle(j)
-                self._next_job(j)
-
-    def _end_leg(self, j: int) -> None:
-        f, p = self.fleet, self.params
-        moves, steps = f.end_leg(j)
-        f.spent(j, self.metrics.moved(moves, steps, f.soc[j], p.battery, p.charging))
-
-    # ----------------------------------------------------------------- robots
-    def _next_job(self, j: int) -> None:
-        """Start robot j's next queued task, charging first if the trip would end below the threshold.
-
-        A robot left with nothing queued charges now if some task waiting in the LA would take
-        it below the threshold (or if it is below it already): it could not take that task
-        without the detour, and charging while it has nothing to do keeps the charge out of
-        the way of the tasks it is given next (docs/choices.md, "Battery calibration").
-
-        A fully charged robot starts the task whatever it needs: charging cannot help, and
-        heural.build.check_battery_covers_trips guarantees that it still reaches a dock afterwards.
-        """
-        f, p = self.fleet, self.params
-        bat = p.battery
-        full = bat.is_full(f.soc[j])
-        if f.queue_len[j]:
-            task = int(f.queue[j, 0])
-            o, d = int(self.tasks.origin[task]), int(self.tasks.dest[task])
-            trip = self.distances.d(int(f.cell[j]), o) + self.distances.d(o, d)
-            if p.charging and bat.needs_charge(f.soc[j], trip) and not full:
-                self._go_charge(j)
-                return
-            f.take_task(j)
-            self.tasks.start(task, self.t)
-            self._start_leg(j, TO_ORIGIN, o)
-        elif p.charging and not full and bat.needs_charge(f.soc[j], self.setup.longest_trip) \
-                and bat.needs_charge(f.soc[j], self._longest_la_trip(j)):
-            self._go_charge(j)
-        else:
-            f.stand_idle(j)
-            self.ledger.free(j, self.t, int(f.cell[j]), float(f.soc[j]))
-
-    def _longest_la_trip(self, j: int) -> int:
-        """The most moves any task now in the LA would take robot j from its cell: to the origin, then the carry."""
-        la = self.la.entered()
-        if not la.size:
-            return 0
-        # The grid is undirected: row(cell)[o] = d(o, cell) = d(cell, o).
-        return int((self.distances.row(int(self.fleet.cell[j]))[self.tasks.origin[la]] + self.tasks.carry[la]).max())
-
-    def _go_charge(self, j: int) -> None:
-        """Book the dock where j can start charging earliest, join its queue and head there.
-
-        j's summary is anchored on the booked charge at once, also while it waits for its turn.
-        """
-        f = self.fleet
-        k, end = self.ledger.book_dock(int(f.cell[j]), float(f.soc[j]), self.t, self.params.battery)
-        f.book_dock(j, k, end)
-        self.traffic.join_dock(k, j)
-        self._start_leg(j, TO_DOCK, int(self.layout.docks[k]))
-        if f.waiting[j]:
-            self._reanchor(j)
-
-    def _start_leg(self, j: int, state: int, goal: int) -> None:
-        """Robot j heads for `goal` in `state` (heural.sim.motion.protocol); once it sets off, its summary is re-anchored."""
-        if self.traffic.start_leg(j, state, goal, self.t):
-            self._reanchor(j)
-
-    def _reanchor(self, j: int) -> None:
-        self.ledger.reanchor(j, self.fleet, self.traffic.leg_end, self.tasks, self.layout.docks, self.distances,
-                             self.params.battery)
-
-    # ----------------------------------------------------------------- the LA
-    def _admit_arrivals(self) -> None:
-        arrival = self.tasks.arrival(self.la.tail)
-        if arrival != NONE and arrival <= self.t:
-            for task in self.la.arrive(self.tasks.arrived(self.t)):
-                self.log.task(self.t, task, ARRIVED, NONE)
-        self._fill_la()
-
-    def _fill_la(self) -> None:
-        la = self.la
-        if la.head < la.tail and la.size < la.k:
-            for task in la.fill(self.t):
-                self.log.task(self.t, task, LA_ENTER, NONE)
 
     def _finish(self) -> None:
         """Count what legs still under way did up to the makespan, and tell the observer."""

@@ -53,6 +53,8 @@ class Stepwise(Queuing):
     """
 
     ARRAYS = ("goal", "arrive_at", "nearest", "since")
+    # Robots move a step at a time while any is on a leg: the loop stops for `next_step` and `move`.
+    MOVES_BETWEEN_EVENTS = True
     PARTS = ("fleet", "ledger", "schedule", "metrics", "queues")
     HELD = ("solver",)
 

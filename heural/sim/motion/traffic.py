@@ -49,6 +49,8 @@ class Traffic(Queuing):
 
     ARRAYS = ("fail_since",)
     FROZEN = ("cells",)
+    # Between events robots only follow their planned legs: the loop need not stop for `move`.
+    MOVES_BETWEEN_EVENTS = False
     PARTS = ("fleet", "ledger", "schedule", "metrics", "queues")
 
     def __init__(self, setup: MotionSetup, fleet: Fleet, ledger: Ledger, schedule: Schedule, metrics: EpisodeMetrics):

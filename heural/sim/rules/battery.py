@@ -40,6 +40,11 @@ def needs_charge(soc: float, moves: int, rate: float, threshold: float) -> bool:
     return soc - moves * rate < threshold - SOC_EPS
 
 
+def is_full(soc: float, charge_to: float) -> bool:
+    """Whether `soc` is at `charge_to` (within SOC_EPS): charging cannot add to it."""
+    return soc >= charge_to - SOC_EPS
+
+
 def moves_left(soc: float, rate: float) -> int:
     """Moves a robot can make on `soc` before it reaches 0 %."""
     return int(soc / rate + SOC_EPS)
@@ -87,8 +92,7 @@ class Battery:
         return needs_charge(soc, moves, self.discharge_per_move, self.threshold)
 
     def is_full(self, soc: float) -> bool:
-        """Whether `soc` is at `charge_to` (within SOC_EPS): charging cannot add to it."""
-        return soc >= self.charge_to - SOC_EPS
+        return is_full(soc, self.charge_to)
 
     def moves_left(self, soc: float) -> int:
         return moves_left(soc, self.discharge_per_move)

@@ -50,7 +50,8 @@ class Dispatcher:
         self.dock_rows = np.stack([distances.row(int(k)) for k in self.docks], axis=1).astype(np.int64).T
         self.battery = battery
         self.charging = charging
-        self._bat = np.array([battery.discharge_per_move, battery.charge_per_step,
+        # The battery's figures as one array for the kernels: (discharge_per_move, charge_per_step, threshold, charge_to).
+        self.bat = np.array([battery.discharge_per_move, battery.charge_per_step,
                               battery.threshold, battery.charge_to])
 
     def estimate(self, origins, carry, now: int, free_at, end_cell, end_soc, dock_free_at) -> Estimates:
@@ -59,7 +60,7 @@ class Dispatcher:
         ints = np.empty((5, len(origins), len(end_cell)), dtype=np.int64)
         end_soc_out = np.empty(ints.shape[1:])
         _estimate(rows, row_of, origins, carry, self.dock_rows, now, free_at, end_cell, end_soc,
-                  dock_free_at, self.docks, self.charging, self._bat, ints, end_soc_out)
+                  dock_free_at, self.docks, self.charging, self.bat, ints, end_soc_out)
         return Estimates(ints[0], ints[1], ints[2], ints[3], end_soc_out, ints[4], carry)
 
     def fold(self, origins, dests, carry, t: int, cell: int, soc: float, dock_free_at) -> tuple[int, int, float]:
@@ -67,7 +68,7 @@ class Dispatcher:
         tasks (origins[i], dests[i]) with d(o, d) carry[i] in order, each estimated as `estimate` would."""
         rows, row_of = self.distances.rows_for(origins)
         t, cell, soc = _fold(rows, row_of, origins, carry, dests, self.dock_rows, t, cell, soc, dock_free_at,
-                             self.docks, self.charging, self._bat)
+                             self.docks, self.charging, self.bat)
         return int(t), int(cell), float(soc)
 
     def nearest_dock(self, cell: int, t_avail: int, dock_free_at) -> int:

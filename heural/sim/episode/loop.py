@@ -1,0 +1,286 @@
+"""The episode loop between two decisions, compiled: one call runs every event until a decision is due.
+
+`Warehouse.next_decision` and `Warehouse.decide` (heural.sim.episode.warehouse) call `advance`,
+which runs the loop of docs/model.md (The episode loop) over the parts' arrays: robots' events
+in order of time, then robot id (`_on_event`, `_next_job`, `_go_charge`), the re-anchoring of
+the dispatch summary, the metrics, the arrivals into the buffer and the LA, and the event log's
+task rows. Every write goes through a kernel of the part that owns the array (fleet, ledger,
+look-ahead, schedule, metrics, tasks, events); this module owns no state.
+
+What belongs to the motion (heural.sim.motion.protocol) stays behind its protocol: the loop stops
+and says what it needs, the warehouse asks the motion, and the loop goes on from where it
+stopped (`cont`):
+
+- `START_LEG` (robot, state, goal): start the robot's leg; then `LEG_DONE`, with whether it set
+  off and, on a task leg, its `leg_end`, to re-anchor it on;
+- `DOCK_LEG` (robot, dock): it joins the dock's queue and heads there; then `DOCK_DONE`;
+- `LEAVE_DOCK` (robot, dock): its charge ended; the dock's next robot is woken; then `DOCK_LEFT`;
+- `ADVANCE` (the next event's step): the motion says the next step (`next_step`); then `STEP`,
+  after which the loop either moves on itself (`between` false: robots only follow planned legs,
+  and nobody watches) or stops with `MOVE` (the step) for the observer and the motion's `move`,
+  then `MOVED`.
+
+A stop always comes last in the rule that makes it (a leg is started at the end of each
+branch), so going on from it is the rest of the loop, never the rest of a rule.
+"""
+
+import numpy as np
+from numba import njit
+
+from heural.sim.episode import events, fleet, ledger, look_ahead, metrics, schedule, tasks
+from heural.sim.episode.states import ASIDE, CHARGING, IDLE, TO_DEST, TO_DOCK, TO_ORIGIN
+from heural.sim.rules import battery
+from heural.sim.world.distances import bfs_row
+
+NONE = -1
+# What `advance` stopped for (module docstring).
+GO, DECIDE, FINISH, START_LEG, DOCK_LEG, LEAVE_DOCK, ADVANCE, MOVE, NOTHING_LEFT, DECIDED = range(10)
+# Where it goes on from.
+ON, LEG_DONE, DOCK_DONE, DOCK_LEFT, STEP, MOVED, AFTER_DECISION = range(7)
+
+_is_full = njit(cache=True)(battery.is_full)
+_needs_charge = njit(cache=True)(battery.needs_charge)
+_charge_steps = njit(cache=True)(battery.charge_steps)
+
+
+@njit(cache=True)
+def _bfs_rows(neighbors, goals):
+    """rows[i] = d(., goals[i]), by breadth-first search: the distances of a map too large for the
+    all-pairs table (which is then empty), as heural.sim.world.distances computes them."""
+    rows = np.empty((goals.shape[0], neighbors.shape[0]), dtype=np.uint16)
+    for i in range(goals.shape[0]):
+        bfs_row(neighbors, goals[i], rows[i])
+    return rows
+
+
+@njit(cache=True)
+def _d(table, neighbors, a, goal):
+    """d(a, goal): from the all-pairs table, or its breadth-first search where the table is empty."""
+    if table.shape[0]:
+        return np.int64(table[goal, a])
+    return np.int64(_bfs_rows(neighbors, np.array([goal]))[0, a])
+
+
+@njit(cache=True)
+def advance(cell, soc, state, task, waiting, intent_state, intent_goal, charge_start, charge_end, dock_of, leg_len,
+            leg_cells, leg_moves, queue, queue_len, free_at, end_cell, end_soc, dock_free_at, la_tasks, la_stamps,
+            la_bounds, due, counts, latencies, t_gen, origin, dest, carry, started, table, neighbors, docks,
+            dock_rows, bat, charging, longest_trip, cap, between, rows, n_rows, t, outstanding, cont, j, got, t_end,
+            moves, step, deciding):
+    """Go on from `cont` (module docstring) at step t, and run the loop until it must stop.
+
+    Returns (status, t, outstanding, n_rows, robot, a, b): why it stopped and with what, the step,
+    the tasks given and not delivered, and the log's row count (rows: `EventLog.table`, empty when
+    unwatched). With `deciding` (`Warehouse.decide`, after a decision), it fills the LA once it has
+    gone on and stops (`DECIDED`) instead of running the loop."""
+    # The arrays every rule below reads, and the two numbers they move: the log's rows, and the tasks outstanding.
+    ep = (cell, soc, state, task, waiting, intent_state, intent_goal, charge_start, charge_end, dock_of, leg_len,
+          leg_cells, leg_moves, queue, queue_len, free_at, end_cell, end_soc, dock_free_at, la_tasks, la_stamps,
+          la_bounds, due, counts, latencies, t_gen, origin, dest, carry, started, table, neighbors, docks,
+          dock_rows, bat, charging, longest_trip, rows)
+    nums = np.array([n_rows, outstanding])
+    status, a, b = GO, 0, 0
+    if cont == LEG_DONE:
+        if got:
+            _reanchor(ep, j, t_end, moves)
+    elif cont == DOCK_DONE:
+        if got:
+            _reanchor(ep, j, 0, 0)
+        if waiting[j]:
+            _reanchor(ep, j, 0, 0)
+    elif cont == DOCK_LEFT:
+        status, a, b = _next_job(ep, j, t)
+    elif cont == AFTER_DECISION:
+        if state[j] == IDLE and not waiting[j]:
+            status, a, b = _next_job(ep, j, t)
+    elif cont == STEP:
+        if step == NONE:
+            return NOTHING_LEFT, t, nums[1], nums[0], NONE, 0, 0
+        nxt = max(step, t + 1)
+        if between or rows.shape[0]:
+            return MOVE, t, nums[1], nums[0], NONE, nxt, 0
+        t = nxt
+    elif cont == MOVED:
+        t = step
+    if status != GO:
+        return status, t, nums[1], nums[0], j, a, b
+    if deciding:
+        _fill_la(ep, nums, t)
+        return DECIDED, t, nums[1], nums[0], NONE, 0, 0
+    while True:
+        k = schedule.pop(due, t)
+        while k != NONE:
+            status, a, b = _on_event(ep, nums, k, t)
+            if status != GO:
+                return status, t, nums[1], nums[0], k, a, b
+            k = schedule.pop(due, t)
+        _admit_arrivals(ep, nums, t)
+        if la_bounds[look_ahead.SIZE] and nums[1] < cap:
+            return DECIDE, t, nums[1], nums[0], NONE, 0, 0
+        if counts[metrics.DELIVERED] == t_gen.shape[0]:
+            return FINISH, t, nums[1], nums[0], NONE, 0, 0
+        event = schedule.next_time(due)
+        arrival = tasks.arrival(t_gen, la_bounds[look_ahead.TAIL])
+        if arrival != NONE:
+            event = arrival if event == NONE else min(event, arrival)
+        if between or rows.shape[0]:
+            return ADVANCE, t, nums[1], nums[0], NONE, event, 0
+        if event == NONE:
+            return NOTHING_LEFT, t, nums[1], nums[0], NONE, 0, 0
+        t = max(event, t + 1)
+
+
+@njit(cache=True)
+def _log(ep, nums, t, task, kind, robot):
+    """Task `task` had event `kind` at step t: a row of the log, if the episode is watched."""
+    rows = ep[37]
+    if rows.shape[0]:
+        if nums[0] == rows.shape[0]:
+            raise RuntimeError("the event log's table has no room left: the warehouse gives it too little")
+        nums[0] = events.task_row(rows, nums[0], t, task, kind, robot)
+
+
+@njit(cache=True)
+def _on_event(ep, nums, j, t):
+    """Robot j's event at step t: the end of its wait, of its charge or of its leg (docs/model.md, The episode loop)."""
+    (cell, soc, state, task, waiting, intent_state, intent_goal, charge_start, charge_end, dock_of, leg_len,
+     leg_cells, leg_moves, queue, queue_len, free_at, end_cell, end_soc, dock_free_at, la_tasks, la_stamps,
+     la_bounds, due, counts, latencies, t_gen, origin, dest, carry, started, table, neighbors, docks,
+     dock_rows, bat, charging, longest_trip, rows) = ep
+    if waiting[j]:
+        return START_LEG, intent_state[j], intent_goal[j]
+    st = state[j]
+    if st == CHARGING:
+        fleet.charged(soc, state, intent_state, intent_goal, j, bat[3])
+        return LEAVE_DOCK, dock_of[j], 0
+    leg, steps = fleet.end_leg(cell, leg_len, leg_cells, leg_moves, j)
+    fleet.spent(soc, j, metrics.moved(counts, leg, steps, soc[j], charging, bat[0]))
+    k = task[j]
+    if st == TO_ORIGIN:
+        _log(ep, nums, t, k, events.PICKED, j)
+        return START_LEG, TO_DEST, dest[k]
+    if st == TO_DEST:
+        _log(ep, nums, t, k, events.DELIVERED, j)
+        fleet.deliver(task, j)
+        nums[1] -= 1
+        metrics.deliver(counts, latencies, t, t_gen[k], started[k])
+        return _next_job(ep, j, t)
+    if st == TO_DOCK:
+        end = t + _charge_steps(soc[j], bat[3], bat[1])
+        fleet.begin_charge(state, charge_start, charge_end, j, t, end)
+        metrics.charge_visit(counts)
+        schedule.at(due, end, j)
+        _reanchor(ep, j, 0, 0)
+        return GO, 0, 0
+    if st == ASIDE:
+        if intent_state[j] != NONE:
+            return START_LEG, intent_state[j], intent_goal[j]
+        fleet.stand_idle(state, intent_state, intent_goal, j)
+        return _next_job(ep, j, t)
+    return GO, 0, 0
+
+
+@njit(cache=True)
+def _next_job(ep, j, t):
+    """Start robot j's next queued task, charging first if the trip would end below the threshold.
+
+    A robot left with nothing queued charges now if some task waiting in the LA would take
+    it below the threshold (or if it is below it already): it could not take that task
+    without the detour, and charging while it has nothing to do keeps the charge out of
+    the way of the tasks it is given next (docs/choices.md, "Battery calibration").
+
+    A fully charged robot starts the task whatever it needs: charging cannot help, and
+    heural.build.check_battery_covers_trips guarantees that it still reaches a dock afterwards.
+    """
+    (cell, soc, state, task, waiting, intent_state, intent_goal, charge_start, charge_end, dock_of, leg_len,
+     leg_cells, leg_moves, queue, queue_len, free_at, end_cell, end_soc, dock_free_at, la_tasks, la_stamps,
+     la_bounds, due, counts, latencies, t_gen, origin, dest, carry, started, table, neighbors, docks,
+     dock_rows, bat, charging, longest_trip, rows) = ep
+    rate, threshold = bat[0], bat[2]
+    full = _is_full(soc[j], bat[3])
+    if queue_len[j]:
+        k = queue[j, 0]
+        o = origin[k]
+        # d(cell, o) + d(o, d), carry[k] being the latter.
+        trip = _d(table, neighbors, cell[j], o) + carry[k]
+        if charging and _needs_charge(soc[j], trip, rate, threshold) and not full:
+            return _go_charge(ep, j, t)
+        fleet.take_task(queue, queue_len, task, j)
+        tasks.start(started, k, t)
+        return START_LEG, TO_ORIGIN, o
+    if charging and not full and _needs_charge(soc[j], longest_trip, rate, threshold) \
+            and _needs_charge(soc[j], _longest_la_trip(ep, j), rate, threshold):
+        return _go_charge(ep, j, t)
+    fleet.stand_idle(state, intent_state, intent_goal, j)
+    ledger.free(free_at, end_cell, end_soc, j, t, cell[j], soc[j])
+    return GO, 0, 0
+
+
+@njit(cache=True)
+def _longest_la_trip(ep, j):
+    """The most moves any task now in the LA would take robot j from its cell: to the origin, then the carry."""
+    cell, table, neighbors, la_tasks, la_bounds, origin, carry = ep[0], ep[30], ep[31], ep[19], ep[21], ep[26], ep[28]
+    size = la_bounds[look_ahead.SIZE]
+    if not size:
+        return 0
+    # The grid is undirected: d(o, cell) = d(cell, o).
+    longest = 0
+    if table.shape[0]:
+        for i in range(size):
+            longest = max(longest, np.int64(table[cell[j], origin[la_tasks[i]]]) + carry[la_tasks[i]])
+        return longest
+    row = _bfs_rows(neighbors, np.array([cell[j]]))[0]
+    for i in range(size):
+        longest = max(longest, np.int64(row[origin[la_tasks[i]]]) + carry[la_tasks[i]])
+    return longest
+
+
+@njit(cache=True)
+def _go_charge(ep, j, t):
+    """Book the dock where j can start charging earliest; it joins the dock's queue and heads there (`DOCK_LEG`).
+
+    j's summary is anchored on the booked charge at once, also while it waits for its turn (`DOCK_DONE`).
+    """
+    cell, soc, charge_end, dock_of, dock_free_at, dock_rows, bat = ep[0], ep[1], ep[8], ep[9], ep[18], ep[33], ep[34]
+    k, end = ledger.book_dock(dock_rows, dock_free_at, cell[j], soc[j], t, bat)
+    fleet.book_dock(dock_of, charge_end, j, k, end)
+    return DOCK_LEG, k, 0
+
+
+@njit(cache=True)
+def _reanchor(ep, j, t_end, moves):
+    """Robot j's summary in the ledger, re-anchored on its leg (ending at step t_end after `moves` moves) or charge."""
+    (cell, soc, state, task, waiting, intent_state, intent_goal, charge_start, charge_end, dock_of, leg_len,
+     leg_cells, leg_moves, queue, queue_len, free_at, end_cell, end_soc, dock_free_at, la_tasks, la_stamps,
+     la_bounds, due, counts, latencies, t_gen, origin, dest, carry, started, table, neighbors, docks,
+     dock_rows, bat, charging, longest_trip, rows) = ep
+    goals = origin[queue[j, :queue_len[j]]]
+    if table.shape[0]:
+        ledger.reanchor(state, charge_end, cell, dock_of, task, soc, queue, queue_len, docks, t_end, moves, origin,
+                        dest, carry, table, goals, dock_rows, dock_free_at, charging, bat, free_at, end_cell, end_soc, j)
+    else:
+        ledger.reanchor(state, charge_end, cell, dock_of, task, soc, queue, queue_len, docks, t_end, moves, origin,
+                        dest, carry, _bfs_rows(neighbors, goals), np.arange(goals.shape[0]), dock_rows, dock_free_at,
+                        charging, bat, free_at, end_cell, end_soc, j)
+
+
+@njit(cache=True)
+def _admit_arrivals(ep, nums, t):
+    """The tasks that arrived by step t join the buffer, and the LA fills from it."""
+    t_gen, la_bounds = ep[25], ep[21]
+    arrival = tasks.arrival(t_gen, la_bounds[look_ahead.TAIL])
+    if arrival != NONE and arrival <= t:
+        first, stop = look_ahead.arrive(la_bounds, tasks.arrived(t_gen, t))
+        for k in range(first, stop):
+            _log(ep, nums, t, k, events.ARRIVED, NONE)
+    _fill_la(ep, nums, t)
+
+
+@njit(cache=True)
+def _fill_la(ep, nums, t):
+    """Free LA places take tasks from the buffer, stamped t."""
+    la_tasks, la_stamps, la_bounds = ep[19], ep[20], ep[21]
+    if la_bounds[look_ahead.HEAD] < la_bounds[look_ahead.TAIL] and la_bounds[look_ahead.SIZE] < la_tasks.shape[0]:
+        first, stop = look_ahead.fill(la_tasks, la_stamps, la_bounds, t)
+        for k in range(first, stop):
+            _log(ep, nums, t, k, events.LA_ENTER, NONE)
