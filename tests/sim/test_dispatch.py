@@ -75,7 +75,7 @@ def test_charging_detour_exact_figures():
 def test_charging_detour_starts_after_the_robots_queue_and_the_docks_booking():
     # Busy until 10: at the dock at 16, charged at 38, done at 50.
     assert estimate(((4, 0), (7, 1)), [((4, 2), 10, 31.0)]).completion[0, 0] == 50
-    # Dock booked until 20: the robot sets off when the dock frees (Warehouse._go_charge's dock
+    # Dock booked until 20: the robot sets off when the dock frees (the episode loop's dock
     # queue), arrives at 26, charges 26..48, done at 60.
     assert estimate(((4, 0), (7, 1)), [((4, 2), 0, 31.0)], dock_free_at=[20]).completion[0, 0] == 60
 

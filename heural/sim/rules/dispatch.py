@@ -81,7 +81,7 @@ def _best_dock(to_dock, t_avail, dock_free_at):
     """The dock where charging starts earliest, then the nearest, then the lowest index.
 
     A robot sets off for a dock only once the robot before it in that dock's queue has
-    charged (see Warehouse._go_charge), so it starts charging `d(cell, dock)` steps after
+    charged (heural.sim.episode.loop, _go_charge), so it starts charging `d(cell, dock)` steps after
     the later of its own free time and the dock's.
     """
     best = 0
