@@ -46,7 +46,8 @@ def owners() -> dict[str, set[str]]:
     out: dict[str, set[str]] = {}
     for cls in part_classes():
         path = str(Path(inspect.getfile(cls)).resolve().relative_to(PACKAGE))
-        for name in (*cls.ARRAYS, *cls.FROZEN, *cls.NUMBERS):
+        rows = (name for names in cls.ROWS.values() for name in names)
+        for name in (*cls.ARRAYS, *rows, *cls.FROZEN, *cls.NUMBERS):
             out.setdefault(name, set()).add(path)
     return out
 
@@ -134,7 +135,12 @@ def test_every_part_declares_the_fields_the_fleet_and_queues_hold():
     queues = Queues(3, 5, 2)
     for part in (fleet, queues):
         arrays = {name for name, value in vars(part).items() if isinstance(value, np.ndarray)}
-        assert arrays - {"rows"} == set(part.ARRAYS), type(part).__name__
+        rows = {name for names in part.ROWS.values() for name in names}
+        assert arrays - {"rows"} == set(part.ARRAYS) | rows, type(part).__name__
+        # A row is a view of its block: a write through the field is a write into what a fork copies.
+        for block, names in part.ROWS.items():
+            for name in names:
+                assert np.shares_memory(getattr(part, name), getattr(part, block)), name
 
 
 @pytest.mark.parametrize("kind", ["fork", "state_dict"])

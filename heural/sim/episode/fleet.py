@@ -32,29 +32,35 @@ from numba import njit
 
 from heural.planning.planner import Leg
 from heural.sim.rules import battery as _battery
+from heural.sim.episode import parts
 from heural.sim.episode.parts import Part
 from heural.sim.episode.states import (CHARGING, IDLE, STATE_NAMES, TASK_LEGS, TO_DEST, TO_DOCK,  # noqa: F401
                                        TO_ORIGIN, ASIDE, RobotState, violations)
 
 NONE = -1
 
-# Per-robot arrays: name -> (dtype, initial value).
-_ARRAYS = {
-    "cell": (np.int64, NONE),       # where the robot stands, or where its current leg started
-    "soc": (np.float64, 100.0),     # SOC there (at the start of the leg, or of the charge)
-    "state": (np.int64, IDLE),
-    "task": (np.int64, NONE),       # the task it carries out, or NONE
-    "waiting": (np.bool_, False),
-    "intent_state": (np.int64, NONE),
-    "intent_goal": (np.int64, NONE),
-    "wait_since": (np.int64, NONE),  # step it began to wait
-    "charge_start": (np.int64, 0),
-    "charge_end": (np.int64, 0),     # when its booked charge ends (TO_DOCK) or ends (CHARGING)
-    "dock_of": (np.int64, NONE),
-    "leg_t0": (np.int64, 0),
-    "leg_len": (np.int64, 0),        # cells of its current leg; 0: no leg
-    "queue_len": (np.int64, 0),      # tasks in its queue
+# Per-robot fields, each a row of one block per dtype (so a compiled call takes three arrays, not
+# fourteen: numba unboxes each argument): name -> initial value. The rows' numbers are named below.
+INTS = {
+    "cell": NONE,          # where the robot stands, or where its current leg started
+    "state": IDLE,
+    "task": NONE,          # the task it carries out, or NONE
+    "intent_state": NONE,
+    "intent_goal": NONE,
+    "wait_since": NONE,    # step it began to wait
+    "charge_start": 0,
+    "charge_end": 0,       # when its booked charge ends (TO_DOCK) or ends (CHARGING)
+    "dock_of": NONE,
+    "leg_t0": 0,
+    "leg_len": 0,          # cells of its current leg; 0: no leg
+    "queue_len": 0,        # tasks in its queue
 }
+CELL, STATE, TASK, INTENT_STATE, INTENT_GOAL, WAIT_SINCE, CHARGE_START, CHARGE_END, DOCK_OF, LEG_T0, LEG_LEN, \
+    QUEUE_LEN = range(len(INTS))
+FLOATS = {"soc": 100.0}    # SOC where it stands (at the start of its leg, or of its charge)
+SOC = 0
+FLAGS = {"waiting": False}
+WAITING = 0
 # Room for queued tasks a robot's row starts with; it widens for more (`assign`).
 _QUEUE_WIDTH = 4
 
@@ -62,14 +68,17 @@ _QUEUE_WIDTH = 4
 class Fleet(Part):
     """Every robot's fields (module docstring), their queues of assigned tasks, and their legs."""
 
-    ARRAYS = (*_ARRAYS, "leg_cells", "leg_moves", "queue")
+    ARRAYS = ("ints", "floats", "flags", "leg_cells", "leg_moves", "queue")
+    ROWS = {"ints": tuple(INTS), "floats": tuple(FLOATS), "flags": tuple(FLAGS)}
 
     def __init__(self, n: int, leg_width: int, cell: np.ndarray, soc: np.ndarray):
         """n robots, idle on `cell` with `soc`; legs of up to `leg_width` cells fit without widening."""
         self.n = n
         self.rows = np.arange(n)
-        for name, (dtype, value) in _ARRAYS.items():
-            setattr(self, name, np.full(n, value, dtype=dtype))
+        self.ints = np.repeat(np.array(list(INTS.values()), dtype=np.int64)[:, None], n, axis=1)
+        self.floats = np.repeat(np.array(list(FLOATS.values()), dtype=np.float64)[:, None], n, axis=1)
+        self.flags = np.repeat(np.array(list(FLAGS.values()), dtype=np.bool_)[:, None], n, axis=1)
+        parts.set_rows(self)
         self.cell[:], self.soc[:] = cell, soc
         self.leg_cells = np.zeros((n, leg_width), dtype=np.int32)
         self.leg_moves = np.zeros((n, leg_width), dtype=np.int32)

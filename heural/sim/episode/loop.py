@@ -62,9 +62,8 @@ def _d(table, neighbors, a, goal):
 
 
 @njit(cache=True)
-def advance(cell, soc, state, task, waiting, intent_state, intent_goal, charge_start, charge_end, dock_of, leg_len,
-            leg_cells, leg_moves, queue, queue_len, free_at, end_cell, end_soc, dock_free_at, la_tasks, la_stamps,
-            la_bounds, due, counts, latencies, t_gen, origin, dest, carry, started, table, neighbors, docks,
+def advance(f_ints, f_floats, f_flags, leg_cells, leg_moves, queue, free_at, end_cell, end_soc, dock_free_at, la_tasks,
+            la_stamps, la_bounds, due, counts, latencies, t_gen, origin, dest, carry, started, table, neighbors, docks,
             dock_rows, bat, charging, longest_trip, cap, between, rows, n_rows, t, outstanding, cont, j, got, t_end,
             moves, step, deciding):
     """Go on from `cont` (module docstring) at step t, and run the loop until it must stop.
@@ -73,6 +72,12 @@ def advance(cell, soc, state, task, waiting, intent_state, intent_goal, charge_s
     the tasks given and not delivered, and the log's row count (rows: `EventLog.table`, empty when
     unwatched). With `deciding` (`Warehouse.decide`, after a decision), it fills the LA once it has
     gone on and stops (`DECIDED`) instead of running the loop."""
+    # The parts come as blocks, one array per dtype (numba unboxes each argument), their fields rows of them.
+    cell, state, task, intent_state, intent_goal = (f_ints[fleet.CELL], f_ints[fleet.STATE], f_ints[fleet.TASK],
+                                                    f_ints[fleet.INTENT_STATE], f_ints[fleet.INTENT_GOAL])
+    charge_start, charge_end, dock_of = f_ints[fleet.CHARGE_START], f_ints[fleet.CHARGE_END], f_ints[fleet.DOCK_OF]
+    leg_len, queue_len, soc, waiting = f_ints[fleet.LEG_LEN], f_ints[fleet.QUEUE_LEN], f_floats[fleet.SOC], \
+        f_flags[fleet.WAITING]
     # The arrays every rule below reads, and the two numbers they move: the log's rows, and the tasks outstanding.
     ep = (cell, soc, state, task, waiting, intent_state, intent_goal, charge_start, charge_end, dock_of, leg_len,
           leg_cells, leg_moves, queue, queue_len, free_at, end_cell, end_soc, dock_free_at, la_tasks, la_stamps,

@@ -7,6 +7,10 @@ attributes are episode state and of what kind:
 - `ARRAYS`: numpy arrays the part writes into: a fork copies them, a save keeps them as lists;
 - `FROZEN`: numpy arrays a fork shares and a save keeps: the part never writes into them (it may
   replace them), or its `rebuild` replaces them by copies before anything does;
+- `ROWS`: for some of its `ARRAYS`, 2-D blocks of one dtype, the names of their rows: each row is
+  a field, an attribute viewing the block (`fleet.cell` is row `CELL` of `fleet.ints`). A compiled
+  call takes the block, one argument for many fields (numba unboxes each argument of a call);
+  the part sets the views (`set_rows`), and a fork or a restore sets them anew on its blocks;
 - `NUMBERS`: ints and floats;
 - `PARTS`: other parts, forked, saved and restored by these same rules. A part that several
   parts hold (the fleet, which the warehouse and its motion both hold) is forked once, and a
@@ -27,6 +31,7 @@ class Part:
     """An episode part: what it declares (module docstring) is all a fork, a save or a restore touches."""
 
     ARRAYS: tuple[str, ...] = ()
+    ROWS: dict[str, tuple[str, ...]] = {}
     FROZEN: tuple[str, ...] = ()
     NUMBERS: tuple[str, ...] = ()
     PARTS: tuple[str, ...] = ()
@@ -34,6 +39,13 @@ class Part:
 
     def rebuild(self) -> None:
         """Derive, from the state just forked or restored, what the part derives from it (nothing here)."""
+
+
+def set_rows(part: Part) -> None:
+    """Each row of `part`'s blocks is the attribute it names (`ROWS`), a view of the block."""
+    for block, names in part.ROWS.items():
+        for row, name in zip(getattr(part, block), names):
+            setattr(part, name, row)
 
 
 def fork(part: Part, forked: dict | None = None) -> Part:
@@ -51,6 +63,7 @@ def fork(part: Part, forked: dict | None = None) -> Part:
     for name in part.HELD:
         state[name] = state[name].fork()
     forked[id(part)] = new
+    set_rows(new)
     new.rebuild()
     return new
 
@@ -86,4 +99,5 @@ def load_state_dict(part: Part, state: dict, loaded: set | None = None) -> None:
             load_state_dict(child, state[name], loaded)
     for name in part.HELD:
         getattr(part, name).load_state_dict(state[name])
+    set_rows(part)
     part.rebuild()

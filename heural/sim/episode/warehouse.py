@@ -119,8 +119,7 @@ class Warehouse(Part):
         while True:
             log = self.log
             status, self.t, self.outstanding, rows, j, a, b = loop.advance(
-                f.cell, f.soc, f.state, f.task, f.waiting, f.intent_state, f.intent_goal, f.charge_start,
-                f.charge_end, f.dock_of, f.leg_len, f.leg_cells, f.leg_moves, f.queue, f.queue_len, ledger.free_at,
+                f.ints, f.floats, f.flags, f.leg_cells, f.leg_moves, f.queue, ledger.free_at,
                 ledger.end_cell, ledger.end_soc, ledger.dock_free_at, la.tasks, la.stamps, la.bounds,
                 self.schedule.due, m.counts, m.latencies, tasks.t_gen, tasks.origin, tasks.dest, tasks.carry,
                 tasks.started, setup.all_distances, self.grid.neighbors, self.layout.docks, dispatcher.dock_rows,

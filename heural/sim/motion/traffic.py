@@ -85,8 +85,7 @@ class Traffic(Queuing):
         """
         f, q, tb, sp = self.fleet, self.queues, self.table, self.planner.space
         status, value = start_leg(
-            f.state, f.waiting, f.wait_since, f.intent_state, f.intent_goal, f.dock_of, f.cell, f.leg_t0, f.leg_len,
-            f.leg_cells, f.leg_moves, q.goal_first, q.goal_next, q.goal_of, q.dock_first, self.schedule.due,
+            f.ints, f.flags, f.leg_cells, f.leg_moves, q.goal_first, q.goal_next, q.goal_of, q.dock_first, self.schedule.due,
             self.fail_since, self.planner.neighbors, self.planner.distances.row(goal), tb.stamp, tb.owner, tb.base,
             tb.cells, self.planner.slack, sp.max_expansions, sp.nodes, sp.index, sp.seen, sp.mark, sp.buckets,
             sp.path, j, state, goal, t, self.service_steps)
@@ -188,13 +187,18 @@ SET_OFF, WAITS, BLOCKED, NO_PATH = range(4)
 
 
 @njit(cache=True)
-def start_leg(state, waiting, wait_since, intent_state, intent_goal, dock_of, cell, leg_t0, leg_len, leg_cells,
-              leg_moves, goal_first, goal_next, goal_of, dock_first, due, fail_since, neighbors, h, stamp, owner,
-              base, cells, slack, max_expansions, nodes, index, seen, mark, buckets, path, j, s, goal, t,
-              service_steps):
+def start_leg(f_ints, f_flags, leg_cells, leg_moves, goal_first, goal_next, goal_of, dock_first, due, fail_since,
+              neighbors, h, stamp, owner, base, cells, slack, max_expansions, nodes, index, seen, mark, buckets, path,
+              j, s, goal, t, service_steps):
     """Robot j heads for `goal` in RobotState s at step t: the goal and dock queues' turn (module
     docstring), then the planner's holder rule and plain search (heural.planning.planner.Planner.plan),
-    and the leg set off (`got_leg`). Returns (status, value): the statuses above."""
+    and the leg set off (`got_leg`). Returns (status, value): the statuses above. The fleet comes as
+    its blocks (`Fleet.ints`, `Fleet.flags`): numba unboxes each argument, so fewer is faster."""
+    state, wait_since, intent_state, intent_goal = (f_ints[_fleet.STATE], f_ints[_fleet.WAIT_SINCE],
+                                                    f_ints[_fleet.INTENT_STATE], f_ints[_fleet.INTENT_GOAL])
+    dock_of, cell, leg_t0, leg_len = f_ints[_fleet.DOCK_OF], f_ints[_fleet.CELL], f_ints[_fleet.LEG_T0], \
+        f_ints[_fleet.LEG_LEN]
+    waiting = f_flags[_fleet.WAITING]
     _fleet.head_for(state, j, s)
     first = goal_first[goal]
     if (s == TO_DOCK and dock_first[dock_of[j]] != j) or (first != NONE and first != j):
