@@ -191,7 +191,7 @@ def test_what_a_fork_shares_with_its_original_is_never_written(tiny_warehouse, p
     fork = wh.fork()
     shared = [(f"{type(a).__name__}.{name}", value, value.copy()) for a, b in pairs(wh, fork)
               for name, value in vars(a).items() if isinstance(value, np.ndarray) and vars(b)[name] is value]
-    assert {"Tasks.t_gen", "Tasks.origin"} <= {name for name, *_ in shared}
+    assert {"Tasks.fixed"} <= {name for name, *_ in shared}
     while wh.next_decision():
         wh.decide(0)
     assert wh.summary()["delivered"] == len(tasks) and wh.summary()["charging_visits"] >= 2

@@ -14,19 +14,27 @@ from numba import njit
 
 from heural.sim.rules.dispatch import Dispatcher, Estimates, _after_moves, _best_dock, _charge_steps, _fold
 from heural.sim.episode.fleet import CHARGING, TO_DOCK, TO_ORIGIN
+from heural.sim.episode import parts
 from heural.sim.episode.parts import Part
+
+
+# The rows of `Ledger.ints` and of `Ledger.floats`.
+FREE_AT, END_CELL = range(2)
+END_SOC = 0
 
 
 class Ledger(Part):
     """`free_at`, `end_cell`, `end_soc` per robot and `dock_free_at` per dock, with the rules that move them."""
 
-    ARRAYS = ("free_at", "end_cell", "end_soc", "dock_free_at")
+    # The per-robot summary is two blocks, its int64 and its float64 rows (heural.sim.episode.parts, ROWS).
+    ARRAYS = ("ints", "floats", "dock_free_at")
+    ROWS = {"ints": ("free_at", "end_cell"), "floats": ("end_soc",)}
 
     def __init__(self, dispatcher: Dispatcher, cell: np.ndarray, soc: np.ndarray):
         self.dispatcher = dispatcher
-        self.free_at = np.zeros(len(cell), dtype=np.int64)
-        self.end_cell = cell.copy()
-        self.end_soc = soc.copy()
+        self.ints = np.stack([np.zeros(len(cell), dtype=np.int64), cell.astype(np.int64)])
+        self.floats = soc.astype(np.float64)[None].copy()
+        parts.set_rows(self)
         self.dock_free_at = np.zeros(len(dispatcher.docks), dtype=np.int64)
 
     def estimate(self, origins, dests, carry, now: int) -> Estimates:

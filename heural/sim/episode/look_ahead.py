@@ -16,23 +16,27 @@ that the compiled loop (heural.sim.episode.loop) moves them with this module's k
 import numpy as np
 from numba import njit
 
+from heural.sim.episode import parts
 from heural.sim.episode.parts import Part
 
 NONE = -1
-# Where `LookAhead.bounds` keeps its numbers.
+# Where `LookAhead.bounds` keeps its numbers, and the rows of `LookAhead.ints`.
 SIZE, HEAD, TAIL = range(3)
+TASKS, STAMPS = range(2)
 
 
 class LookAhead(Part):
     """The K-slot look-ahead and the buffer [head, tail) feeding it."""
 
-    ARRAYS = ("tasks", "stamps", "bounds")
+    # The LA's places are one block, its tasks and their stamps (heural.sim.episode.parts, ROWS).
+    ARRAYS = ("ints", "bounds")
+    ROWS = {"ints": ("tasks", "stamps")}
 
     def __init__(self, k: int, head: int = 0, tail: int = 0):
         self.k = k
         self.bounds = np.array([0, head, tail], dtype=np.int64)
-        self.tasks = np.full(k, NONE, dtype=np.int64)
-        self.stamps = np.full(k, NONE, dtype=np.int64)
+        self.ints = np.full((2, k), NONE, dtype=np.int64)
+        parts.set_rows(self)
         # Which LA place each slot shows, by how many tasks the LA holds: the real ones, then the first's.
         self._slot_of = [np.array([*range(m), *[0] * (k - m)], dtype=np.int64) for m in range(k + 1)]
 

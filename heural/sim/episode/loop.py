@@ -62,10 +62,9 @@ def _d(table, neighbors, a, goal):
 
 
 @njit(cache=True)
-def advance(f_ints, f_floats, f_flags, leg_cells, leg_moves, queue, free_at, end_cell, end_soc, dock_free_at, la_tasks,
-            la_stamps, la_bounds, due, counts, latencies, t_gen, origin, dest, carry, started, table, neighbors, docks,
-            dock_rows, bat, charging, longest_trip, cap, between, rows, n_rows, t, outstanding, cont, j, got, t_end,
-            moves, step, deciding):
+def advance(f_ints, f_floats, f_flags, leg_cells, leg_moves, queue, l_ints, l_floats, dock_free_at, la_ints, la_bounds,
+            due, counts, latencies, fixed, started, table, neighbors, docks, dock_rows, bat, charging, longest_trip, cap,
+            between, rows, n_rows, t, outstanding, cont, j, got, t_end, moves, step, deciding):
     """Go on from `cont` (module docstring) at step t, and run the loop until it must stop.
 
     Returns (status, t, outstanding, n_rows, robot, a, b): why it stopped and with what, the step,
@@ -78,6 +77,9 @@ def advance(f_ints, f_floats, f_flags, leg_cells, leg_moves, queue, free_at, end
     charge_start, charge_end, dock_of = f_ints[fleet.CHARGE_START], f_ints[fleet.CHARGE_END], f_ints[fleet.DOCK_OF]
     leg_len, queue_len, soc, waiting = f_ints[fleet.LEG_LEN], f_ints[fleet.QUEUE_LEN], f_floats[fleet.SOC], \
         f_flags[fleet.WAITING]
+    free_at, end_cell, end_soc = l_ints[ledger.FREE_AT], l_ints[ledger.END_CELL], l_floats[ledger.END_SOC]
+    la_tasks, la_stamps = la_ints[look_ahead.TASKS], la_ints[look_ahead.STAMPS]
+    t_gen, origin, dest, carry = fixed[tasks.T_GEN], fixed[tasks.ORIGIN], fixed[tasks.DEST], fixed[tasks.CARRY]
     # The arrays every rule below reads, and the two numbers they move: the log's rows, and the tasks outstanding.
     ep = (cell, soc, state, task, waiting, intent_state, intent_goal, charge_start, charge_end, dock_of, leg_len,
           leg_cells, leg_moves, queue, queue_len, free_at, end_cell, end_soc, dock_free_at, la_tasks, la_stamps,

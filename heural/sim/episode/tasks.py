@@ -6,29 +6,35 @@ that knows less of the future keeps fewer tasks (`keep`) or redraws those not ye
 look-ahead (`redraw`).
 """
 
-from dataclasses import dataclass
-
 import numpy as np
 from numba import njit
 
+from heural.sim.episode import parts
 from heural.sim.episode.parts import Part
 
 NONE = -1
 
 
-@dataclass
+# The rows of `Tasks.fixed`.
+T_GEN, ORIGIN, DEST, CARRY = range(4)
+
+
 class Tasks(Part):
     """t_gen, origin and destination (free-cell indices) per task id, d(origin, destination), and the
-    step each was started."""
+    step each was started.
 
-    t_gen: np.ndarray    # int64 [n], sorted
-    origin: np.ndarray   # int64 [n]
-    dest: np.ndarray     # int64 [n]
-    carry: np.ndarray    # int64 [n]: d(origin, destination), the loaded part of the task
-    started: np.ndarray  # int64 [n]
+    The four read-only fields are the rows of one block, `fixed` (heural.sim.episode.parts, ROWS):
+    t_gen (sorted), origin, dest and carry (d(origin, destination), the loaded part of the task),
+    int64 [n] each; `started` is int64 [n]."""
 
     ARRAYS = ("started",)
-    FROZEN = ("t_gen", "origin", "dest", "carry")
+    FROZEN = ("fixed",)
+    ROWS = {"fixed": ("t_gen", "origin", "dest", "carry")}
+
+    def __init__(self, t_gen, origin, dest, carry, started):
+        self.fixed = np.stack([np.asarray(a, dtype=np.int64) for a in (t_gen, origin, dest, carry)])
+        self.started = np.asarray(started, dtype=np.int64)
+        parts.set_rows(self)
 
     @classmethod
     def of(cls, dataset, grid, distances) -> "Tasks":
@@ -60,20 +66,21 @@ class Tasks(Part):
         start(self.started, task, t)
 
     def keep(self, n: int) -> None:
-        """Only the first n tasks exist."""
-        self.t_gen, self.origin, self.dest, self.carry, self.started = (
-            a[:n] for a in (self.t_gen, self.origin, self.dest, self.carry, self.started))
+        """Only the first n tasks exist (a contiguous block, so compiled calls see one array type)."""
+        self.fixed, self.started = self.fixed[:, :n].copy(), self.started[:n]
+        parts.set_rows(self)
 
     def redraw(self, head: int, drawn, distances) -> None:
         """Replace the tasks from id `head` on by `drawn` = (t_gen, origin, dest), as many as it holds
         (sorted t_gen); they start no earlier than the last task kept, so t_gen stays sorted."""
         t_gen, origin, dest = drawn
         floor = self.t_gen[head - 1] if head else 0
-        self.t_gen = np.concatenate([self.t_gen[:head], np.maximum(np.asarray(t_gen, dtype=np.int64), floor)])
-        self.origin = np.concatenate([self.origin[:head], np.asarray(origin, dtype=np.int64)])
-        self.dest = np.concatenate([self.dest[:head], np.asarray(dest, dtype=np.int64)])
-        self.carry = np.concatenate([self.carry[:head], distances.pairs(self.origin[head:], self.dest[head:])])
-        self.started = np.concatenate([self.started[:head], np.zeros(len(self.t_gen) - head, dtype=np.int64)])
+        t_gen = np.concatenate([self.t_gen[:head], np.maximum(np.asarray(t_gen, dtype=np.int64), floor)])
+        origin = np.concatenate([self.origin[:head], np.asarray(origin, dtype=np.int64)])
+        dest = np.concatenate([self.dest[:head], np.asarray(dest, dtype=np.int64)])
+        carry = np.concatenate([self.carry[:head], distances.pairs(origin[head:], dest[head:])])
+        started = np.concatenate([self.started[:head], np.zeros(len(t_gen) - head, dtype=np.int64)])
+        self.__init__(t_gen, origin, dest, carry, started)
 
 
 @njit(cache=True)

@@ -119,9 +119,8 @@ class Warehouse(Part):
         while True:
             log = self.log
             status, self.t, self.outstanding, rows, j, a, b = loop.advance(
-                f.ints, f.floats, f.flags, f.leg_cells, f.leg_moves, f.queue, ledger.free_at,
-                ledger.end_cell, ledger.end_soc, ledger.dock_free_at, la.tasks, la.stamps, la.bounds,
-                self.schedule.due, m.counts, m.latencies, tasks.t_gen, tasks.origin, tasks.dest, tasks.carry,
+                f.ints, f.floats, f.flags, f.leg_cells, f.leg_moves, f.queue, ledger.ints, ledger.floats,
+                ledger.dock_free_at, la.ints, la.bounds, self.schedule.due, m.counts, m.latencies, tasks.fixed,
                 tasks.started, setup.all_distances, self.grid.neighbors, self.layout.docks, dispatcher.dock_rows,
                 dispatcher.bat, self.params.charging, setup.longest_trip, cap, traffic.MOVES_BETWEEN_EVENTS,
                 log.table(room), log.n, self.t, self.outstanding, cont, j, got, t_end, moves, step, deciding)
