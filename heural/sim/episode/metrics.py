@@ -51,7 +51,7 @@ class EpisodeMetrics(Part):
 
     def waited(self, steps: int) -> None:
         """A robot waited `steps` steps for its turn before it set off."""
-        self.counts[WAIT_STEPS] += steps
+        waited(self.counts, steps)
 
     def pushed(self, moves: int, empty: int) -> None:
         """Parked robots were pushed `moves` moves, `empty` of them past what their SOC allowed."""
@@ -94,6 +94,12 @@ def counted(counts, moves, steps):
     """A robot made `moves` moves in `steps` steps: the rest of the steps it waited."""
     counts[MOVES] += moves
     counts[WAIT_STEPS] += steps - moves
+
+
+@njit(cache=True)
+def waited(counts, steps):
+    """A robot waited `steps` steps for its turn before it set off."""
+    counts[WAIT_STEPS] += steps
 
 
 @njit(cache=True)

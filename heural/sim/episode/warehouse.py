@@ -109,8 +109,9 @@ class Warehouse(Part):
         return self._advance(loop.ON, NONE, False) == loop.DECIDE
 
     def _advance(self, cont: int, j: int, deciding: bool) -> int:
-        """Run the compiled loop from `cont` (heural.sim.episode.loop), doing for it what the motion does,
-        until a decision is due, the episode ends or (`deciding`) a decision's bookkeeping is done."""
+        """Run the compiled loop from `cont` (heural.sim.episode.loop), by the motion (which may start legs
+        in the same call: heural.sim.motion.traffic), doing for it what the motion does in Python, until a
+        decision is due, the episode ends or (`deciding`) a decision's bookkeeping is done."""
         setup, f, ledger, la, m, tasks, traffic = self.setup, self.fleet, self.ledger, self.la, self.metrics, \
             self.tasks, self.traffic
         dispatcher, cap = ledger.dispatcher, self.n * self.params.outstanding_per_robot
@@ -118,7 +119,7 @@ class Warehouse(Part):
         got = t_end = moves = step = 0
         while True:
             log = self.log
-            status, self.t, self.outstanding, rows, j, a, b = loop.advance(
+            status, self.t, self.outstanding, rows, j, a, b = traffic.advance(
                 f.ints, f.floats, f.flags, f.leg_cells, f.leg_moves, f.queue, ledger.ints, ledger.floats,
                 ledger.dock_free_at, la.ints, la.bounds, self.schedule.due, m.counts, m.latencies, tasks.fixed,
                 tasks.started, setup.all_distances, self.grid.neighbors, self.layout.docks, dispatcher.dock_rows,

@@ -42,6 +42,9 @@ class Motion(Protocol):
 
     log: object
 
+    def advance(self, *args) -> tuple:
+        """heural.sim.episode.loop.advance(*args): the motion may do in the same compiled call what of it is compiled."""
+
     def place(self, j: int, cell: int, t: int) -> None:
         """Robot j stands on `cell` from step t on (episode start)."""
 

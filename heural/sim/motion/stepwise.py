@@ -39,6 +39,7 @@ from heural.sim.episode.fleet import CHARGING, IDLE, NONE, STATE_NAMES, TASK_LEG
 from heural.sim.episode.ledger import Ledger
 from heural.sim.episode.metrics import EpisodeMetrics
 from heural.sim.motion.protocol import MotionSetup, Stuck
+from heural.sim.episode import loop
 from heural.sim.episode.events import UNLOGGED
 from heural.sim.motion.queues import Queues, Queuing
 from heural.sim.episode.schedule import Schedule
@@ -81,6 +82,10 @@ class Stepwise(Queuing):
         self.log = UNLOGGED
 
     # ----------------------------------------------------------------- legs
+    def advance(self, *args) -> tuple:
+        """The episode's compiled loop as it is: a step-wise leg grows step by step, in Python (`start_leg`)."""
+        return loop.advance(*args)
+
     def start_leg(self, j: int, state: int, goal: int, t: int) -> bool:
         """Robot j heads for `goal` in `state` from step t, once nobody else owns it or queues before j."""
         f = self.fleet

@@ -17,6 +17,8 @@ retry comes. The rules:
 
 The table is episode state: its per-cell arrays (`cells`) are saved, and a fork's or a
 restored episode's table is rebuilt from them and the fleet's legs (heural.planning.reservation).
+Its `advance` runs the episode's compiled loop with the common leg start in the same call, so a
+leg that sets off (or a robot that waits for its turn) costs no round trip to Python.
 This is the `heural.sim.motion.protocol.Motion` of `planner=astar`: legs are planned whole, so robots move along them between events without
 being looked at.
 """
@@ -28,7 +30,7 @@ from numba import njit
 
 from heural.planning.planner import Leg, PlanResult, _plan_leg, extended, held_by
 from heural.planning.reservation import ALWAYS, ReservationTable
-from heural.sim.episode import fleet as _fleet, schedule as _schedule
+from heural.sim.episode import fleet as _fleet, loop as _loop, metrics as _metrics, schedule as _schedule
 from heural.sim.episode.fleet import ASIDE, NONE, STATE_NAMES, TASK_LEGS, TO_DEST, TO_DOCK, TO_ORIGIN, Fleet
 from heural.sim.episode.ledger import Ledger
 from heural.sim.episode.metrics import EpisodeMetrics
@@ -67,24 +69,40 @@ class Traffic(Queuing):
         self.queues = Queues(fleet.n, setup.layout.grid.n_free, len(setup.layout.docks))
         # Per robot: the step its plans began to fail, NONE while they do not.
         self.fail_since = np.full(fleet.n, NONE, dtype=np.int64)
+        # What the compiled leg start in `advance` found for the leg it left to `start_leg`, if any.
+        self._found = None
 
     def rebuild(self) -> None:
         """The table from its per-cell arrays and the fleet's legs; a fork or a restore starts unwatched."""
         self.table = ReservationTable.rebuilt(self.cells, self.table.ring, self.fleet.legs())
         self.cells = self.table.cells
         self.log = UNLOGGED
+        self._found = None
 
     # ----------------------------------------------------------------- moving robots
+    def advance(self, *args) -> tuple:
+        """heural.sim.episode.loop.advance(*args), with the common leg starts in the same compiled call
+        (`advance`, below: one call, and one unboxing of the arguments, for the loop and its legs); a
+        leg start it leaves to Python (`START_LEG`) goes on from what it found (`start_leg`)."""
+        f, q, tb, sp = self.fleet, self.queues, self.table, self.planner.space
+        *stop, found, value = advance(
+            *args, q.goal_first, q.goal_next, q.goal_of, q.dock_first, self.fail_since, tb.stamp, tb.owner, tb.base,
+            tb.cells, self.planner.slack, sp.max_expansions, sp.nodes, sp.index, sp.seen, sp.mark, sp.buckets, sp.path,
+            self.service_steps)
+        self._found = None if found == NONE else (int(found), int(value))
+        return tuple(stop)
+
     def start_leg(self, j: int, state: int, goal: int, t: int) -> bool:
         """Robot j heads for `goal` in `state` at step t, when its turn in the queues comes; whether it
         got a plan (if not, it waits and tries again).
 
         One compiled call (`start_leg`, below) takes the common case to its end: j's turn, the
-        plain search and the leg set off. What it leaves (the goal's holder cannot move, or the plain
+        plain search and the leg set off; `advance` may have made it already (what it found). What it leaves (the goal's holder cannot move, or the plain
         search failed) goes on here: the planner's way around parked robots, the asides, the back-off.
         """
         f, q, tb, sp = self.fleet, self.queues, self.table, self.planner.space
-        status, value = start_leg(
+        found, self._found = self._found, None
+        status, value = found if found is not None else start_leg(
             f.ints, f.flags, f.leg_cells, f.leg_moves, q.goal_first, q.goal_next, q.goal_of, q.dock_first, self.schedule.due,
             self.fail_since, self.planner.neighbors, self.planner.distances.row(goal), tb.stamp, tb.owner, tb.base,
             tb.cells, self.planner.slack, sp.max_expansions, sp.nodes, sp.index, sp.seen, sp.mark, sp.buckets,
@@ -237,3 +255,33 @@ def got_leg(waiting, wait_since, intent_state, intent_goal, leg_t0, leg_len, leg
     fail_since[j] = NONE
     _schedule.at(due, t + path.shape[0] - 1, j)
     return waited
+
+
+@njit(cache=True)
+def advance(f_ints, f_floats, f_flags, leg_cells, leg_moves, queue, l_ints, l_floats, dock_free_at, la_ints, la_bounds,
+            due, counts, latencies, fixed, started, table, neighbors, docks, dock_rows, bat, charging, longest_trip, cap,
+            between, rows, n_rows, t, outstanding, cont, j, got, t_end, moves, step, deciding, goal_first, goal_next,
+            goal_of, dock_first, fail_since, stamp, owner, base, cells, slack, max_expansions, nodes, index, seen, mark,
+            buckets, path, service_steps):
+    """heural.sim.episode._loop.advance with the common leg start (`start_leg`) in the same call
+    (`Traffic.advance`): the loop's arguments first, then start_leg's own. Returns the loop's
+    result, then (status, value) of the compiled leg start it stopped after (NONE if it did not try)."""
+    while True:
+        status, t, outstanding, n_rows, j, a, b = _loop.advance(
+            f_ints, f_floats, f_flags, leg_cells, leg_moves, queue, l_ints, l_floats, dock_free_at, la_ints, la_bounds,
+            due, counts, latencies, fixed, started, table, neighbors, docks, dock_rows, bat, charging, longest_trip,
+            cap, between, rows, n_rows, t, outstanding, cont, j, got, t_end, moves, step, deciding)
+        if status != _loop.START_LEG or rows.shape[0] or not table.shape[0]:
+            return status, t, outstanding, n_rows, j, a, b, NONE, 0
+        found, value = start_leg(f_ints, f_flags, leg_cells, leg_moves, goal_first, goal_next, goal_of, dock_first, due,
+                                 fail_since, neighbors, table[b], stamp, owner, base, cells, slack, max_expansions,
+                                 nodes, index, seen, mark, buckets, path, j, a, b, t, service_steps)
+        if found != SET_OFF and found != WAITS:
+            return status, t, outstanding, n_rows, j, a, b, found, value
+        got, t_end, moves = found == SET_OFF, 0, 0
+        if got:
+            _metrics.waited(counts, value)
+            if a == TO_ORIGIN or a == TO_DEST:
+                m = f_ints[_fleet.LEG_LEN, j]
+                t_end, moves = f_ints[_fleet.LEG_T0, j] + m - 1, leg_moves[j, m - 1]
+        cont = _loop.LEG_DONE
