@@ -42,25 +42,20 @@ NONE = -1
 # Per-robot fields, each a row of one block per dtype (so a compiled call takes three arrays, not
 # fourteen: numba unboxes each argument): name -> initial value. The rows' numbers are named below.
 INTS = {
-    "cell": NONE,          # where the robot stands, or where its current leg started
-    "state": IDLE,
-    "task": NONE,          # the task it carries out, or NONE
-    "intent_state": NONE,
-    "intent_goal": NONE,
-    "wait_since": NONE,    # step it began to wait
-    "charge_start": 0,
-    "charge_end": 0,       # when its booked charge ends (TO_DOCK) or ends (CHARGING)
-    "dock_of": NONE,
-    "leg_t0": 0,
-    "leg_len": 0,          # cells of its current leg; 0: no leg
-    "queue_len": 0,        # tasks in its queue
+    "cell": NONE,                        # where the robot stands, or where its current leg started
+    "state": IDLE, "task": NONE,         # task: the one it carries out, or NONE
+    "intent_state": NONE, "intent_goal": NONE,
+    "wait_since": NONE,                  # step it began to wait
+    "charge_start": 0, "charge_end": 0,  # charge_end: when its booked charge ends (TO_DOCK) or ends (CHARGING)
+    "dock_of": NONE, "leg_t0": 0,
+    "leg_len": 0,                        # cells of its current leg; 0: no leg
+    "queue_len": 0,                      # tasks in its queue
 }
 CELL, STATE, TASK, INTENT_STATE, INTENT_GOAL, WAIT_SINCE, CHARGE_START, CHARGE_END, DOCK_OF, LEG_T0, LEG_LEN, \
     QUEUE_LEN = range(len(INTS))
 FLOATS = {"soc": 100.0}    # SOC where it stands (at the start of its leg, or of its charge)
-SOC = 0
 FLAGS = {"waiting": False}
-WAITING = 0
+SOC = WAITING = 0          # their rows
 # Room for queued tasks a robot's row starts with; it widens for more (`assign`).
 _QUEUE_WIDTH = 4
 
@@ -75,9 +70,8 @@ class Fleet(Part):
         """n robots, idle on `cell` with `soc`; legs of up to `leg_width` cells fit without widening."""
         self.n = n
         self.rows = np.arange(n)
-        self.ints = np.repeat(np.array(list(INTS.values()), dtype=np.int64)[:, None], n, axis=1)
-        self.floats = np.repeat(np.array(list(FLOATS.values()), dtype=np.float64)[:, None], n, axis=1)
-        self.flags = np.repeat(np.array(list(FLAGS.values()), dtype=np.bool_)[:, None], n, axis=1)
+        self.ints, self.floats, self.flags = (np.repeat(np.array(list(fields.values()), dtype=dtype)[:, None], n, axis=1)
+                                              for fields, dtype in ((INTS, np.int64), (FLOATS, np.float64), (FLAGS, bool)))
         parts.set_rows(self)
         self.cell[:], self.soc[:] = cell, soc
         self.leg_cells = np.zeros((n, leg_width), dtype=np.int32)
