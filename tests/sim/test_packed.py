@@ -1,0 +1,75 @@
+"""The compiled loop's two shortcuts change nothing but speed: parts' fields as rows of blocks, and
+A*'s leg starts inside the loop's call (heural.sim.motion.traffic, `Traffic.advance`).
+
+A watched episode starts every leg in Python (its plans are logged), an unwatched one starts most
+of them inside the compiled call: the two make the same decisions to the same figures.
+"""
+
+import numpy as np
+import pytest
+
+from heural.build import build
+from heural.config import load_option
+from heural.policies import make_policy
+from heural.sim.episode.fleet import CELL
+from heural.sim.episode.observer import Observer
+from heural.sim.episode.warehouse import Warehouse
+from heural.sim.motion.traffic import Traffic
+from heural.sim.world.datasets import generate
+
+
+def play(setup, dataset, observer, starts):
+    """(decisions as (t, task, robot), summary) of a FIFO episode; `starts` counts Traffic.start_leg's calls."""
+    policy, wh = make_policy(load_option("policy", "fifo")), Warehouse(setup)
+    wh.reset(dataset, observer)
+    decisions = []
+    while wh.next_decision():
+        view = wh.view()
+        d = wh.decide(policy.choose(view).slot, view)
+        decisions.append((d.t, d.task, d.robot))
+    return decisions, wh.summary(), starts[0]
+
+
+# layout -> the most leg starts the unwatched episode may leave to Python: on the open floor few
+# plain searches fail; the sorting floor's aisles block many (the planner's way around, in Python).
+@pytest.mark.parametrize("layout, python_starts", [("open64", 30), ("sorting64", 350)])
+def test_legs_started_inside_the_compiled_call_give_the_episode_python_starts_give(compose_cfg, monkeypatch, layout,
+                                                                                     python_starts):
+    setup = build(compose_cfg(f"layout={layout}", "fleet=30", "tasks=120", "charging=true")).setup
+    dataset = generate(load_option("dataset", "gauss"), 120, setup.layout, 30, True, 3)
+    starts, start_leg = [0], Traffic.start_leg
+
+    def counted(self, *args):
+        starts[0] += 1
+        return start_leg(self, *args)
+
+    monkeypatch.setattr(Traffic, "start_leg", counted)
+    watched = play(setup, dataset, Observer(), starts)
+    starts[0] = 0
+    unwatched = play(setup, dataset, None, starts)
+    assert unwatched[:2] == watched[:2] and watched[1]["delivered"] == 120
+    # Every leg of the watched episode went through Python; most of the unwatched one's did not.
+    assert watched[2] >= 240 and unwatched[2] <= python_starts < watched[2]
+
+
+def test_a_forked_or_restored_parts_fields_view_their_own_blocks(compose_cfg):
+    setup = build(compose_cfg("fleet=6", "tasks=40", "charging=true")).setup
+    dataset = generate(load_option("dataset", "gauss"), 40, setup.layout, 6, True, 5)
+    wh = Warehouse(setup)
+    wh.reset(dataset)
+    for _ in range(5):
+        assert wh.next_decision()
+        wh.decide(0)
+    restored = Warehouse(setup)
+    restored.load_state_dict(wh.state_dict())
+    for copy in (wh.fork(), restored):
+        for part in (copy.fleet, copy.ledger, copy.la):
+            original = getattr(wh, {"Fleet": "fleet", "Ledger": "ledger", "LookAhead": "la"}[type(part).__name__])
+            for block, names in part.ROWS.items():
+                for name in names:
+                    assert np.shares_memory(getattr(part, name), getattr(part, block)), name
+                    assert not np.shares_memory(getattr(part, name), getattr(original, block)), name
+                    np.testing.assert_array_equal(getattr(part, name), getattr(original, name), err_msg=name)
+        # A write through a field lands in the block a fork copies.
+        copy.fleet.cell[0] = -7
+        assert copy.fleet.ints[CELL, 0] == -7 and wh.fleet.cell[0] != -7
