@@ -116,7 +116,8 @@ class Warehouse(Part):
             self.tasks, self.traffic
         dispatcher, cap = ledger.dispatcher, self.n * self.params.outstanding_per_robot
         room = 2 * (len(tasks) + la.k) + 8 * self.n + 64
-        got = t_end = moves = step = 0
+        # got is a bool throughout, so the compiled call has one signature (numba compiles one per types).
+        got, t_end, moves, step = False, 0, 0, 0
         while True:
             log = self.log
             status, self.t, self.outstanding, rows, j, a, b = traffic.advance(
