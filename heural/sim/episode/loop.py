@@ -20,6 +20,10 @@ stopped (`cont`):
   and nobody watches) or stops with `MOVE` (the step) for the observer and the motion's `move`,
   then `MOVED`.
 
+The motion runs this loop (`Motion.advance`): A*'s (heural.sim.motion.traffic) calls it from a
+compiled call of its own that starts the common legs itself, so only the rest stop in Python.
+The parts come as their blocks (heural.sim.episode.parts, ROWS), numba's cost being per argument.
+
 A stop always comes last in the rule that makes it (a leg is started at the end of each
 branch), so going on from it is the rest of the loop, never the rest of a rule.
 """

@@ -84,7 +84,7 @@ class Traffic(Queuing):
         """heural.sim.episode.loop.advance(*args), with the common leg starts in the same compiled call
         (`advance`, below: one call, and one unboxing of the arguments, for the loop and its legs); a
         leg start it leaves to Python (`START_LEG`) goes on from what it found (`start_leg`)."""
-        f, q, tb, sp = self.fleet, self.queues, self.table, self.planner.space
+        q, tb, sp = self.queues, self.table, self.planner.space
         *stop, found, value = advance(
             *args, q.goal_first, q.goal_next, q.goal_of, q.dock_first, self.fail_since, tb.stamp, tb.owner, tb.base,
             tb.cells, self.planner.slack, sp.max_expansions, sp.nodes, sp.index, sp.seen, sp.mark, sp.buckets, sp.path,
@@ -97,16 +97,17 @@ class Traffic(Queuing):
         got a plan (if not, it waits and tries again).
 
         One compiled call (`start_leg`, below) takes the common case to its end: j's turn, the
-        plain search and the leg set off; `advance` may have made it already (what it found). What it leaves (the goal's holder cannot move, or the plain
-        search failed) goes on here: the planner's way around parked robots, the asides, the back-off.
+        plain search and the leg set off; `advance` may have made it already (what it found). What it
+        leaves (the goal's holder cannot move, or the plain search failed) goes on here: the planner's
+        way around parked robots, the asides, the back-off.
         """
         f, q, tb, sp = self.fleet, self.queues, self.table, self.planner.space
         found, self._found = self._found, None
         status, value = found if found is not None else start_leg(
-            f.ints, f.flags, f.leg_cells, f.leg_moves, q.goal_first, q.goal_next, q.goal_of, q.dock_first, self.schedule.due,
-            self.fail_since, self.planner.neighbors, self.planner.distances.row(goal), tb.stamp, tb.owner, tb.base,
-            tb.cells, self.planner.slack, sp.max_expansions, sp.nodes, sp.index, sp.seen, sp.mark, sp.buckets,
-            sp.path, j, state, goal, t, self.service_steps)
+            f.ints, f.flags, f.leg_cells, f.leg_moves, q.goal_first, q.goal_next, q.goal_of, q.dock_first,
+            self.schedule.due, self.fail_since, self.planner.neighbors, self.planner.distances.row(goal), tb.stamp,
+            tb.owner, tb.base, tb.cells, self.planner.slack, sp.max_expansions, sp.nodes, sp.index, sp.seen, sp.mark,
+            sp.buckets, sp.path, j, state, goal, t, self.service_steps)
         if status == SET_OFF:
             self._set_off(j, state, t, value)
             return True
@@ -263,9 +264,11 @@ def advance(f_ints, f_floats, f_flags, leg_cells, leg_moves, queue, l_ints, l_fl
             between, rows, n_rows, t, outstanding, cont, j, got, t_end, moves, step, deciding, goal_first, goal_next,
             goal_of, dock_first, fail_since, stamp, owner, base, cells, slack, max_expansions, nodes, index, seen, mark,
             buckets, path, service_steps):
-    """heural.sim.episode._loop.advance with the common leg start (`start_leg`) in the same call
+    """heural.sim.episode.loop.advance with the common leg start (`start_leg`) in the same call
     (`Traffic.advance`): the loop's arguments first, then start_leg's own. Returns the loop's
-    result, then (status, value) of the compiled leg start it stopped after (NONE if it did not try)."""
+    result, then (status, value) of the compiled leg start it stopped after (NONE if it did not try).
+    The loop's `neighbors` and all-pairs `table` are the planner's: the setup builds both on one grid
+    and one distance table, so `table[goal]` is `Planner.distances.row(goal)`."""
     while True:
         status, t, outstanding, n_rows, j, a, b = _loop.advance(
             f_ints, f_floats, f_flags, leg_cells, leg_moves, queue, l_ints, l_floats, dock_free_at, la_ints, la_bounds,
