@@ -1,7 +1,7 @@
 """Every piece of episode state has one owner, which alone writes it; forks and saves cover all of it.
 
 The owner of a field is the module of the part that declares it (heural.sim.episode.parts): other
-modules ask the part by the rule (`fleet.begin_charge(j, t, end)`) and never assign into its
+modules ask the part by the rule (`fleet.set_off(j, leg, t)`) and never assign into its
 arrays or numbers. The scan reads every module of the package for assignments (`=`, `+=`, ...)
 to such a field of a part reached by the name it is held under (`wh.fleet.state[j] = ...`),
 also through a local name for it (`f = self.fleet; f.state[j] = ...`). Writes inside a numba
@@ -46,7 +46,8 @@ def owners() -> dict[str, set[str]]:
     out: dict[str, set[str]] = {}
     for cls in part_classes():
         path = str(Path(inspect.getfile(cls)).resolve().relative_to(PACKAGE))
-        for name in (*cls.ARRAYS, *cls.FROZEN, *cls.NUMBERS):
+        rows = (name for names in cls.ROWS.values() for name in names)
+        for name in (*cls.ARRAYS, *rows, *cls.FROZEN, *cls.NUMBERS):
             out.setdefault(name, set()).add(path)
     return out
 
@@ -120,12 +121,12 @@ def test_no_module_writes_into_a_part_it_does_not_own():
 
 def test_the_scan_finds_a_write_through_a_local_name_and_a_bare_number_and_only_into_parts():
     owned = owners()
-    source = ("def f(self, j):\n    f, m = self.fleet, 0\n    f.state[j], x = 1, 2\n    self.metrics.moves += 1\n"
+    source = ("def f(self, j):\n    f, m = self.fleet, 0\n    f.state[j], x = 1, 2\n    self.metrics.cost += 1\n"
               "    self.table.cells[0] = m\n")
     assert foreign_writes(source, "sim/traffic.py", owned) == [
-        "sim/traffic.py:3: f.state[j], x = (1, 2)", "sim/traffic.py:4: self.metrics.moves += 1"]
+        "sim/traffic.py:3: f.state[j], x = (1, 2)", "sim/traffic.py:4: self.metrics.cost += 1"]
     # The owner writes its own fields, also on another object of its kind (a copy it builds).
-    assert foreign_writes("def f(self, new):\n    self.moves += 1\n    new.moves = 0\n", "sim/metrics.py", owned) == []
+    assert foreign_writes("def f(self, new):\n    self.cost += 1\n    new.cost = 0\n", "sim/metrics.py", owned) == []
 
 
 def test_every_part_declares_the_fields_the_fleet_and_queues_hold():
@@ -134,7 +135,12 @@ def test_every_part_declares_the_fields_the_fleet_and_queues_hold():
     queues = Queues(3, 5, 2)
     for part in (fleet, queues):
         arrays = {name for name, value in vars(part).items() if isinstance(value, np.ndarray)}
-        assert arrays - {"rows"} == set(part.ARRAYS), type(part).__name__
+        rows = {name for names in part.ROWS.values() for name in names}
+        assert arrays - {"rows"} == set(part.ARRAYS) | rows, type(part).__name__
+        # A row is a view of its block: a write through the field is a write into what a fork copies.
+        for block, names in part.ROWS.items():
+            for name in names:
+                assert np.shares_memory(getattr(part, name), getattr(part, block)), name
 
 
 @pytest.mark.parametrize("kind", ["fork", "state_dict"])
@@ -185,7 +191,7 @@ def test_what_a_fork_shares_with_its_original_is_never_written(tiny_warehouse, p
     fork = wh.fork()
     shared = [(f"{type(a).__name__}.{name}", value, value.copy()) for a, b in pairs(wh, fork)
               for name, value in vars(a).items() if isinstance(value, np.ndarray) and vars(b)[name] is value]
-    assert {"Tasks.t_gen", "Tasks.origin"} <= {name for name, *_ in shared}
+    assert {"Tasks.fixed"} <= {name for name, *_ in shared}
     while wh.next_decision():
         wh.decide(0)
     assert wh.summary()["delivered"] == len(tasks) and wh.summary()["charging_visits"] >= 2

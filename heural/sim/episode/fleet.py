@@ -27,54 +27,35 @@ vectorised look-up, and copying the fleet is copying arrays. Each robot's queue 
 assigned and not yet started is a row of another such buffer (`queue`, `queue_len`).
 """
 
-from enum import IntEnum
-
 import numpy as np
 from numba import njit
 
 from heural.planning.planner import Leg
 from heural.sim.rules import battery as _battery
+from heural.sim.episode import parts
 from heural.sim.episode.parts import Part
+from heural.sim.episode.states import (CHARGING, IDLE, STATE_NAMES, TASK_LEGS, TO_DEST, TO_DOCK,  # noqa: F401
+                                       TO_ORIGIN, ASIDE, RobotState, violations)
 
-
-class RobotState(IntEnum):
-    """What a robot is doing; the lower-case names are the MCAP record's `state` values."""
-
-    IDLE = 0
-    TO_ORIGIN = 1
-    TO_DEST = 2
-    TO_DOCK = 3
-    CHARGING = 4
-    ASIDE = 5
-
-    @property
-    def label(self) -> str:
-        return self.name.lower()
-
-
-STATE_NAMES = tuple(s.label for s in RobotState)
-# Plain ints for the simulator's hot loop: comparing a numpy integer with an enum member is slow.
-IDLE, TO_ORIGIN, TO_DEST, TO_DOCK, CHARGING, ASIDE = (int(s) for s in RobotState)
-TASK_LEGS = (TO_ORIGIN, TO_DEST)
 NONE = -1
 
-# Per-robot arrays: name -> (dtype, initial value).
-_ARRAYS = {
-    "cell": (np.int64, NONE),       # where the robot stands, or where its current leg started
-    "soc": (np.float64, 100.0),     # SOC there (at the start of the leg, or of the charge)
-    "state": (np.int64, IDLE),
-    "task": (np.int64, NONE),       # the task it carries out, or NONE
-    "waiting": (np.bool_, False),
-    "intent_state": (np.int64, NONE),
-    "intent_goal": (np.int64, NONE),
-    "wait_since": (np.int64, NONE),  # step it began to wait
-    "charge_start": (np.int64, 0),
-    "charge_end": (np.int64, 0),     # when its booked charge ends (TO_DOCK) or ends (CHARGING)
-    "dock_of": (np.int64, NONE),
-    "leg_t0": (np.int64, 0),
-    "leg_len": (np.int64, 0),        # cells of its current leg; 0: no leg
-    "queue_len": (np.int64, 0),      # tasks in its queue
+# Per-robot fields, each a row of one block per dtype (so a compiled call takes three arrays, not
+# fourteen: numba unboxes each argument): name -> initial value. The rows' numbers are named below.
+INTS = {
+    "cell": NONE,                        # where the robot stands, or where its current leg started
+    "state": IDLE, "task": NONE,         # task: the one it carries out, or NONE
+    "intent_state": NONE, "intent_goal": NONE,
+    "wait_since": NONE,                  # step it began to wait
+    "charge_start": 0, "charge_end": 0,  # charge_end: when its booked charge ends (TO_DOCK) or ends (CHARGING)
+    "dock_of": NONE, "leg_t0": 0,
+    "leg_len": 0,                        # cells of its current leg; 0: no leg
+    "queue_len": 0,                      # tasks in its queue
 }
+CELL, STATE, TASK, INTENT_STATE, INTENT_GOAL, WAIT_SINCE, CHARGE_START, CHARGE_END, DOCK_OF, LEG_T0, LEG_LEN, \
+    QUEUE_LEN = range(len(INTS))
+FLOATS = {"soc": 100.0}    # SOC where it stands (at the start of its leg, or of its charge)
+FLAGS = {"waiting": False}
+SOC = WAITING = 0          # their rows
 # Room for queued tasks a robot's row starts with; it widens for more (`assign`).
 _QUEUE_WIDTH = 4
 
@@ -82,14 +63,16 @@ _QUEUE_WIDTH = 4
 class Fleet(Part):
     """Every robot's fields (module docstring), their queues of assigned tasks, and their legs."""
 
-    ARRAYS = (*_ARRAYS, "leg_cells", "leg_moves", "queue")
+    ARRAYS = ("ints", "floats", "flags", "leg_cells", "leg_moves", "queue")
+    ROWS = {"ints": tuple(INTS), "floats": tuple(FLOATS), "flags": tuple(FLAGS)}
 
     def __init__(self, n: int, leg_width: int, cell: np.ndarray, soc: np.ndarray):
         """n robots, idle on `cell` with `soc`; legs of up to `leg_width` cells fit without widening."""
         self.n = n
         self.rows = np.arange(n)
-        for name, (dtype, value) in _ARRAYS.items():
-            setattr(self, name, np.full(n, value, dtype=dtype))
+        self.ints, self.floats, self.flags = (np.repeat(np.array(list(fields.values()), dtype=dtype)[:, None], n, axis=1)
+                                              for fields, dtype in ((INTS, np.int64), (FLOATS, np.float64), (FLAGS, bool)))
+        parts.set_rows(self)
         self.cell[:], self.soc[:] = cell, soc
         self.leg_cells = np.zeros((n, leg_width), dtype=np.int32)
         self.leg_moves = np.zeros((n, leg_width), dtype=np.int32)
@@ -109,31 +92,16 @@ class Fleet(Part):
         """The tasks queued for robot j, in order (a view: valid until the queue changes)."""
         return self.queue[j, :self.queue_len[j]]
 
-    def take_task(self, j: int) -> int:
-        """Robot j starts the first task of its queue: it carries it out from now; returns it."""
-        m = int(self.queue_len[j])
-        task = int(self.queue[j, 0])
-        if m > 1:
-            self.queue[j, :m - 1] = self.queue[j, 1:m]
-        self.queue_len[j] = m - 1
-        self.task[j] = task
-        return task
-
-    def deliver(self, j: int) -> None:
-        """Robot j delivered its task."""
-        self.task[j] = NONE
-
     # ----------------------------------------------------------------- what a robot does
     def head_for(self, j: int, state: int) -> None:
         """Robot j is to head for a goal in `state` (it sets off, or waits for its turn)."""
-        self.state[j] = state
+        head_for(self.state, j, state)
 
     def set_off(self, j: int, leg: Leg, t: int) -> int:
         """Robot j sets off along `leg` at step t, towards its goal: returns the steps it waited first."""
-        waited = self._stop_waiting(j, t)
-        self.intent_state[j] = self.intent_goal[j] = NONE
-        self._start_leg(j, leg)
-        return waited
+        self.room(len(leg.cells))
+        return int(set_off(self.waiting, self.wait_since, self.intent_state, self.intent_goal, self.leg_t0,
+                           self.leg_len, self.leg_cells, self.leg_moves, j, leg.t0, leg.cells, t))
 
     def send_aside(self, j: int, leg: Leg, t: int) -> int:
         """The planner sends parked robot j along `leg` from step t; a waiting robot resumes its intent
@@ -145,29 +113,6 @@ class Fleet(Part):
         self._start_leg(j, leg)
         return waited
 
-    def stand_idle(self, j: int) -> None:
-        """Robot j has nothing to do: idle, with no intent."""
-        self.state[j] = IDLE
-        self.intent_state[j] = self.intent_goal[j] = NONE
-
-    def book_dock(self, j: int, k: int, end: int) -> None:
-        """Robot j booked dock k for a charge that ends at step `end`."""
-        self.dock_of[j], self.charge_end[j] = k, end
-
-    def begin_charge(self, j: int, t: int, end: int) -> None:
-        """Robot j, on its dock, charges from step t to step `end`."""
-        self.state[j] = CHARGING
-        self.charge_start[j], self.charge_end[j] = t, end
-
-    def charged(self, j: int, soc: float) -> None:
-        """Robot j's charge ended with `soc`: it is idle on its dock."""
-        self.soc[j] = soc
-        self.stand_idle(j)
-
-    def spent(self, j: int, soc: float) -> None:
-        """Robot j stands at the end of its leg with `soc` (what the leg's moves left it)."""
-        self.soc[j] = soc
-
     def pushed(self, rows: np.ndarray, cells: np.ndarray, charging: bool, rate: float) -> int:
         """Parked robots `rows` were pushed one move, onto cells[j], and stay there; returns how many
         of those moves their SOC did not cover."""
@@ -176,10 +121,14 @@ class Fleet(Part):
     # ----------------------------------------------------------------- legs
     def _start_leg(self, j: int, leg: Leg) -> None:
         """Robot j follows `leg` from its first step on."""
-        if len(leg.cells) > self.leg_cells.shape[1]:
-            self._widen(len(leg.cells))
-        self.leg_t0[j], self.leg_len[j] = leg.t0, len(leg.cells)
-        _store(leg.cells, self.leg_cells[j], self.leg_moves[j])
+        self.room(len(leg.cells))
+        begin_leg(self.leg_t0, self.leg_len, self.leg_cells, self.leg_moves, j, leg.t0, leg.cells)
+
+    def room(self, cells: int) -> None:
+        """The leg buffer holds legs of `cells` cells (widened if it did not); a compiled caller
+        is given legs that fit (a plan spans at most the width it starts with, heural.planning.settings)."""
+        if cells > self.leg_cells.shape[1]:
+            self._widen(cells)
 
     def follow(self, cells: np.ndarray) -> None:
         """Every robot on a leg stands on `cells[j]` one step after its leg's last: the leg grows by that cell."""
@@ -190,13 +139,6 @@ class Fleet(Part):
     def _widen(self, width: int) -> None:
         grow = ((0, 0), (0, width - self.leg_cells.shape[1]))
         self.leg_cells, self.leg_moves = np.pad(self.leg_cells, grow), np.pad(self.leg_moves, grow)
-
-    def end_leg(self, j: int) -> tuple[int, int]:
-        """Robot j stands on its leg's last cell, leg done; returns (moves, steps) of the leg."""
-        m = int(self.leg_len[j])
-        self.cell[j] = self.leg_cells[j, m - 1]
-        self.leg_len[j] = 0
-        return int(self.leg_moves[j, m - 1]), m - 1
 
     def leg_end(self, j: int) -> tuple[int, int, int]:
         """(step, cell, moves) at the end of robot j's current leg."""
@@ -230,16 +172,11 @@ class Fleet(Part):
     # ----------------------------------------------------------------- waiting
     def wait(self, j: int, state: int, goal: int, t: int) -> None:
         """Robot j holds its cell from step t (or from when it began to wait) until it may head for `goal` in `state`."""
-        if not self.waiting[j]:
-            self.wait_since[j] = t
-        self.waiting[j] = True
-        self.intent_state[j], self.intent_goal[j] = state, goal
+        wait(self.waiting, self.wait_since, self.intent_state, self.intent_goal, j, state, goal, t)
 
     def _stop_waiting(self, j: int, t: int) -> int:
         """Robot j sets off at step t: the steps it waited (0 if it was not waiting)."""
-        waited = t - int(self.wait_since[j]) if self.waiting[j] else 0
-        self.waiting[j] = False
-        return waited
+        return int(stop_waiting(self.waiting, self.wait_since, j, t))
 
     # ----------------------------------------------------------------- who may be moved
     def movable(self, planning: int) -> np.ndarray:
@@ -249,24 +186,106 @@ class Fleet(Part):
     # ----------------------------------------------------------------- invariants
     def violations(self) -> list[str]:
         """The robots whose fields break the table of the module docstring, one line each."""
-        out = []
-        for j in range(self.n):
-            st, waiting, leg = RobotState(self.state[j]), bool(self.waiting[j]), bool(self.leg_len[j])
-            intent, task = int(self.intent_state[j]), int(self.task[j])
-            ok = {
-                IDLE: not waiting and not leg and intent == NONE and task == NONE,
-                TO_ORIGIN: leg != waiting and (intent == NONE) != waiting and task != NONE,
-                TO_DEST: leg != waiting and (intent == NONE) != waiting and task != NONE,
-                TO_DOCK: leg != waiting and (intent == NONE) != waiting and task == NONE,
-                CHARGING: not waiting and not leg and intent == NONE and task == NONE,
-                ASIDE: not waiting and leg and (task == NONE) == (intent in (NONE, TO_DOCK)),
-            }[st]
-            if ok and waiting and intent != st:
-                ok = False
-            if not ok:
-                out.append(f"robot {j}: state {st.label}, waiting {waiting}, leg {leg}, "
-                           f"intent {intent}, task {task}")
-        return out
+        return violations(self)
+
+
+@njit(cache=True)
+def take_task(queue, queue_len, task, j):
+    """Robot j starts the first task of its queue: it carries it out from now; returns it."""
+    m = queue_len[j]
+    first = queue[j, 0]
+    queue[j, :m - 1] = queue[j, 1:m].copy()
+    queue_len[j] = m - 1
+    task[j] = first
+    return first
+
+
+@njit(cache=True)
+def deliver(task, j):
+    """Robot j delivered its task."""
+    task[j] = NONE
+
+
+@njit(cache=True)
+def stand_idle(state, intent_state, intent_goal, j):
+    """Robot j has nothing to do: idle, with no intent."""
+    state[j] = IDLE
+    intent_state[j] = intent_goal[j] = NONE
+
+
+@njit(cache=True)
+def book_dock(dock_of, charge_end, j, k, end):
+    """Robot j booked dock k for a charge that ends at step `end`."""
+    dock_of[j], charge_end[j] = k, end
+
+
+@njit(cache=True)
+def begin_charge(state, charge_start, charge_end, j, t, end):
+    """Robot j, on its dock, charges from step t to step `end`."""
+    state[j] = CHARGING
+    charge_start[j], charge_end[j] = t, end
+
+
+@njit(cache=True)
+def charged(soc, state, intent_state, intent_goal, j, charge_to):
+    """Robot j's charge ended at `charge_to`: it is idle on its dock."""
+    soc[j] = charge_to
+    stand_idle(state, intent_state, intent_goal, j)
+
+
+@njit(cache=True)
+def end_leg(cell, leg_len, leg_cells, leg_moves, j):
+    """Robot j stands on its leg's last cell, leg done; returns (moves, steps) of the leg."""
+    m = leg_len[j]
+    cell[j] = leg_cells[j, m - 1]
+    leg_len[j] = 0
+    return leg_moves[j, m - 1], m - 1
+
+
+@njit(cache=True)
+def spent(soc, j, left):
+    """Robot j stands at the end of its leg with SOC `left` (what the leg's moves left it)."""
+    soc[j] = left
+
+
+@njit(cache=True)
+def head_for(state, j, s):
+    """Robot j is to head for a goal in RobotState `s`."""
+    state[j] = s
+
+
+@njit(cache=True)
+def wait(waiting, wait_since, intent_state, intent_goal, j, state, goal, t):
+    """Robot j holds its cell from step t (or from when it began to wait) until it may head for `goal` in `state`."""
+    if not waiting[j]:
+        wait_since[j] = t
+    waiting[j] = True
+    intent_state[j], intent_goal[j] = state, goal
+
+
+@njit(cache=True)
+def stop_waiting(waiting, wait_since, j, t):
+    """Robot j sets off at step t: the steps it waited (0 if it was not waiting)."""
+    waited = t - wait_since[j] if waiting[j] else 0
+    waiting[j] = False
+    return waited
+
+
+@njit(cache=True)
+def begin_leg(leg_t0, leg_len, leg_cells, leg_moves, j, t0, path):
+    """Robot j follows `path` from step t0 on (it fits the leg buffer: `Fleet.room`)."""
+    leg_t0[j], leg_len[j] = t0, path.shape[0]
+    _store(path, leg_cells[j], leg_moves[j])
+
+
+@njit(cache=True)
+def set_off(waiting, wait_since, intent_state, intent_goal, leg_t0, leg_len, leg_cells, leg_moves, j, t0, path, t):
+    """Robot j sets off along `path` (from step t0) at step t, towards its goal: returns the steps it waited."""
+    waited = stop_waiting(waiting, wait_since, j, t)
+    intent_state[j] = intent_goal[j] = NONE
+    begin_leg(leg_t0, leg_len, leg_cells, leg_moves, j, t0, path)
+    return waited
+
 
 @njit(cache=True)
 def _store(path, cells, moves):
