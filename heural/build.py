@@ -79,7 +79,7 @@ def check_threshold_reaches_docks(layout: Layout, distances: DistanceTable, batt
 def check_battery_covers_trips(layout: Layout, distances: DistanceTable, battery: Battery) -> None:
     """Refuse a battery whose full charge may not cover a task and the way to a dock after it.
 
-    A fully charged robot starts any task (Warehouse._next_job); the trip to the origin and
+    A fully charged robot starts any task (heural.sim.episode.loop, the next job); the trip to the origin and
     on to the destination is at most twice the map's diameter, and the way to the nearest
     dock after it at most the largest such distance, so that much must fit in charge_to.
     """
