@@ -28,6 +28,8 @@ A stop always comes last in the rule that makes it (a leg is started at the end 
 branch), so going on from it is the rest of the loop, never the rest of a rule.
 """
 
+from collections import namedtuple
+
 import numpy as np
 from numba import njit
 
@@ -41,6 +43,12 @@ NONE = -1
 GO, DECIDE, FINISH, START_LEG, DOCK_LEG, LEAVE_DOCK, ADVANCE, MOVE, NOTHING_LEFT, DECIDED = range(10)
 # Where it goes on from.
 ON, LEG_DONE, DOCK_DONE, DOCK_LEFT, STEP, MOVED, AFTER_DECISION = range(7)
+
+# The arrays every rule of the loop reads, by name: what `advance` unpacks from the parts' blocks once a call.
+Episode = namedtuple("Episode", (
+    "cell soc state task waiting intent_state intent_goal charge_start charge_end dock_of leg_len leg_cells "
+    "leg_moves queue queue_len free_at end_cell end_soc dock_free_at la_tasks la_stamps la_bounds due counts "
+    "latencies t_gen origin dest carry started table neighbors docks dock_rows bat charging longest_trip rows"))
 
 _is_full = njit(cache=True)(battery.is_full)
 _needs_charge = njit(cache=True)(battery.needs_charge)
@@ -84,11 +92,12 @@ def advance(f_ints, f_floats, f_flags, leg_cells, leg_moves, queue, l_ints, l_fl
     free_at, end_cell, end_soc = l_ints[ledger.FREE_AT], l_ints[ledger.END_CELL], l_floats[ledger.END_SOC]
     la_tasks, la_stamps = la_ints[look_ahead.TASKS], la_ints[look_ahead.STAMPS]
     t_gen, origin, dest, carry = fixed[tasks.T_GEN], fixed[tasks.ORIGIN], fixed[tasks.DEST], fixed[tasks.CARRY]
-    # The arrays every rule below reads, and the two numbers they move: the log's rows, and the tasks outstanding.
-    ep = (cell, soc, state, task, waiting, intent_state, intent_goal, charge_start, charge_end, dock_of, leg_len,
-          leg_cells, leg_moves, queue, queue_len, free_at, end_cell, end_soc, dock_free_at, la_tasks, la_stamps,
-          la_bounds, due, counts, latencies, t_gen, origin, dest, carry, started, table, neighbors, docks,
-          dock_rows, bat, charging, longest_trip, rows)
+    # The arrays every rule below reads (`Episode`), and the two numbers they move: the log's rows, and the tasks
+    # outstanding.
+    ep = Episode(cell, soc, state, task, waiting, intent_state, intent_goal, charge_start, charge_end, dock_of, leg_len,
+                 leg_cells, leg_moves, queue, queue_len, free_at, end_cell, end_soc, dock_free_at, la_tasks, la_stamps,
+                 la_bounds, due, counts, latencies, t_gen, origin, dest, carry, started, table, neighbors, docks,
+                 dock_rows, bat, charging, longest_trip, rows)
     nums = np.array([n_rows, outstanding])
     status, a, b = GO, 0, 0
     if cont == LEG_DONE:
@@ -144,7 +153,7 @@ def advance(f_ints, f_floats, f_flags, leg_cells, leg_moves, queue, l_ints, l_fl
 @njit(cache=True)
 def _log(ep, nums, t, task, kind, robot):
     """Task `task` had event `kind` at step t: a row of the log, if the episode is watched."""
-    rows = ep[37]
+    rows = ep.rows
     if rows.shape[0]:
         if nums[0] == rows.shape[0]:
             raise RuntimeError("the event log's table has no room left: the warehouse gives it too little")
@@ -154,39 +163,35 @@ def _log(ep, nums, t, task, kind, robot):
 @njit(cache=True)
 def _on_event(ep, nums, j, t):
     """Robot j's event at step t: the end of its wait, of its charge or of its leg (docs/model.md, The episode loop)."""
-    (cell, soc, state, task, waiting, intent_state, intent_goal, charge_start, charge_end, dock_of, leg_len,
-     leg_cells, leg_moves, queue, queue_len, free_at, end_cell, end_soc, dock_free_at, la_tasks, la_stamps,
-     la_bounds, due, counts, latencies, t_gen, origin, dest, carry, started, table, neighbors, docks,
-     dock_rows, bat, charging, longest_trip, rows) = ep
-    if waiting[j]:
-        return START_LEG, intent_state[j], intent_goal[j]
-    st = state[j]
+    if ep.waiting[j]:
+        return START_LEG, ep.intent_state[j], ep.intent_goal[j]
+    st = ep.state[j]
     if st == CHARGING:
-        fleet.charged(soc, state, intent_state, intent_goal, j, bat[3])
-        return LEAVE_DOCK, dock_of[j], 0
-    leg, steps = fleet.end_leg(cell, leg_len, leg_cells, leg_moves, j)
-    fleet.spent(soc, j, metrics.moved(counts, leg, steps, soc[j], charging, bat[0]))
-    k = task[j]
+        fleet.charged(ep.soc, ep.state, ep.intent_state, ep.intent_goal, j, ep.bat[3])
+        return LEAVE_DOCK, ep.dock_of[j], 0
+    leg, steps = fleet.end_leg(ep.cell, ep.leg_len, ep.leg_cells, ep.leg_moves, j)
+    fleet.spent(ep.soc, j, metrics.moved(ep.counts, leg, steps, ep.soc[j], ep.charging, ep.bat[0]))
+    k = ep.task[j]
     if st == TO_ORIGIN:
         _log(ep, nums, t, k, events.PICKED, j)
-        return START_LEG, TO_DEST, dest[k]
+        return START_LEG, TO_DEST, ep.dest[k]
     if st == TO_DEST:
         _log(ep, nums, t, k, events.DELIVERED, j)
-        fleet.deliver(task, j)
+        fleet.deliver(ep.task, j)
         nums[1] -= 1
-        metrics.deliver(counts, latencies, t, t_gen[k], started[k])
+        metrics.deliver(ep.counts, ep.latencies, t, ep.t_gen[k], ep.started[k])
         return _next_job(ep, j, t)
     if st == TO_DOCK:
-        end = t + _charge_steps(soc[j], bat[3], bat[1])
-        fleet.begin_charge(state, charge_start, charge_end, j, t, end)
-        metrics.charge_visit(counts)
-        schedule.at(due, end, j)
+        end = t + _charge_steps(ep.soc[j], ep.bat[3], ep.bat[1])
+        fleet.begin_charge(ep.state, ep.charge_start, ep.charge_end, j, t, end)
+        metrics.charge_visit(ep.counts)
+        schedule.at(ep.due, end, j)
         _reanchor(ep, j, 0, 0)
         return GO, 0, 0
     if st == ASIDE:
-        if intent_state[j] != NONE:
-            return START_LEG, intent_state[j], intent_goal[j]
-        fleet.stand_idle(state, intent_state, intent_goal, j)
+        if ep.intent_state[j] != NONE:
+            return START_LEG, ep.intent_state[j], ep.intent_goal[j]
+        fleet.stand_idle(ep.state, ep.intent_state, ep.intent_goal, j)
         return _next_job(ep, j, t)
     return GO, 0, 0
 
@@ -203,34 +208,30 @@ def _next_job(ep, j, t):
     A fully charged robot starts the task whatever it needs: charging cannot help, and
     heural.build.check_battery_covers_trips guarantees that it still reaches a dock afterwards.
     """
-    (cell, soc, state, task, waiting, intent_state, intent_goal, charge_start, charge_end, dock_of, leg_len,
-     leg_cells, leg_moves, queue, queue_len, free_at, end_cell, end_soc, dock_free_at, la_tasks, la_stamps,
-     la_bounds, due, counts, latencies, t_gen, origin, dest, carry, started, table, neighbors, docks,
-     dock_rows, bat, charging, longest_trip, rows) = ep
-    rate, threshold = bat[0], bat[2]
-    full = _is_full(soc[j], bat[3])
-    if queue_len[j]:
-        k = queue[j, 0]
-        o = origin[k]
+    rate, threshold = ep.bat[0], ep.bat[2]
+    full = _is_full(ep.soc[j], ep.bat[3])
+    if ep.queue_len[j]:
+        k = ep.queue[j, 0]
+        o = ep.origin[k]
         # d(cell, o) + d(o, d), carry[k] being the latter.
-        trip = _d(table, neighbors, cell[j], o) + carry[k]
-        if charging and _needs_charge(soc[j], trip, rate, threshold) and not full:
+        trip = _d(ep.table, ep.neighbors, ep.cell[j], o) + ep.carry[k]
+        if ep.charging and _needs_charge(ep.soc[j], trip, rate, threshold) and not full:
             return _go_charge(ep, j, t)
-        fleet.take_task(queue, queue_len, task, j)
-        tasks.start(started, k, t)
+        fleet.take_task(ep.queue, ep.queue_len, ep.task, j)
+        tasks.start(ep.started, k, t)
         return START_LEG, TO_ORIGIN, o
-    if charging and not full and _needs_charge(soc[j], longest_trip, rate, threshold) \
-            and _needs_charge(soc[j], _longest_la_trip(ep, j), rate, threshold):
+    if ep.charging and not full and _needs_charge(ep.soc[j], ep.longest_trip, rate, threshold) \
+            and _needs_charge(ep.soc[j], _longest_la_trip(ep, j), rate, threshold):
         return _go_charge(ep, j, t)
-    fleet.stand_idle(state, intent_state, intent_goal, j)
-    ledger.free(free_at, end_cell, end_soc, j, t, cell[j], soc[j])
+    fleet.stand_idle(ep.state, ep.intent_state, ep.intent_goal, j)
+    ledger.free(ep.free_at, ep.end_cell, ep.end_soc, j, t, ep.cell[j], ep.soc[j])
     return GO, 0, 0
 
 
 @njit(cache=True)
 def _longest_la_trip(ep, j):
     """The most moves any task now in the LA would take robot j from its cell: to the origin, then the carry."""
-    cell, table, neighbors, la_tasks, la_bounds, origin, carry = ep[0], ep[30], ep[31], ep[19], ep[21], ep[26], ep[28]
+    cell, table, la_tasks, la_bounds, origin, carry = ep.cell, ep.table, ep.la_tasks, ep.la_bounds, ep.origin, ep.carry
     size = la_bounds[look_ahead.SIZE]
     if not size:
         return 0
@@ -240,7 +241,7 @@ def _longest_la_trip(ep, j):
         for i in range(size):
             longest = max(longest, np.int64(table[cell[j], origin[la_tasks[i]]]) + carry[la_tasks[i]])
         return longest
-    row = _bfs_rows(neighbors, np.array([cell[j]]))[0]
+    row = _bfs_rows(ep.neighbors, np.array([cell[j]]))[0]
     for i in range(size):
         longest = max(longest, np.int64(row[origin[la_tasks[i]]]) + carry[la_tasks[i]])
     return longest
@@ -252,33 +253,28 @@ def _go_charge(ep, j, t):
 
     j's summary is anchored on the booked charge at once, also while it waits for its turn (`DOCK_DONE`).
     """
-    cell, soc, charge_end, dock_of, dock_free_at, dock_rows, bat = ep[0], ep[1], ep[8], ep[9], ep[18], ep[33], ep[34]
-    k, end = ledger.book_dock(dock_rows, dock_free_at, cell[j], soc[j], t, bat)
-    fleet.book_dock(dock_of, charge_end, j, k, end)
+    k, end = ledger.book_dock(ep.dock_rows, ep.dock_free_at, ep.cell[j], ep.soc[j], t, ep.bat)
+    fleet.book_dock(ep.dock_of, ep.charge_end, j, k, end)
     return DOCK_LEG, k, 0
 
 
 @njit(cache=True)
 def _reanchor(ep, j, t_end, moves):
     """Robot j's summary in the ledger, re-anchored on its leg (ending at step t_end after `moves` moves) or charge."""
-    (cell, soc, state, task, waiting, intent_state, intent_goal, charge_start, charge_end, dock_of, leg_len,
-     leg_cells, leg_moves, queue, queue_len, free_at, end_cell, end_soc, dock_free_at, la_tasks, la_stamps,
-     la_bounds, due, counts, latencies, t_gen, origin, dest, carry, started, table, neighbors, docks,
-     dock_rows, bat, charging, longest_trip, rows) = ep
-    goals = origin[queue[j, :queue_len[j]]]
-    if table.shape[0]:
-        ledger.reanchor(state, charge_end, cell, dock_of, task, soc, queue, queue_len, docks, t_end, moves, origin,
-                        dest, carry, table, goals, dock_rows, dock_free_at, charging, bat, free_at, end_cell, end_soc, j)
+    goals = ep.origin[ep.queue[j, :ep.queue_len[j]]]
+    if ep.table.shape[0]:
+        dist, of_goal = ep.table, goals
     else:
-        ledger.reanchor(state, charge_end, cell, dock_of, task, soc, queue, queue_len, docks, t_end, moves, origin,
-                        dest, carry, _bfs_rows(neighbors, goals), np.arange(goals.shape[0]), dock_rows, dock_free_at,
-                        charging, bat, free_at, end_cell, end_soc, j)
+        dist, of_goal = _bfs_rows(ep.neighbors, goals), np.arange(goals.shape[0])
+    ledger.reanchor(ep.state, ep.charge_end, ep.cell, ep.dock_of, ep.task, ep.soc, ep.queue, ep.queue_len, ep.docks,
+                    t_end, moves, ep.origin, ep.dest, ep.carry, dist, of_goal, ep.dock_rows, ep.dock_free_at,
+                    ep.charging, ep.bat, ep.free_at, ep.end_cell, ep.end_soc, j)
 
 
 @njit(cache=True)
 def _admit_arrivals(ep, nums, t):
     """The tasks that arrived by step t join the buffer, and the LA fills from it."""
-    t_gen, la_bounds = ep[25], ep[21]
+    t_gen, la_bounds = ep.t_gen, ep.la_bounds
     arrival = tasks.arrival(t_gen, la_bounds[look_ahead.TAIL])
     if arrival != NONE and arrival <= t:
         first, stop = look_ahead.arrive(la_bounds, tasks.arrived(t_gen, t))
@@ -290,7 +286,7 @@ def _admit_arrivals(ep, nums, t):
 @njit(cache=True)
 def _fill_la(ep, nums, t):
     """Free LA places take tasks from the buffer, stamped t."""
-    la_tasks, la_stamps, la_bounds = ep[19], ep[20], ep[21]
+    la_tasks, la_stamps, la_bounds = ep.la_tasks, ep.la_stamps, ep.la_bounds
     if la_bounds[look_ahead.HEAD] < la_bounds[look_ahead.TAIL] and la_bounds[look_ahead.SIZE] < la_tasks.shape[0]:
         first, stop = look_ahead.fill(la_tasks, la_stamps, la_bounds, t)
         for k in range(first, stop):
