@@ -24,7 +24,8 @@ defaults:
   - policy: ppo
   # PPO's hyperparameters and the training budget (heural/agent/settings.py Trainer), used when the policy learns.
   - trainer: ppo
-  # Test sets, the baselines run beside the policy, and what is recorded (heural/schema.py EvalConfig).
+  # Test sets, the baselines run beside the policy, and what is recorded (heural/schema.py EvalConfig):
+  # default (the sealed stream, 25 lists) | development (7357) | paper5 (5 lists) | validation (where choices are made).
   - eval: default
   # Live training curves: null (none) | tensorboard (event files in the run directory, heural/agent/scalars.py)
   # | mlflow (a local MLflow store, heural/agent/tracking.py; the extra `.[tracking]`).

@@ -30,7 +30,7 @@ from heural.policies.base import TrainedOn
 from heural.policies.episode import run_episode
 from heural.progress import Progress
 from heural.record import EpisodeWriter, Recorder, load_episode
-from heural.schema import SEALED_STREAM, stream_name
+from heural.schema import SEALED_STREAM, evaluated_stream
 from heural.sim.world.datasets import Dataset, generate
 from heural.sim.setup import Setup
 
@@ -62,7 +62,8 @@ def eval_sets(run: Run) -> list[EvalSet]:
     by_training = config.eval.test_sets
     if trained_on.name not in by_training:
         raise ConfigError(f"eval.test_sets has no entry for dataset {trained_on.name!r}; it has {', '.join(by_training)}")
-    refuse_sealed(config.eval.test_seed)
+    word, _ = evaluated_stream(config.eval)
+    refuse_sealed(word)
     named = by_training[trained_on.name]
     unknown = [name for name in config.eval.sets if name not in named]
     if unknown:
@@ -74,7 +75,7 @@ def eval_sets(run: Run) -> list[EvalSet]:
             continue
         dataset = load_option("dataset", source)
         lists = [generate(dataset, setup.n_tasks, setup.layout, setup.fleet, config.charging,
-                          list_seed(config.eval.test_seed, source, i)) for i in range(config.eval.lists)]
+                          list_seed(word, source, i)) for i in range(config.eval.lists)]
         sets.append(EvalSet(name, source, lists))
     return sets
 
@@ -142,8 +143,9 @@ def _evaluate_one(run: Run, policy: Policy, name: str, test: EvalSet, i: int, da
             "charging": setup.params.charging, "tasks": setup.n_tasks,
             "train_fleet": trained_on.fleet, "train_tasks": trained_on.tasks,
             "agent": trained_on.variant,
-            # Which lists: the sealed test stream, the development set, another eval.test_seed, or dataset.file.
-            "stream": "file" if test.name == "file" else stream_name(config.eval.test_seed),
+            # Which lists: the sealed test stream, the development set, another eval.test_seed, the validation
+            # lists (eval.stream), or dataset.file.
+            "stream": "file" if test.name == "file" else evaluated_stream(config.eval)[1],
             "recorded": path is not None, **summary}
 
 

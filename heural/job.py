@@ -28,7 +28,7 @@ from heural.policies import make_policy
 from heural.policies.base import TrainedOn
 from heural.provenance import write_provenance
 from heural.replay import replay
-from heural.schema import RunConfig, stream_name
+from heural.schema import RunConfig, evaluated_stream
 
 # The command's name: run.log tags a run's lines with it.
 log = logging.getLogger("heural.run")
@@ -42,7 +42,7 @@ def run(cfg: DictConfig, out_dir: Path) -> pd.DataFrame:
     config, setup = built.config, built.setup
     learns = isinstance(config.policy, AgentSpec | PairSpec)
     continues = check_run_folder(out_dir, config.resume, trains=learns and not config.policy.checkpoint)
-    write_provenance(out_dir, stream_name(config.eval.test_seed), resumed=continues)
+    write_provenance(out_dir, evaluated_stream(config.eval)[1], resumed=continues)
     tracking = open_run(config.logger, flat_keys(built.composed), out_dir, config.resume, sweep_folder(out_dir)) \
         if isinstance(config.logger, MLflow) else None
     if learns:
@@ -99,7 +99,7 @@ def trained_agent(built: Run, out_dir: Path, continues: bool, tracking: Tracked 
     path = spec.checkpoint
     if not path:
         # A run the sealed stream is refused to is refused before its training, not after it.
-        refuse_sealed(config.eval.test_seed)
+        refuse_sealed(evaluated_stream(config.eval)[0])
         trained_on = TrainedOn(fleet=setup.fleet, tasks=setup.n_tasks, dataset=config.dataset.name,
                                charging=config.charging, seed=config.seed, variant=variant(config))
         job = TrainingJob(setup=setup, dataset=config.dataset, validation=validation_lists(built), out_dir=out_dir,

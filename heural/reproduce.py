@@ -86,13 +86,13 @@ def retrain(run: Path, out: Path) -> None:
     from heural.build import build
     from heural.job import check_run_folder, trained_agent
     from heural.provenance import write_provenance
-    from heural.schema import stream_name
+    from heural.schema import evaluated_stream
 
     cfg = recorded_config(run)
     follow_provenance(run)
     built = build(cfg)
     check_run_folder(out, resume=False, trains=True)
-    write_provenance(out, stream_name(built.config.eval.test_seed), resumed=False)
+    write_provenance(out, evaluated_stream(built.config.eval)[1], resumed=False)
     trained_agent(built, out, continues=False)
 
 

@@ -36,7 +36,7 @@ from hydra.core.config_store import ConfigStore
 from omegaconf import MISSING
 
 from heural.agent.settings import AgentSpec, DaggerConfig, MLflow, PairSpec, TensorBoard, Trainer
-from heural.checks import boolean, integer
+from heural.checks import boolean, integer, one_of
 from heural.errors import ConfigError
 from heural.planning.settings import PLANNERS
 from heural.policies.settings import NAMED_RULES, AgingRule, RolloutConfig, Rule, TreeConfig
@@ -73,6 +73,13 @@ def stream_name(test_seed: int) -> str:
     return {SEALED_STREAM: "sealed", DEVELOPMENT_STREAM: "development"}.get(test_seed, str(test_seed))
 
 
+def evaluated_stream(eval_cfg) -> tuple[int, str]:
+    """The first entropy word of the lists an evaluation draws (`eval.stream`), and what eval.parquet calls it."""
+    if eval_cfg.stream == "validation":
+        return VALIDATION_STREAM, "validation"
+    return eval_cfg.test_seed, stream_name(eval_cfg.test_seed)
+
+
 @dataclass
 class Rules:
     """The `sim` node: rules of the episode beyond the map and the fleet (SimParams' fields of the same names)."""
@@ -106,6 +113,9 @@ class EvalConfig:
     # The default is the sealed stream; 7357 (`eval=development`) is the development set. 1 and 2 are
     # refused: DAgger's training (1, seed, episode) and the validation lists (2, crc32(D), i) use them.
     test_seed: int = SEALED_STREAM
+    # Which lists: `test` (eval.test_seed's), or `validation` (`eval=validation`): the validation stream's lists,
+    # (2, crc32(D), i), on which choices are made; eval.parquet labels them so, and no table reads them as a test.
+    stream: str = "test"
     # Policies evaluated beside the run's own (options of the policy group).
     baselines: list[str] = field(default_factory=lambda: [
         "fifo", "lifo", "bruteforce", "greedy_cost", "bruteforce_aging"])
@@ -126,6 +136,10 @@ class EvalConfig:
             raise ConfigError(f"eval.test_seed={self.test_seed} is {RESERVED_STREAMS[self.test_seed]} stream: "
                               f"its lists could be the ones trained or validated on; allowed any other integer >= 0 "
                               f"(default {SEALED_STREAM}, the sealed set; {DEVELOPMENT_STREAM}, the development set)")
+        one_of(self.stream, "eval.stream", ("test", "validation"))
+        if self.stream == "validation" and self.test_seed != SEALED_STREAM:
+            raise ConfigError(f"eval.stream=validation draws the validation lists, and eval.test_seed={self.test_seed} "
+                              "would not be used: set one of the two")
         integer(self.record, "eval.record", 0)
         boolean(self.rrd, "eval.rrd")
         boolean(self.validate, "eval.validate")

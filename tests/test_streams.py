@@ -10,7 +10,7 @@ from hydra import compose, initialize_config_dir
 
 from heural.agent.dagger import TRAIN_STREAM
 from heural.build import VALIDATION_STREAM as BUILD_VALIDATION
-from heural.build import build, list_seed
+from heural.build import build, list_seed, validation_lists
 from heural.compose import group_options
 from heural.config import CONF_DIR, checked, load_option
 from heural.errors import ConfigError
@@ -36,6 +36,8 @@ def test_the_named_eval_options():
     assert (eval_of("default").test_seed, eval_of("default").lists) == (SEALED_STREAM, 25)
     assert (eval_of("paper5").test_seed, eval_of("paper5").lists) == (SEALED_STREAM, 5)
     assert (eval_of("development").test_seed, eval_of("development").lists) == (DEVELOPMENT_STREAM, 25)
+    assert (eval_of("default").stream, eval_of("validation").stream, eval_of("validation").lists) == \
+        ("test", "validation", 5)
 
 
 def test_the_streams_labels():
@@ -96,3 +98,28 @@ def test_the_rows_name_their_stream(compose_cfg, tmp_path):
     other = run(compose_cfg("tasks=20", "eval.record=0", "eval.rrd=false", "eval.test_seed=99"), tmp_path / "other")
     assert set(other["stream"]) == {"99"}
     assert list_seed(99, "gauss", 0) == (99, zlib.crc32(b"gauss"), 0)
+
+
+def test_eval_validation_plays_the_validation_lists_and_labels_them(compose_cfg, tmp_path):
+    # The suite's config sets the development stream; eval.stream=validation takes the default test_seed back.
+    cfg = compose_cfg("tasks=20", "eval.record=0", "eval.rrd=false", "eval.lists=2", "eval.sets=[similar]",
+                      f"eval.test_seed={SEALED_STREAM}", "eval.stream=validation")
+    built = build(cfg)
+    played = eval_sets(built)[0].lists
+    trained_on = validation_lists(built)
+    for a, b in zip(played, trained_on[:2], strict=True):
+        assert a.tasks.equals(b.tasks) and a.robots.equals(b.robots)
+    frame = run(cfg, tmp_path / "validation")
+    assert set(frame["stream"]) == {"validation"} and len(frame) == 2 * (1 + len(built.config.eval.baselines))
+
+
+def test_eval_validation_with_a_test_seed_is_refused(monkeypatch, tmp_path, capsys):
+    with pytest.raises(ConfigError, match="eval.stream=validation draws the validation lists"):
+        EvalConfig(stream="validation", test_seed=DEVELOPMENT_STREAM)
+    with pytest.raises(ConfigError, match="eval.stream"):
+        EvalConfig(stream="sealed")
+    monkeypatch.chdir(tmp_path)
+    code, err = main_in_process(["policy=fifo", "eval=validation", f"eval.test_seed={DEVELOPMENT_STREAM}"],
+                                monkeypatch, capsys)
+    assert code == 2
+    assert_one_line(err, f"eval.test_seed={DEVELOPMENT_STREAM} would not be used")
