@@ -27,7 +27,7 @@ from heural.cli import check_command_line, compose_run
 from heural.errors import ConfigError
 from heural.run import EXIT_BAD_INPUT
 from heural.sweep import SweepReport, best_validation_cost, search_trial, write_status
-from hydra_plugins.heural_optuna._search import INTERRUPTED, SEARCH, STUDY_FILE
+from hydra_plugins.heural_optuna._search import INTERRUPTED, SEARCH, STUDY_FILE, sampler_for
 from tests.commandline import assert_one_line, main_in_process, subprocess_env
 
 TINY = ["hparams_search=ppo", "tasks=20", "fleet=4", "trainer.episodes=2", "trainer.num_steps=16",
@@ -137,6 +137,8 @@ def test_a_killed_search_resumes_with_its_trials_and_ends_with_exactly_n_trials(
     # Trial 0 told from its job.json, trial 1 (killed) failed and not counted, trials 2 and 3 one joblib batch.
     assert [t.state.name for t in study.trials] == ["COMPLETE", "FAIL", "COMPLETE", "COMPLETE"]
     assert study.trials[0].params == killed[0].params
+    # Resumed with its seed as it started, the sampler would have drawn trial 0's parameters again.
+    assert study.trials[2].params != study.trials[0].params
     assert study.user_attrs[INTERRUPTED] == [1]
     assert json.loads((sweep_dir / "1" / "job.json").read_text())["status"] == "interrupted"
     for number in (0, 2, 3):
@@ -222,3 +224,19 @@ def test_an_interrupted_job_is_listed_and_fails_no_sweep(tmp_path, capsys):
     out = capsys.readouterr().out
     assert f"sweep {tmp_path}: 2 of 2 jobs finished (1 interrupted and replaced)" in out
     assert "  1: interrupted in 0.0 s: killed while running; a later trial replaces it" in out
+
+
+def test_a_resumed_studys_sampler_is_seeded_by_the_trials_it_holds():
+    conf = OmegaConf.create({"_target_": "optuna.samplers.RandomSampler", "seed": 7})
+    distribution = {"x": optuna.distributions.FloatDistribution(0.0, 1.0)}
+
+    def first_draw(held):
+        study = optuna.create_study(sampler=sampler_for(conf, held))
+        return study.ask(distribution).params["x"]
+
+    fresh = optuna.create_study(sampler=optuna.samplers.RandomSampler(seed=7)).ask(distribution).params["x"]
+    assert first_draw(0) == fresh
+    assert first_draw(3) == first_draw(3) != fresh
+    assert len({first_draw(held) for held in range(5)}) == 5
+    unseeded = OmegaConf.create({"_target_": "optuna.samplers.RandomSampler", "seed": None})
+    assert isinstance(sampler_for(unseeded, 3), optuna.samplers.RandomSampler)

@@ -25,11 +25,13 @@ import math
 import sys
 from pathlib import Path
 
+import numpy as np
 import optuna
 import yaml
 from hydra.core.override_parser.overrides_parser import OverridesParser
 from hydra.core.plugins import Plugins
 from hydra.errors import HydraException
+from hydra.utils import instantiate
 from omegaconf import OmegaConf
 from optuna.trial import TrialState
 
@@ -104,15 +106,15 @@ class Search:
         path = self.sweep_dir / STUDY_FILE
         storage = self.conf["storage"] or f"sqlite:///{path}"
         name = self.conf["study_name"]
-        sampler = self.conf["sampler"]
         try:
             if name in optuna.get_all_study_names(storage):
-                study = optuna.load_study(study_name=name, storage=storage, sampler=sampler)
+                study = optuna.load_study(study_name=name, storage=storage)
                 refuse_other(study, searches, self.conf["storage"] or str(path))
+                study.sampler = sampler_for(self.conf["sampler"], len(study.trials))
                 log.info(f"study {name} ({self.conf['storage'] or path}): resumed, "
                          f"{len(counted(study))} of {self.conf['n_trials']} trials done")
                 return study
-            study = optuna.create_study(study_name=name, storage=storage, sampler=sampler,
+            study = optuna.create_study(study_name=name, storage=storage, sampler=sampler_for(self.conf["sampler"], 0),
                                         direction=self.conf["direction"])
         except ConfigError:
             raise
@@ -167,6 +169,20 @@ def refuse_other(study: optuna.Study, searches: dict, where: str) -> None:
         differs = "; ".join([*spaces, *fixed][:3])
     raise ConfigError(f"{where}: holds a study of another search ({differs}); rerun the search's own command "
                       "to resume it, or give a new hydra.sweep.dir")
+
+
+def sampler_for(conf, held: int):
+    """The sampler of a study that holds `held` trials, its seed (if it has one) drawn from (seed, held).
+
+    A sampler's draws follow its seed alone: resumed with the seed it started with, a search's
+    random startup trials would be its first trials again (TPE's first `n_startup_trials` are
+    random). Seeded by (seed, held), a resumed search draws new points, and the same command still
+    gives the same trials. A new study (held 0) keeps the seed as given.
+    """
+    params = OmegaConf.to_container(conf, resolve=True) if OmegaConf.is_config(conf) else dict(conf)
+    if held and params.get("seed") is not None:
+        params["seed"] = int(np.random.SeedSequence((params["seed"], held)).generate_state(1)[0])
+    return instantiate(params)
 
 
 def counted(study: optuna.Study) -> list:

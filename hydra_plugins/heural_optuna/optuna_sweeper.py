@@ -24,6 +24,9 @@ class OptunaSweeperConf:
     """The sweeper's keys (`hydra.sweeper.*`); conf/hparams_search/ sets them for each learner."""
 
     _target_: str = "hydra_plugins.heural_optuna.optuna_sweeper.OptunaSweeper"
+    # The sampler's config reaches the search as it is, to be instantiated there with the seed of the study's
+    # draw (heural_optuna._search.sampler_for), not as Hydra instantiates it.
+    _recursive_: bool = False
     # What a trial returns and the study optimises: the learner's best validation cost (x 10^3).
     objective: str = "best_validation_cost"
     # minimize or maximize.
@@ -32,7 +35,7 @@ class OptunaSweeperConf:
     n_trials: int = 20
     # Trials asked at once and launched as one batch (side by side on hydra/launcher=joblib).
     n_jobs: int = 1
-    # Optuna's sampler, instantiated by Hydra (any class of optuna.samplers, with its arguments).
+    # Optuna's sampler (any class of optuna.samplers, with its arguments); a resumed study's seed is offset.
     sampler: Any = field(default_factory=lambda: {"_target_": "optuna.samplers.TPESampler", "seed": None})
     # The study's name within its storage.
     study_name: str = "search"
