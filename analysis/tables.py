@@ -3,7 +3,8 @@
 `python -m analysis.tables [--runs DIR] [--out DIR]` reads every `eval.parquet` under DIR (and
 the `train.csv` beside it) and writes, under --out, `tableN.md` / `tableN.csv`,
 `headline.md` / `headline.csv`, `ablations.md` / `ablations.csv`, `baselines.md` /
-`baselines.csv`, `figure3.png`, `figure3_ablations.png` (when an ablation has training curves
+`baselines.csv`, `beyond.md` / `beyond.csv`, `warehouse.md` / `warehouse.csv` (when a run is on the Moving AI
+warehouse, `analysis.warehouse`), `figure3.png`, `figure3_ablations.png` (when an ablation has training curves
 with charging) and `REPORT.md`. Costs are x 10^3, as stored. Every comparison of two policies
 comes with its 95 % t-interval, Wilcoxon p, verdict and n over task lists (`analysis.stats`), in the
 CSV as numbers and in the Markdown as text.
@@ -25,6 +26,7 @@ from analysis.cells import (AGENTS, SEEDED, DEFAULT_LAYOUT, LA, ORDERS, PAPER, P
                             TABLE1, TEST_SETS, BadInput, Setting, baselines, cell_stats, comparison, load_evals,
                             load_training, paired_units, rank, seed_samples, select, table_policies)
 from analysis.beyond import BEYOND_NOTE, beyond_table, beyond_text
+from analysis.warehouse import WAREHOUSE_NOTE, targets_text, warehouse_table, warehouse_text
 from analysis.figures import curve_summary, figure3, figure3_ablations
 from analysis.markdown import (AGENT_NOTE, RUN_TIME, STATS_NOTE, ablations_text, baselines_text, comparison_text,
                                cost_table_text, few_lists_note, headline_text, lists_counts, per_layout_markdown,
@@ -352,6 +354,17 @@ def build(runs: Path, out: Path, stream: str | None = None) -> tuple[pd.DataFram
     atomic_write_bytes(out / "beyond.md", per_layout_markdown(
         f"Beyond the paper: every policy against {REFERENCE}, the strongest rule",
         [BEYOND_NOTE, STATS_NOTE, *few_lists_note(lists_counts(room))], beyond_text(room), 6))
+
+    scale = warehouse_table(evals)
+    if len(scale):
+        atomic_write_bytes(out / "warehouse.csv", _csv(scale))
+        atomic_write_bytes(out / "warehouse.md", per_layout_markdown(
+            f"Warehouse scale: every allocator against {REFERENCE}",
+            [WAREHOUSE_NOTE, STATS_NOTE, *few_lists_note(lists_counts(scale)), *targets_text(scale)],
+            warehouse_text(scale), 7))
+    else:
+        for name in ("warehouse.csv", "warehouse.md"):
+            (out / name).unlink(missing_ok=True)
 
     paper_train = train[train.agent == PAPER]
     curves = curve_summary(paper_train)
