@@ -360,7 +360,8 @@ def build(runs: Path, out: Path, stream: str | None = None) -> tuple[pd.DataFram
         atomic_write_bytes(out / "warehouse.csv", _csv(scale))
         atomic_write_bytes(out / "warehouse.md", per_layout_markdown(
             f"Warehouse scale: every allocator against {REFERENCE}",
-            [WAREHOUSE_NOTE, STATS_NOTE, *few_lists_note(lists_counts(scale)), *targets_text(scale)],
+            [f"{WAREHOUSE_NOTE} The lists are of the {evals.stream.iloc[0]} stream.", STATS_NOTE,
+             *few_lists_note(lists_counts(scale)), *targets_text(scale)],
             warehouse_text(scale), 7))
     else:
         for name in ("warehouse.csv", "warehouse.md"):

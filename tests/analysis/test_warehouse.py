@@ -46,8 +46,8 @@ def make_runs(root, second_agent: bool = False):
     rules = [episode(p, i, 999.0, stream="development") for p in ("fifo", "bruteforce_aging") for i in range(2)]
     rules += [episode("bruteforce_aging", i, b) for i, b in enumerate(REFERENCE)]
     rules += [episode("fifo", i, b + 5) for i, b in enumerate(REFERENCE)]
-    rules += [episode(p, i, cost, fleet=400, train_fleet=400) for p, cost in (("fifo", 50.0), ("bruteforce_aging", 40.0))
-              for i in range(2)]
+    rules += [episode(p, i, cost, fleet=400, train_fleet=400)
+              for p, cost in (("fifo", 50.0), ("bruteforce_aging", 40.0)) for i in range(2)]
     write(root, "rules", rules)
     transfer = [episode("pairnet", i, cost, seed=seed, agent="default", train_fleet=10, train_tasks=505,
                         s_per_task=ms / 1e3)
