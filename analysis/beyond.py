@@ -7,7 +7,7 @@ with what the agent sees (`rollout_la_only`) and with the arrived tasks (`rollou
 the same lists at LA 5: Table 1's setting (10 robots, 505 tasks, every test set), and any
 other fleet or task count evaluated, such as a 10-robot agent run on 15 robots or on 255 and
 1,005 tasks, not retrained (the agent's rows at a fleet and task count, whatever it was
-trained on).
+trained on). The runs on the Moving AI warehouse map are left to their own table (analysis.warehouse).
 
 A row is one fleet, task count, charging setting, training dataset and test set, or, in an
 `all` row, every test set of that fleet, task count and charging setting, each physical list once:
@@ -30,6 +30,7 @@ from analysis.cells import (LA, ORDERS, PAPER, PHYSICAL, REFERENCE, TABLE1, chec
                             rank)
 from analysis.markdown import comparison_text, cost_text
 from analysis.stats import fields
+from analysis.warehouse import LAYOUT as WAREHOUSE_LAYOUT
 
 # The policies compared with the reference, and the agent label each is taken with ("" for a rule).
 POLICIES = {"ppo": PAPER, "pairnet": "default", "rollout_la_only": "", "rollout": ""}
@@ -58,7 +59,8 @@ def _cost(rows: pd.DataFrame) -> tuple[float, float, int]:
 def beyond_table(samples: pd.DataFrame) -> pd.DataFrame:
     """One record per ROW (and per charging setting's `all` row): the reference's cost, each policy's
     cost and its comparison with the reference (`analysis.stats.fields` columns `<policy> vs ref ...`)."""
-    units = samples[samples.la == LA]
+    # The warehouse map's allocators have their own table (analysis.warehouse), PairNet's two kinds kept apart.
+    units = samples[(samples.la == LA) & (samples.layout != WAREHOUSE_LAYOUT)]
     check_physical(units)
     records = []
     groups = [(key, rows) for key, rows in units.groupby(ROW)]
