@@ -1,0 +1,7 @@
+- experiment=table1_gauss
+- agent=pairnet
+- charging=false
+- seed=1
+- trainer.workers=1
+- eval.record=0
+- resume=true
