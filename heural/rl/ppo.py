@@ -296,7 +296,8 @@ class PPOTrainer:
         sub-env has `state_dict()`/`load_state_dict()`, the episodes under way too, with the
         observation they stand at and their running statistics, so that a resumed trainer
         continues them exactly; otherwise it starts fresh ones. It is called between
-        rollouts, so no rollout is cut. It is a copy, which further training leaves as it is.
+        rollouts, so no rollout is cut. It is a copy, which further training leaves as it is (so a
+        sub-env's `state_dict()` must return a copy too).
         """
         state = {
             "policy": self.policy.state_dict(),
@@ -306,9 +307,11 @@ class PPOTrainer:
             "total_updates": self.total_updates,
             "rng": self.rng.get_state(),
             "global_rng": global_rng_state(),
-            "episodes": None if self.running is None else self.running.state_dict(self.envs),
         }
-        return copy.deepcopy(state)
+        # The episodes are not copied again: Running.state_dict builds them afresh (the sub-envs'
+        # state_dict() returns copies, as a checkpoint needs), and a deep copy of their tens of
+        # thousands of numbers cost as much as a fifth of an update.
+        return {**copy.deepcopy(state), "episodes": None if self.running is None else self.running.state_dict(self.envs)}
 
     def load_state_dict(self, state: dict) -> None:
         """Restore state_dict()'s figures and the episodes under way (module docstring). `state` is not changed."""

@@ -108,7 +108,9 @@ class Running:
         sub_envs = _savable(envs)
         if sub_envs is None:
             return None
-        return {"envs": [e.state_dict() for e in sub_envs], "next_obs": obs_to_tensor(self.next_obs),
+        # next_obs cloned: obs_to_tensor shares the vector env's buffer, which its next step overwrites.
+        return {"envs": [packed(e.state_dict()) for e in sub_envs],
+                "next_obs": map_obs(torch.clone, obs_to_tensor(self.next_obs)),
                 "autoreset": self.autoreset.tolist(), "truncated": self.truncated.tolist(),
                 "episode_return": self.episode_return.tolist(), "episode_length": self.episode_length.tolist()}
 
@@ -119,7 +121,7 @@ class Running:
         if sub_envs is None:
             return None
         for env, env_state in zip(sub_envs, state["envs"]):
-            env.load_state_dict(env_state)
+            env.load_state_dict(unpacked(env_state))
         run = cls(map_obs(lambda x: x.numpy().copy(), state["next_obs"]), len(sub_envs))
         run.autoreset = np.array(state["autoreset"], dtype=bool)
         run.truncated = np.array(state["truncated"], dtype=bool)
@@ -129,6 +131,36 @@ class Running:
         # (gymnasium's SyncVectorEnv): it must agree with ours.
         envs._autoreset_envs = run.autoreset.copy()
         return run
+
+
+# The dtypes numpy gives a list of Python bools, ints or floats: a tensor of them lists back to the same values.
+_PACKED_DTYPES = (np.bool_, np.int64, np.float64)
+
+
+def packed(state):
+    """A sub-env's state (plain lists and numbers) with each list of numbers as a tensor: torch.save
+    pickles a list element by element, a Python call each, which for a warehouse's episode (some
+    40,000 numbers) cost more than the rest of the update; a tensor is one block of bytes."""
+    if isinstance(state, dict):
+        return {key: packed(value) for key, value in state.items()}
+    if not isinstance(state, list):
+        return state
+    try:
+        array = np.array(state)
+    except ValueError:  # ragged: its items are packed one by one
+        array = None
+    if array is not None and array.dtype in _PACKED_DTYPES:
+        return torch.from_numpy(array)
+    return [packed(value) for value in state]
+
+
+def unpacked(state):
+    """`packed`'s inverse: its tensors as the lists they were (a checkpoint saved before packing passes through)."""
+    if isinstance(state, dict):
+        return {key: unpacked(value) for key, value in state.items()}
+    if isinstance(state, list):
+        return [unpacked(value) for value in state]
+    return state.tolist() if isinstance(state, Tensor) else state
 
 
 def _savable(envs) -> list | None:
