@@ -17,13 +17,12 @@ import logging
 import time
 from pathlib import Path
 
-import gymnasium as gym
-
 from heural.agent.network import describe
 from heural.agent.shaping import AccruedWaiting
 from heural.agent.settings import AgentSpec, Trainer
 from heural.agent.training import TrainingJob, TrainingRun
 from heural.rl.ppo import PPOTrainer
+from heural.rl.vector import DictVectorEnv
 from heural.sim.world.settings import DatasetConfig
 from heural.sim.setup import Setup
 
@@ -33,14 +32,15 @@ COLUMNS = ["episode", "update", "return", "cost", "trto", "ttgt", "penalty", "ma
 log = logging.getLogger(__name__)
 
 
-def make_envs(setup: Setup, dataset_cfg: DatasetConfig, spec: AgentSpec, n: int, reward: str) -> gym.vector.SyncVectorEnv:
-    """`n` training envs side by side, with the shaped reward if asked for."""
+def make_envs(setup: Setup, dataset_cfg: DatasetConfig, spec: AgentSpec, n: int, reward: str) -> DictVectorEnv:
+    """`n` training envs side by side (gymnasium's SyncVectorEnv, stepped lean: heural.rl.vector), with the
+    shaped reward if asked for."""
 
     def make():
         env = spec.env(setup, dataset_cfg)
         return AccruedWaiting(env) if reward == "accrued_waiting" else env
 
-    return gym.vector.SyncVectorEnv([make for _ in range(n)])
+    return DictVectorEnv([make for _ in range(n)])
 
 
 def train(job: TrainingJob, spec: AgentSpec, trainer_cfg: Trainer, tensorboard: Path | None = None) -> Path:

@@ -86,46 +86,55 @@ class PPOTrainer:
         seed = int(np.random.SeedSequence([self.cfg.seed, self.update_count]).generate_state(1)[0])
         self.running = Running(self.envs.reset(seed=seed)[0], self.cfg.num_envs)
 
-    def _bootstrap_truncated(self, rollout: Rollout, t: int, final_value: Tensor) -> None:
+    def _bootstrap_truncated(self, rollout: Rollout, t: int, final_value: Tensor, truncated: np.ndarray) -> None:
         """Add gamma * V(s_T) to step t's reward in the sub-envs whose episode step t truncated."""
-        rollout.rewards[t] += self.cfg.gamma * final_value * torch.as_tensor(self.running.truncated)
+        rollout.rewards[t] += self.cfg.gamma * final_value * torch.as_tensor(truncated)
 
-    @torch.no_grad()
     def collect(self) -> Rollout:
-        """num_steps steps of every sub-env with actions sampled from the policy."""
+        """num_steps steps of every sub-env with actions sampled from the policy.
+
+        The policy runs in inference mode (no autograd bookkeeping: the same kernels, the same
+        bits). Per step, only what the next step depends on is done: the rewards, flags and
+        truncation bootstraps are kept in numpy and written into the rollout's tensors once, by
+        the same float32 operations, in the same order, element for element.
+        """
         cfg = self.cfg
         if self.running is None:
             self._reset_envs()
         run = self.running
+        shape = (cfg.num_steps, cfg.num_envs)
+        rewards, dones, valid = np.zeros(shape), np.zeros(shape, dtype=bool), np.ones(shape, dtype=bool)
+        # (step, V(s_T), which sub-envs truncated with that step): applied after the rewards are scaled.
+        bootstraps: list[tuple[int, Tensor, np.ndarray]] = []
         rollout = None
         for t in range(cfg.num_steps):
             obs = self.obs_to_tensor(run.next_obs)
             if rollout is None:
                 rollout = Rollout(cfg.num_steps, cfg.num_envs, obs)
-            logits, value = self.policy(obs)
-            logp = log_probs(logits)
-            # Categorical(logits).sample() is this multinomial draw; here it takes the trainer's generator.
-            action = torch.multinomial(logp.exp(), 1, generator=self.rng).squeeze(-1)
+            with torch.inference_mode():
+                logits, value = self.policy(obs)
+                logp = log_probs(logits)
+                # Categorical(logits).sample() is this multinomial draw; here it takes the trainer's generator.
+                action = torch.multinomial(logp.exp(), 1, generator=self.rng).squeeze(-1)
+                logprob = logp.gather(-1, action[:, None])[:, 0]
             # The sub-envs in autoreset were handed s_T of their truncated episode: V(s_T) is `value`.
-            if t > 0:
-                self._bootstrap_truncated(rollout, t - 1, value)
-            valid = ~run.autoreset
+            if t > 0 and run.truncated.any():
+                bootstraps.append((t - 1, value, run.truncated))
+            valid[t] = step_valid = ~run.autoreset
             map_obs(lambda store, x: store[t].copy_(x), rollout.obs, obs)
             rollout.actions[t] = action
-            rollout.logprobs[t] = logp.gather(-1, action[:, None])[:, 0]
+            rollout.logprobs[t] = logprob
             rollout.values[t] = value
-            rollout.valid[t] = torch.as_tensor(valid)
 
             run.next_obs, reward, terminated, truncated, infos = self.envs.step(action.numpy())
             done = np.logical_or(terminated, truncated)
-            rollout.rewards[t] = cfg.reward_scale * torch.as_tensor(reward, dtype=torch.float32)
-            rollout.dones[t] = torch.as_tensor(done)
+            rewards[t], dones[t] = reward, done
             self.global_step += cfg.num_envs
 
             # Episode statistics, from the valid steps only.
-            run.episode_return[valid] += reward[valid]
-            run.episode_length[valid] += 1
-            for e in np.flatnonzero(done & valid):
+            run.episode_return[step_valid] += reward[step_valid]
+            run.episode_length[step_valid] += 1
+            for e in np.flatnonzero(done & step_valid):
                 rollout.episode_returns.append(float(run.episode_return[e]))
                 rollout.episode_lengths.append(int(run.episode_length[e]))
                 rollout.episode_infos.append(sub_env_info(infos, e))
@@ -133,9 +142,15 @@ class PPOTrainer:
             run.autoreset = done
             run.truncated = np.logical_and(truncated, np.logical_not(terminated))
 
-        _, last_value = self.policy(self.obs_to_tensor(run.next_obs))
-        self._bootstrap_truncated(rollout, cfg.num_steps - 1, last_value)
-        rollout.last_value = last_value
+        with torch.inference_mode():
+            _, last_value = self.policy(self.obs_to_tensor(run.next_obs))
+        rollout.rewards.copy_(cfg.reward_scale * torch.as_tensor(rewards, dtype=torch.float32))
+        rollout.dones.copy_(torch.from_numpy(dones))
+        rollout.valid.copy_(torch.from_numpy(valid))
+        for t, final_value, truncated in bootstraps:
+            self._bootstrap_truncated(rollout, t, final_value, truncated)
+        self._bootstrap_truncated(rollout, cfg.num_steps - 1, last_value, run.truncated)
+        rollout.last_value = last_value.clone()
         rollout.last_done = torch.as_tensor(run.autoreset)
         return rollout
 
