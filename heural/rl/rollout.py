@@ -4,6 +4,7 @@ Arrays are named by shape as in CleanRL: a Rollout holds [num_steps, num_envs] t
 Batch the flattened valid samples (`b_` in the update, `mb_` for a minibatch).
 """
 
+import itertools
 from typing import Callable, NamedTuple
 
 import numpy as np
@@ -133,8 +134,8 @@ class Running:
         return run
 
 
-# The dtypes numpy gives a list of Python bools, ints or floats: a tensor of them lists back to the same values.
-_PACKED_DTYPES = (np.bool_, np.int64, np.float64)
+# The arrays a list of Python bools, ints or floats alone becomes, which list back to the same values.
+_KINDS = {np.dtype(np.bool_): bool, np.dtype(np.int64): int, np.dtype(np.float64): float}
 
 
 def packed(state):
@@ -145,13 +146,24 @@ def packed(state):
         return {key: packed(value) for key, value in state.items()}
     if not isinstance(state, list):
         return state
+    tensor = _block(state)
+    return [packed(value) for value in state] if tensor is None else tensor
+
+
+def _block(values: list) -> Tensor | None:
+    """`values` as a tensor if they are a (nested) block of Python numbers of one type, else None: a list
+    mixing ints and floats, or bools and ints, or of ints beyond int64, would not list back the same."""
     try:
-        array = np.array(state)
-    except ValueError:  # ragged: its items are packed one by one
-        array = None
-    if array is not None and array.dtype in _PACKED_DTYPES:
-        return torch.from_numpy(array)
-    return [packed(value) for value in state]
+        array = np.array(values)
+    except ValueError:  # ragged
+        return None
+    kind = _KINDS.get(array.dtype)
+    items = values
+    for _ in range(array.ndim - 1):
+        items = itertools.chain.from_iterable(items)
+    if kind is None or set(map(type, items)) != {kind}:
+        return None
+    return torch.from_numpy(array)
 
 
 def unpacked(state):

@@ -18,6 +18,8 @@ The paper's network pools the robots into one vector before it meets a task, so 
 pair a task with its nearest robot itself; these are the figures bruteforce decides on.
 """
 
+import functools
+
 import numpy as np
 from gymnasium import spaces
 from numba import njit
@@ -63,8 +65,7 @@ def observe(view: DecisionView, max_robots: int, time_scale: float, absent: str 
     in ABSENT_MODES. Fresh arrays on every call, so a caller may keep them.
     """
     width, height = view.grid.width, view.grid.height
-    # A cell's share of the floor, rounded to float32 once, as a coordinate feature is scaled by it.
-    per_cell = np.array([1 / width, 1 / height], dtype=np.float32).astype(np.float64)
+    per_cell = _per_cell(width, height)
     est, robots_now, charging = view.estimates, view.robots, view.params.charging
     tasks = np.empty((len(view.slots), task_features(heuristic)), dtype=np.float32)
     robots = np.zeros((max_robots, 4 if charging else 3), dtype=np.float32)
@@ -73,6 +74,13 @@ def observe(view: DecisionView, max_robots: int, time_scale: float, absent: str 
                      est.t_exec, est.completion, est.trto, robots_now.xy, robots_now.free_at, robots_now.soc,
                      per_cell, float(width + height), float(time_scale), heuristic, charging, absent == "wait")
     return {"tasks": tasks, "robots": robots, "robot_mask": mask}
+
+
+@functools.cache
+def _per_cell(width: int, height: int) -> np.ndarray:
+    """A cell's share of the floor, rounded to float32 once, as a coordinate feature is scaled by it;
+    made once per floor, not per decision (fill_observation only reads it)."""
+    return np.array([1 / width, 1 / height], dtype=np.float32).astype(np.float64)
 
 
 @njit(cache=True)
