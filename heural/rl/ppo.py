@@ -94,9 +94,11 @@ class PPOTrainer:
         """num_steps steps of every sub-env with actions sampled from the policy.
 
         The policy runs in inference mode (no autograd bookkeeping: the same kernels, the same
-        bits). Per step, only what the next step depends on is done: the rewards, flags and
-        truncation bootstraps are kept in numpy and written into the rollout's tensors once, by
-        the same float32 operations, in the same order, element for element.
+        bits). Per step, only what the next step depends on is done: the step's tensors are kept
+        in lists and stacked once, and the rewards, flags and truncation bootstraps kept in numpy
+        and written once, by the same float32 operations, in the same order, element for element.
+        The observations are kept as the vector env returns them, so it must return fresh ones
+        at every step (gymnasium's `copy=True`, its default, and heural.rl.vector's).
         """
         cfg = self.cfg
         if self.running is None:
@@ -106,25 +108,23 @@ class PPOTrainer:
         rewards, dones, valid = np.zeros(shape), np.zeros(shape, dtype=bool), np.ones(shape, dtype=bool)
         # (step, V(s_T), which sub-envs truncated with that step): applied after the rewards are scaled.
         bootstraps: list[tuple[int, Tensor, np.ndarray]] = []
-        rollout = None
+        observations, actions, logprobs, values = [], [], [], []
+        finished: list[tuple[float, int, dict]] = []
         for t in range(cfg.num_steps):
             obs = self.obs_to_tensor(run.next_obs)
-            if rollout is None:
-                rollout = Rollout(cfg.num_steps, cfg.num_envs, obs)
             with torch.inference_mode():
                 logits, value = self.policy(obs)
                 logp = log_probs(logits)
                 # Categorical(logits).sample() is this multinomial draw; here it takes the trainer's generator.
                 action = torch.multinomial(logp.exp(), 1, generator=self.rng).squeeze(-1)
-                logprob = logp.gather(-1, action[:, None])[:, 0]
+                logprobs.append(logp.gather(-1, action[:, None])[:, 0])
             # The sub-envs in autoreset were handed s_T of their truncated episode: V(s_T) is `value`.
             if t > 0 and run.truncated.any():
                 bootstraps.append((t - 1, value, run.truncated))
             valid[t] = step_valid = ~run.autoreset
-            map_obs(lambda store, x: store[t].copy_(x), rollout.obs, obs)
-            rollout.actions[t] = action
-            rollout.logprobs[t] = logprob
-            rollout.values[t] = value
+            observations.append(obs)
+            actions.append(action)
+            values.append(value)
 
             run.next_obs, reward, terminated, truncated, infos = self.envs.step(action.numpy())
             done = np.logical_or(terminated, truncated)
@@ -135,23 +135,23 @@ class PPOTrainer:
             run.episode_return[step_valid] += reward[step_valid]
             run.episode_length[step_valid] += 1
             for e in np.flatnonzero(done & step_valid):
-                rollout.episode_returns.append(float(run.episode_return[e]))
-                rollout.episode_lengths.append(int(run.episode_length[e]))
-                rollout.episode_infos.append(sub_env_info(infos, e))
+                finished.append((float(run.episode_return[e]), int(run.episode_length[e]), sub_env_info(infos, e)))
                 run.episode_return[e], run.episode_length[e] = 0.0, 0
             run.autoreset = done
             run.truncated = np.logical_and(truncated, np.logical_not(terminated))
 
         with torch.inference_mode():
             _, last_value = self.policy(self.obs_to_tensor(run.next_obs))
-        rollout.rewards.copy_(cfg.reward_scale * torch.as_tensor(rewards, dtype=torch.float32))
-        rollout.dones.copy_(torch.from_numpy(dones))
-        rollout.valid.copy_(torch.from_numpy(valid))
+        rollout = Rollout(
+            obs=map_obs(lambda *steps: torch.stack(steps), *observations), actions=torch.stack(actions),
+            logprobs=torch.stack(logprobs), rewards=cfg.reward_scale * torch.as_tensor(rewards, dtype=torch.float32),
+            dones=torch.from_numpy(dones), values=torch.stack(values), valid=torch.from_numpy(valid),
+            last_value=last_value.clone(), last_done=torch.as_tensor(run.autoreset),
+            episode_returns=[f[0] for f in finished], episode_lengths=[f[1] for f in finished],
+            episode_infos=[f[2] for f in finished])
         for t, final_value, truncated in bootstraps:
             self._bootstrap_truncated(rollout, t, final_value, truncated)
         self._bootstrap_truncated(rollout, cfg.num_steps - 1, last_value, run.truncated)
-        rollout.last_value = last_value.clone()
-        rollout.last_done = torch.as_tensor(run.autoreset)
         return rollout
 
     # ------------------------------------------------------------------------------------------

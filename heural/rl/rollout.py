@@ -5,6 +5,7 @@ Batch the flattened valid samples (`b_` in the update, `mb_` for a minibatch).
 """
 
 import itertools
+from dataclasses import dataclass
 from typing import Callable, NamedTuple
 
 import numpy as np
@@ -39,6 +40,7 @@ def obs_to_tensor(obs) -> Tensor | dict[str, Tensor]:
     return map_obs(convert, obs)
 
 
+@dataclass
 class Rollout:
     """One collection: [num_steps, num_envs] tensors, step t of sub-env e at [t, e].
 
@@ -52,20 +54,18 @@ class Rollout:
     `episode_lengths` and `episode_infos`.
     """
 
-    def __init__(self, num_steps: int, num_envs: int, first_obs):
-        shape = (num_steps, num_envs)
-        self.obs = map_obs(lambda x: torch.zeros(shape + x.shape[1:], dtype=x.dtype), first_obs)
-        self.actions = torch.zeros(shape, dtype=torch.long)
-        self.logprobs = torch.zeros(shape)
-        self.rewards = torch.zeros(shape)
-        self.dones = torch.zeros(shape, dtype=torch.bool)
-        self.values = torch.zeros(shape)
-        self.valid = torch.ones(shape, dtype=torch.bool)
-        self.last_value = torch.zeros(num_envs)
-        self.last_done = torch.zeros(num_envs, dtype=torch.bool)
-        self.episode_returns: list[float] = []
-        self.episode_lengths: list[int] = []
-        self.episode_infos: list[dict] = []
+    obs: Tensor | dict[str, Tensor]
+    actions: Tensor
+    logprobs: Tensor
+    rewards: Tensor
+    dones: Tensor
+    values: Tensor
+    valid: Tensor
+    last_value: Tensor
+    last_done: Tensor
+    episode_returns: list[float]
+    episode_lengths: list[int]
+    episode_infos: list[dict]
 
 
 class Batch(NamedTuple):
