@@ -118,7 +118,8 @@ class PPOTrainer:
                 # Categorical(logits).sample() is this multinomial draw; here it takes the trainer's generator.
                 action = torch.multinomial(logp.exp(), 1, generator=self.rng).squeeze(-1)
                 logprobs.append(logp.gather(-1, action[:, None])[:, 0])
-            # The sub-envs in autoreset were handed s_T of their truncated episode: V(s_T) is `value`.
+            # The sub-envs in autoreset were handed s_T of their truncated episode: V(s_T) is `value`
+            # (with none truncated, the bootstrap would add zeros).
             if t > 0 and run.truncated.any():
                 bootstraps.append((t - 1, value, run.truncated))
             valid[t] = step_valid = ~run.autoreset

@@ -109,7 +109,7 @@ class Running:
         sub_envs = _savable(envs)
         if sub_envs is None:
             return None
-        # next_obs cloned: obs_to_tensor shares the vector env's buffer, which its next step overwrites.
+        # next_obs cloned: obs_to_tensor shares its memory, and the state is a copy.
         return {"envs": [packed(e.state_dict()) for e in sub_envs],
                 "next_obs": map_obs(torch.clone, obs_to_tensor(self.next_obs)),
                 "autoreset": self.autoreset.tolist(), "truncated": self.truncated.tolist(),

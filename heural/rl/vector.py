@@ -1,13 +1,14 @@
 """The training envs side by side: gymnasium's SyncVectorEnv, stepped without its generic per-step work.
 
 PPO steps the vector env once per decision of every sub-env, and gymnasium's generic step
-(the observation space walked to stack each Box, then the whole batch deep-copied) cost about
-as much as the four warehouse envs' own steps. For a Dict of Boxes, the only observation
+(the observation space walked to stack each Box, then the whole batch deep-copied) added
+some 20 % to the four warehouse envs' own steps. For a Dict of Boxes, the only observation
 the trainer has, each sub-env's arrays are written straight into fresh batch arrays, which
-the caller may keep as a copy=True vector env's (gymnasium's own buffer stays reset's). Everything else is gymnasium's: reset, the
-NEXT_STEP autoreset (a sub-env whose episode ended is reset on the next step, its action
-ignored, reward 0 and both flags false), the `_autoreset_envs` field, and the info dict
-with its `_key` masks. The values returned are the same, to the bit.
+the caller may keep, as a copy=True vector env's (gymnasium's own buffer stays reset's).
+Everything else is gymnasium's: reset, the NEXT_STEP autoreset (a sub-env whose episode
+ended is reset on the next step, its action ignored, reward 0 and both flags false), the
+`_autoreset_envs` field, and the info dict with its `_key` masks. The values returned are
+the same, to the bit.
 """
 
 import gymnasium as gym
@@ -24,10 +25,10 @@ class DictVectorEnv(gym.vector.SyncVectorEnv):
         space = self.single_observation_space
         if not (isinstance(space, spaces.Dict) and all(isinstance(s, spaces.Box) for s in space.values())):
             raise ValueError(f"DictVectorEnv steps sub-envs with a Dict of Box observations, got {space}")
-        self._batch = {key: (self.num_envs, *s.shape, s.dtype) for key, s in space.items()}
+        self._batch = {key: ((self.num_envs, *s.shape), s.dtype) for key, s in space.items()}
 
     def step(self, actions):
-        observations = {key: np.empty(shape[:-1], dtype=shape[-1]) for key, shape in self._batch.items()}
+        observations = {key: np.empty(shape, dtype=dtype) for key, (shape, dtype) in self._batch.items()}
         infos = {}
         for i, env in enumerate(self.envs):
             if self._autoreset_envs[i]:
