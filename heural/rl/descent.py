@@ -9,37 +9,32 @@ single CPU parameter group with plain Adam never needs.
 """
 
 import torch
+from torch.optim.adam import adam
 from torch import Tensor
 
 
 @torch.no_grad()
 def clip_grad_norm(grads: list[Tensor], max_norm: float) -> None:
     """g <- g * min(max_norm / (||g||_2 + 1e-6), 1) with ||g||_2 the norm of all of `grads` as one vector:
-    `torch.nn.utils.clip_grad_norm_(..., foreach=True)`'s arithmetic, in place. The factor, a float32,
-    is read out once (a float32 is exact as a Python float, and multiplies as the same float32): the
-    multiplication by a tensor would read it out again for every gradient."""
+    `torch.nn.utils.clip_grad_norm_(..., foreach=True)`'s arithmetic, in place."""
     total = torch.linalg.vector_norm(torch.stack(torch._foreach_norm(grads, 2.0)), 2.0)
-    torch._foreach_mul_(grads, torch.clamp(max_norm / (total + 1e-6), max=1.0).item())
+    torch._foreach_mul_(grads, torch.clamp(max_norm / (total + 1e-6), max=1.0))
 
 
 @torch.no_grad()
 def adam_step(optimizer: torch.optim.Adam) -> None:
-    """`optimizer.step()` for a fused Adam of one parameter group of CPU tensors of one dtype: the two
-    kernels `torch.optim.adam.adam(..., fused=True)` runs (the step counts incremented, then the fused
-    update), without its grouping of the tensors by device and dtype. The first step, which creates
-    the moments, is the optimizer's own."""
+    """`optimizer.step()` for a fused Adam of one parameter group: the functional `torch.optim.adam.adam`
+    on the group's tensors and moments. The first step, which creates the moments, is the optimizer's own."""
     (group,) = optimizer.param_groups
     params = [p for p in group["params"] if p.grad is not None]
     states = [optimizer.state.get(p) for p in params]
-    if (not all(states) or group["amsgrad"] or not group["fused"] or group["decoupled_weight_decay"]
-            or len({(p.device.type, p.dtype) for p in params}) != 1 or params[0].device.type != "cpu"):
+    if not all(states) or group["amsgrad"] or not group["fused"]:
         optimizer.step()
         return
     beta1, beta2 = group["betas"]
-    steps = [s["step"] for s in states]
-    torch._foreach_add_(steps, 1)
-    torch._fused_adam_(
+    adam(
         params, [p.grad for p in params], [s["exp_avg"] for s in states], [s["exp_avg_sq"] for s in states], [],
-        steps, amsgrad=False, lr=group["lr"], beta1=beta1, beta2=beta2, weight_decay=group["weight_decay"],
-        eps=group["eps"], maximize=group["maximize"], grad_scale=None, found_inf=None,
+        [s["step"] for s in states], fused=True, amsgrad=False, beta1=beta1, beta2=beta2, lr=group["lr"],
+        weight_decay=group["weight_decay"], eps=group["eps"], maximize=group["maximize"],
+        decoupled_weight_decay=group["decoupled_weight_decay"],
     )
