@@ -86,57 +86,73 @@ class PPOTrainer:
         seed = int(np.random.SeedSequence([self.cfg.seed, self.update_count]).generate_state(1)[0])
         self.running = Running(self.envs.reset(seed=seed)[0], self.cfg.num_envs)
 
-    def _bootstrap_truncated(self, rollout: Rollout, t: int, final_value: Tensor) -> None:
+    def _bootstrap_truncated(self, rollout: Rollout, t: int, final_value: Tensor, truncated: np.ndarray) -> None:
         """Add gamma * V(s_T) to step t's reward in the sub-envs whose episode step t truncated."""
-        rollout.rewards[t] += self.cfg.gamma * final_value * torch.as_tensor(self.running.truncated)
+        rollout.rewards[t] += self.cfg.gamma * final_value * torch.as_tensor(truncated)
 
-    @torch.no_grad()
     def collect(self) -> Rollout:
-        """num_steps steps of every sub-env with actions sampled from the policy."""
+        """num_steps steps of every sub-env with actions sampled from the policy.
+
+        The policy runs in inference mode (no autograd bookkeeping: the same kernels, the same
+        bits). Per step, only what the next step depends on is done: the step's tensors are kept
+        in lists and stacked once, and the rewards, flags and truncation bootstraps kept in numpy
+        and written once, by the same float32 operations, in the same order, element for element.
+        The observations are kept as the vector env returns them, so it must return fresh ones
+        at every step (gymnasium's `copy=True`, its default, and heural.rl.vector's).
+        """
         cfg = self.cfg
         if self.running is None:
             self._reset_envs()
         run = self.running
-        rollout = None
+        shape = (cfg.num_steps, cfg.num_envs)
+        rewards, dones, valid = np.zeros(shape), np.zeros(shape, dtype=bool), np.ones(shape, dtype=bool)
+        # (step, V(s_T), which sub-envs truncated with that step): applied after the rewards are scaled.
+        bootstraps: list[tuple[int, Tensor, np.ndarray]] = []
+        observations, actions, logprobs, values = [], [], [], []
+        finished: list[tuple[float, int, dict]] = []
         for t in range(cfg.num_steps):
             obs = self.obs_to_tensor(run.next_obs)
-            if rollout is None:
-                rollout = Rollout(cfg.num_steps, cfg.num_envs, obs)
-            logits, value = self.policy(obs)
-            logp = log_probs(logits)
-            # Categorical(logits).sample() is this multinomial draw; here it takes the trainer's generator.
-            action = torch.multinomial(logp.exp(), 1, generator=self.rng).squeeze(-1)
-            # The sub-envs in autoreset were handed s_T of their truncated episode: V(s_T) is `value`.
-            if t > 0:
-                self._bootstrap_truncated(rollout, t - 1, value)
-            valid = ~run.autoreset
-            map_obs(lambda store, x: store[t].copy_(x), rollout.obs, obs)
-            rollout.actions[t] = action
-            rollout.logprobs[t] = logp.gather(-1, action[:, None])[:, 0]
-            rollout.values[t] = value
-            rollout.valid[t] = torch.as_tensor(valid)
+            with torch.inference_mode():
+                logits, value = self.policy(obs)
+                logp = log_probs(logits)
+                # Categorical(logits).sample() is this multinomial draw; here it takes the trainer's generator.
+                action = torch.multinomial(logp.exp(), 1, generator=self.rng).squeeze(-1)
+                logprobs.append(logp.gather(-1, action[:, None])[:, 0])
+            # The sub-envs in autoreset were handed s_T of their truncated episode: V(s_T) is `value`
+            # (with none truncated, the bootstrap would add zeros).
+            if t > 0 and run.truncated.any():
+                bootstraps.append((t - 1, value, run.truncated))
+            valid[t] = step_valid = ~run.autoreset
+            observations.append(obs)
+            actions.append(action)
+            values.append(value)
 
             run.next_obs, reward, terminated, truncated, infos = self.envs.step(action.numpy())
             done = np.logical_or(terminated, truncated)
-            rollout.rewards[t] = cfg.reward_scale * torch.as_tensor(reward, dtype=torch.float32)
-            rollout.dones[t] = torch.as_tensor(done)
+            rewards[t], dones[t] = reward, done
             self.global_step += cfg.num_envs
 
             # Episode statistics, from the valid steps only.
-            run.episode_return[valid] += reward[valid]
-            run.episode_length[valid] += 1
-            for e in np.flatnonzero(done & valid):
-                rollout.episode_returns.append(float(run.episode_return[e]))
-                rollout.episode_lengths.append(int(run.episode_length[e]))
-                rollout.episode_infos.append(sub_env_info(infos, e))
+            run.episode_return[step_valid] += reward[step_valid]
+            run.episode_length[step_valid] += 1
+            for e in np.flatnonzero(done & step_valid):
+                finished.append((float(run.episode_return[e]), int(run.episode_length[e]), sub_env_info(infos, e)))
                 run.episode_return[e], run.episode_length[e] = 0.0, 0
             run.autoreset = done
             run.truncated = np.logical_and(truncated, np.logical_not(terminated))
 
-        _, last_value = self.policy(self.obs_to_tensor(run.next_obs))
-        self._bootstrap_truncated(rollout, cfg.num_steps - 1, last_value)
-        rollout.last_value = last_value
-        rollout.last_done = torch.as_tensor(run.autoreset)
+        with torch.inference_mode():
+            _, last_value = self.policy(self.obs_to_tensor(run.next_obs))
+        rollout = Rollout(
+            obs=map_obs(lambda *steps: torch.stack(steps), *observations), actions=torch.stack(actions),
+            logprobs=torch.stack(logprobs), rewards=cfg.reward_scale * torch.as_tensor(rewards, dtype=torch.float32),
+            dones=torch.from_numpy(dones), values=torch.stack(values), valid=torch.from_numpy(valid),
+            last_value=last_value.clone(), last_done=torch.as_tensor(run.autoreset),
+            episode_returns=[f[0] for f in finished], episode_lengths=[f[1] for f in finished],
+            episode_infos=[f[2] for f in finished])
+        for t, final_value, truncated in bootstraps:
+            self._bootstrap_truncated(rollout, t, final_value, truncated)
+        self._bootstrap_truncated(rollout, cfg.num_steps - 1, last_value, run.truncated)
         return rollout
 
     # ------------------------------------------------------------------------------------------
@@ -296,7 +312,8 @@ class PPOTrainer:
         sub-env has `state_dict()`/`load_state_dict()`, the episodes under way too, with the
         observation they stand at and their running statistics, so that a resumed trainer
         continues them exactly; otherwise it starts fresh ones. It is called between
-        rollouts, so no rollout is cut. It is a copy, which further training leaves as it is.
+        rollouts, so no rollout is cut. It is a copy, which further training leaves as it is (so a
+        sub-env's `state_dict()` must return a copy too).
         """
         state = {
             "policy": self.policy.state_dict(),
@@ -306,9 +323,11 @@ class PPOTrainer:
             "total_updates": self.total_updates,
             "rng": self.rng.get_state(),
             "global_rng": global_rng_state(),
-            "episodes": None if self.running is None else self.running.state_dict(self.envs),
         }
-        return copy.deepcopy(state)
+        # The episodes are not copied again: Running.state_dict builds them afresh (the sub-envs'
+        # state_dict() returns copies, as a checkpoint needs), and a deep copy of their tens of
+        # thousands of numbers cost as much as a fifth of an update.
+        return {**copy.deepcopy(state), "episodes": None if self.running is None else self.running.state_dict(self.envs)}
 
     def load_state_dict(self, state: dict) -> None:
         """Restore state_dict()'s figures and the episodes under way (module docstring). `state` is not changed."""

@@ -4,6 +4,8 @@ Arrays are named by shape as in CleanRL: a Rollout holds [num_steps, num_envs] t
 Batch the flattened valid samples (`b_` in the update, `mb_` for a minibatch).
 """
 
+import itertools
+from dataclasses import dataclass
 from typing import Callable, NamedTuple
 
 import numpy as np
@@ -38,6 +40,7 @@ def obs_to_tensor(obs) -> Tensor | dict[str, Tensor]:
     return map_obs(convert, obs)
 
 
+@dataclass
 class Rollout:
     """One collection: [num_steps, num_envs] tensors, step t of sub-env e at [t, e].
 
@@ -51,20 +54,18 @@ class Rollout:
     `episode_lengths` and `episode_infos`.
     """
 
-    def __init__(self, num_steps: int, num_envs: int, first_obs):
-        shape = (num_steps, num_envs)
-        self.obs = map_obs(lambda x: torch.zeros(shape + x.shape[1:], dtype=x.dtype), first_obs)
-        self.actions = torch.zeros(shape, dtype=torch.long)
-        self.logprobs = torch.zeros(shape)
-        self.rewards = torch.zeros(shape)
-        self.dones = torch.zeros(shape, dtype=torch.bool)
-        self.values = torch.zeros(shape)
-        self.valid = torch.ones(shape, dtype=torch.bool)
-        self.last_value = torch.zeros(num_envs)
-        self.last_done = torch.zeros(num_envs, dtype=torch.bool)
-        self.episode_returns: list[float] = []
-        self.episode_lengths: list[int] = []
-        self.episode_infos: list[dict] = []
+    obs: Tensor | dict[str, Tensor]
+    actions: Tensor
+    logprobs: Tensor
+    rewards: Tensor
+    dones: Tensor
+    values: Tensor
+    valid: Tensor
+    last_value: Tensor
+    last_done: Tensor
+    episode_returns: list[float]
+    episode_lengths: list[int]
+    episode_infos: list[dict]
 
 
 class Batch(NamedTuple):
@@ -108,7 +109,9 @@ class Running:
         sub_envs = _savable(envs)
         if sub_envs is None:
             return None
-        return {"envs": [e.state_dict() for e in sub_envs], "next_obs": obs_to_tensor(self.next_obs),
+        # next_obs cloned: obs_to_tensor shares its memory, and the state is a copy.
+        return {"envs": [packed(e.state_dict()) for e in sub_envs],
+                "next_obs": map_obs(torch.clone, obs_to_tensor(self.next_obs)),
                 "autoreset": self.autoreset.tolist(), "truncated": self.truncated.tolist(),
                 "episode_return": self.episode_return.tolist(), "episode_length": self.episode_length.tolist()}
 
@@ -119,7 +122,7 @@ class Running:
         if sub_envs is None:
             return None
         for env, env_state in zip(sub_envs, state["envs"]):
-            env.load_state_dict(env_state)
+            env.load_state_dict(unpacked(env_state))
         run = cls(map_obs(lambda x: x.numpy().copy(), state["next_obs"]), len(sub_envs))
         run.autoreset = np.array(state["autoreset"], dtype=bool)
         run.truncated = np.array(state["truncated"], dtype=bool)
@@ -129,6 +132,47 @@ class Running:
         # (gymnasium's SyncVectorEnv): it must agree with ours.
         envs._autoreset_envs = run.autoreset.copy()
         return run
+
+
+# The arrays a list of Python bools, ints or floats alone becomes, which list back to the same values.
+_KINDS = {np.dtype(np.bool_): bool, np.dtype(np.int64): int, np.dtype(np.float64): float}
+
+
+def packed(state):
+    """A sub-env's state (plain lists and numbers) with each list of numbers as a tensor: torch.save
+    pickles a list element by element, a Python call each, which for a warehouse's episode (some
+    40,000 numbers) cost more than the rest of the update; a tensor is one block of bytes."""
+    if isinstance(state, dict):
+        return {key: packed(value) for key, value in state.items()}
+    if not isinstance(state, list):
+        return state
+    tensor = _block(state)
+    return [packed(value) for value in state] if tensor is None else tensor
+
+
+def _block(values: list) -> Tensor | None:
+    """`values` as a tensor if they are a (nested) block of Python numbers of one type, else None: a list
+    mixing ints and floats, or bools and ints, or of ints beyond int64, would not list back the same."""
+    try:
+        array = np.array(values)
+    except ValueError:  # ragged
+        return None
+    kind = _KINDS.get(array.dtype)
+    items = values
+    for _ in range(array.ndim - 1):
+        items = itertools.chain.from_iterable(items)
+    if kind is None or set(map(type, items)) != {kind}:
+        return None
+    return torch.from_numpy(array)
+
+
+def unpacked(state):
+    """`packed`'s inverse: its tensors as the lists they were (a checkpoint saved before packing passes through)."""
+    if isinstance(state, dict):
+        return {key: unpacked(value) for key, value in state.items()}
+    if isinstance(state, list):
+        return [unpacked(value) for value in state]
+    return state.tolist() if isinstance(state, Tensor) else state
 
 
 def _savable(envs) -> list | None:
