@@ -51,10 +51,23 @@ def validate_trace(positions: np.ndarray, passable: np.ndarray) -> list[str]:
     return errors
 
 
+def _flat_moves(frames) -> list[str]:
+    """Moves made from an empty battery: SOC 0 at step t, another cell at step t + 1. The record rounds
+    SOC to 0.001 %, so an empty battery reads exactly 0."""
+    moved = (frames.x[1:] != frames.x[:-1]) | (frames.y[1:] != frames.y[:-1])
+    flat = np.argwhere(moved & (frames.soc[:-1] == 0))
+    errors = [f"step {frames.t[k]}->{frames.t[k + 1]}: robot {n} moves from ({frames.x[k, n]}, {frames.y[k, n]}) "
+              f"to ({frames.x[k + 1, n]}, {frames.y[k + 1, n]}) with SOC 0" for k, n in flat[:5]]
+    if len(flat) > 5:
+        errors.append(f"{len(flat)} moves with SOC 0 in all")
+    return errors
+
+
 def validate_episode(record, passable: np.ndarray, n_tasks: int | None = None) -> list[str]:
     """Rule violations in a loaded recording (heural.record.EpisodeRecord, its robots as columns).
 
-    Besides the trace rules: steps are consecutive from 0; SOC stays in [0, 100]; every task
+    Besides the trace rules: steps are consecutive from 0; SOC stays in [0, 100], and a robot whose
+    SOC is 0 does not move at the next step (a flat battery moves nothing); every task
     is picked once on its origin and delivered once on its destination, by the robot it was
     assigned to, after it was picked; the summary counts every task delivered.
     """
@@ -68,6 +81,7 @@ def validate_episode(record, passable: np.ndarray, n_tasks: int | None = None) -
     soc = frames.soc
     if soc.size and (soc.min() < 0 or soc.max() > 100):
         errors.append(f"SOC leaves [0, 100]: min {soc.min()}, max {soc.max()}")
+    errors += _flat_moves(frames)
     row = {t: k for k, t in enumerate(frames.t.tolist())}
 
     def at(t, robot):

@@ -278,3 +278,25 @@ def test_no_frames(recorded):
     edited.robots = rows(edited.robots, slice(0, 0))
     assert validate_episode(edited, passable, n_tasks) == ["no /robots frames"]
 
+
+
+def test_move_with_an_empty_battery(recorded):
+    record, passable, n_tasks = recorded
+    edited = copy.deepcopy(record)
+    frames = edited.robots
+    moves = np.flatnonzero((frames.x[1:, 0] != frames.x[:-1, 0]) | (frames.y[1:, 0] != frames.y[:-1, 0]))
+    k = int(moves[len(moves) // 2])
+    # Robot 0 reads 0 % at step k and is on another cell at k + 1: one move on a flat battery.
+    frames.soc[k, 0] = 0.0
+    errors = validate_episode(edited, passable, n_tasks)
+    assert errors == [f"step {k}->{k + 1}: robot 0 moves from ({frames.x[k, 0]}, {frames.y[k, 0]}) to "
+                      f"({frames.x[k + 1, 0]}, {frames.y[k + 1, 0]}) with SOC 0"], errors
+
+
+def test_standing_still_with_an_empty_battery_is_allowed(recorded):
+    record, passable, n_tasks = recorded
+    edited = copy.deepcopy(record)
+    frames = edited.robots
+    still = np.flatnonzero((frames.x[1:, 0] == frames.x[:-1, 0]) & (frames.y[1:, 0] == frames.y[:-1, 0]))
+    frames.soc[still, 0] = 0.0
+    assert validate_episode(edited, passable, n_tasks) == []
