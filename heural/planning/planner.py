@@ -21,7 +21,7 @@ import numpy as np
 from numba import njit
 
 from heural.planning.astar import UNREACHABLE, SearchSpace, space_time_astar
-from heural.planning.reservation import ALWAYS, ReservationTable, _reserve
+from heural.planning.reservation import ALWAYS, ReservationTable, _reserve, extended, held_by, last_stop
 from heural.planning.settings import AStar
 
 
@@ -60,11 +60,13 @@ class PlanResult(NamedTuple):
 
 
 class _Moves:
-    """The reservations made to clear the way for one leg, to be taken back together."""
+    """The reservations made to clear the way for one leg, to be taken back together; `budget[k]` the
+    moves robot k has charge for (None: no battery)."""
 
-    def __init__(self, table: ReservationTable, movable: np.ndarray):
+    def __init__(self, table: ReservationTable, movable: np.ndarray, budget: np.ndarray | None):
         self.table = table
         self.movable = movable
+        self.budget = budget
         self.tokens: list[tuple] = []
         self.asides: list[Leg] = []
 
@@ -74,6 +76,10 @@ class _Moves:
         if aside:
             self.asides.append(leg)
             self.movable[leg.robot] = False
+
+    def fits(self, leg: Leg) -> bool:
+        """Whether the leg's robot has the charge for its moves: a robot sent aside never runs flat on the way."""
+        return self.budget is None or leg.moves <= self.budget[leg.robot]
 
     def mark(self) -> tuple[int, int]:
         return len(self.tokens), len(self.asides)
@@ -116,11 +122,13 @@ class Planner:
         return ReservationTable(self.neighbors.shape[0], self.ring)
 
     def plan(self, tb: ReservationTable, robot: int, start: int, goal: int, t0: int,
-             movable: np.ndarray) -> PlanResult:
+             movable: np.ndarray, budget: np.ndarray | None = None) -> PlanResult:
         """Plan `robot` from `start` at step `t0` to a safe stop on `goal`, against table `tb`.
 
         `movable[k]` says robot k is parked and may be sent aside; a robot sent aside is
-        cleared in it. On success the leg and the asides are reserved; on failure nothing
+        cleared in it; `budget[k]` is the moves robot k has charge for (None: no battery, heural.sim.motion.traffic
+        cuts the robot's own leg, plan_around the leg it plans around). On success the leg and the asides are
+        reserved; on failure nothing
         has changed (the robot keeps holding `start`). The first two steps (`held_by`, then the
         search with its reservation) are also what a compiled caller runs itself before it calls
         `plan_around`.
@@ -131,20 +139,27 @@ class Planner:
         leg = self._search(tb, robot, start, goal, t0, movable, ALWAYS, reserve=True)
         if leg is not None:
             return PlanResult(leg)
-        return self.plan_around(tb, robot, start, goal, t0, movable)
+        return self.plan_around(tb, robot, start, goal, t0, movable, budget)
 
     def plan_around(self, tb: ReservationTable, robot: int, start: int, goal: int, t0: int,
-                    movable: np.ndarray) -> PlanResult:
+                    movable: np.ndarray, budget: np.ndarray | None = None) -> PlanResult:
         """`plan` once the plain search has failed: plan through the parked robots and send them aside
-        (the module docstring), or nothing (and then nothing has changed)."""
+        (the module docstring), or nothing (and then nothing has changed). A leg the robot has not
+        the charge for ends where it can stop (`last_stop`); one that would not leave its start while
+        it has charge is no plan."""
         # Through parked robots: if they were what blocked the way, the path is close to
         # free and quick to find, so this search gets a quarter of the budget.
         probe = self._search(tb, robot, start, goal, t0, movable, t0 + self.clear_steps,
                              self.space.max_expansions // 4)
         if probe is None:
             return PlanResult(None)
+        if budget is not None:
+            n = int(last_stop(tb.stamp, tb.owner, tb.base, tb.cells, robot, t0, probe.cells, budget[robot]))
+            if n == 1 < len(probe.cells) and budget[robot]:
+                return PlanResult(None)
+            probe = Leg(robot, t0, probe.cells[:n])
         blockers = self._blockers(tb, probe, movable)
-        moves = _Moves(tb, movable)
+        moves = _Moves(tb, movable, budget)
         for spread in (False, True) if len(blockers) > 1 else (False,):
             if self._clear_way(probe, blockers, moves, spread):
                 return PlanResult(probe, moves.asides)
@@ -179,7 +194,7 @@ class Planner:
             return None
         start, goal = int(probe.cells[0]), int(probe.cells[-1])
         leg = self._search(moves.table, probe.robot, start, goal, probe.t0, moves.movable, ALWAYS)
-        if leg is None:
+        if leg is None or not moves.fits(leg):
             moves.rollback()
             return None
         moves.table.reserve(probe.robot, probe.t0, leg.cells)
@@ -214,13 +229,13 @@ class Planner:
             for target in self._aside_targets(moves.table, k, cell, through, skip, push, moves.movable):
                 if not push:
                     leg = self._search(moves.table, k, cell, int(target), t0, moves.movable, ALWAYS)
-                    if leg is not None:
+                    if leg is not None and moves.fits(leg):
                         moves.reserve(leg, aside=True)
                         return True
                     continue
                 leg = self._search(moves.table, k, cell, int(target), t0, moves.movable, t0 + self.clear_steps,
                                    self.space.max_expansions // 4)
-                if leg is None:
+                if leg is None or not moves.fits(leg):
                     continue
                 start, avoided = moves.mark(), self._avoid[leg.cells]
                 self._avoid[leg.cells] = self._avoid_mark
@@ -273,28 +288,6 @@ class Planner:
             if movable[k] and all(k != other for other, _ in found):
                 found.append((int(k), int(cell)))
         return found
-
-
-@njit(cache=True)
-def held_by(cells, movable, robot, goal):
-    """The robot that holds `goal` and cannot be moved (on its way there, or charging on it), or -1:
-    then no plan to `goal` can succeed until it moves (`cells` the table's per-cell arrays)."""
-    holder = cells[1, goal]
-    if holder >= 0 and holder != robot and not movable[holder]:
-        return holder
-    return -1
-
-
-@njit(cache=True)
-def extended(stamp, owner, base, cells, robot, t0, path, steps):
-    """The path (from step t0) with the robot staying `steps` more steps on its goal, those reserved
-    (`Planner.extend`)."""
-    n = path.shape[0]
-    out = np.empty(n + steps, dtype=path.dtype)
-    out[:n] = path
-    out[n:] = path[n - 1]
-    _reserve(stamp, owner, base, cells, robot, t0 + n - 1, out[n - 1:])
-    return out
 
 
 @njit(cache=True)

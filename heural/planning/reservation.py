@@ -172,3 +172,53 @@ def _edge_blocked(stamp, owner, base, cells, u, v, t, robot):
         return False
     s1 = (t + 1) & mask
     return stamp[s1, u] == base + t + 1 and owner[s1, u] == k
+
+
+@njit(cache=True)
+def last_stop(stamp, owner, base, cells, robot, t0, path, moves):
+    """How much of `path` (from step t0, not reserved) a robot with `moves` moves left can follow: all of
+    it if the path makes no more moves; else up to the latest step before its (moves + 1)-th move at
+    whose cell it may stay from then on, there being no other robot's plan on that cell later and no
+    other robot's hold on it (a stopped robot would stand in their way). At worst that is its start,
+    which it holds: the length 1."""
+    n = path.shape[0]
+    made, k = 0, 0
+    while k + 1 < n and (path[k + 1] == path[k] or made < moves):
+        made += path[k + 1] != path[k]
+        k += 1
+    if k == n - 1:
+        return n
+    mask = stamp.shape[0] - 1
+    while k > 0:
+        c, t = path[k], t0 + k
+        safe = cells[1, c] < 0 or cells[1, c] == robot
+        for s in range(t + 1, min(np.int64(cells[2, c]), t + mask) + 1):
+            if not safe:
+                break
+            safe = not (stamp[s & mask, c] == base + s and owner[s & mask, c] != robot)
+        if safe:
+            break
+        k -= 1
+    return k + 1
+
+
+@njit(cache=True)
+def held_by(cells, movable, robot, goal):
+    """The robot that holds `goal` and cannot be moved (on its way there, or charging on it), or -1:
+    then no plan to `goal` can succeed until it moves (`cells` the table's per-cell arrays)."""
+    holder = cells[1, goal]
+    if holder >= 0 and holder != robot and not movable[holder]:
+        return holder
+    return -1
+
+
+@njit(cache=True)
+def extended(stamp, owner, base, cells, robot, t0, path, steps):
+    """The path (from step t0) with the robot staying `steps` more steps on its goal, those reserved
+    (`Planner.extend`)."""
+    n = path.shape[0]
+    out = np.empty(n + steps, dtype=path.dtype)
+    out[:n] = path
+    out[n:] = path[n - 1]
+    _reserve(stamp, owner, base, cells, robot, t0 + n - 1, out[n - 1:])
+    return out

@@ -7,13 +7,15 @@ every older version, so that old files stay readable:
 
 - version 1: `/robots` is `{"t", "robots": [{"id", "x", "y", "soc", "state", "task"}, ...]}`;
 - version 2: `/robots` is columns, index = robot id:
-  `{"t", "x": [...], "y": [...], "soc": [...], "state": [...], "task": [...]}`, all of one length.
+  `{"t", "x": [...], "y": [...], "soc": [...], "state": [...], "task": [...]}`, all of one length;
+- version 3: as version 2, and a robot's `state` may be `stranded` (it ran flat where it stands,
+  until its rescue: docs/model.md, The battery and the docks).
 """
 
 from heural.sim.episode.fleet import STATE_NAMES
 
-SCHEMA_VERSION = 2
-VERSIONS = (1, 2)
+SCHEMA_VERSION = 3
+VERSIONS = (1, 2, 3)
 
 EPISODE = "/episode"
 ROBOTS = "/robots"
@@ -31,7 +33,8 @@ LEGS = ("to_origin", "to_dest", "to_dock", "aside")
 
 _INT = {"type": "integer"}
 _NUMBER = {"type": "number"}
-_STATE = {"enum": list(ROBOT_STATES)}
+# The states a file of each version may name: `stranded` came with version 3.
+_STATES = {1: {"enum": list(ROBOT_STATES[:-1])}, 2: {"enum": list(ROBOT_STATES[:-1])}, 3: {"enum": list(ROBOT_STATES)}}
 _ID_OR_NULL = {"type": ["integer", "null"]}
 _CELL = {"type": "array", "items": _INT, "minItems": 2, "maxItems": 2}
 _CELLS = {"type": "array", "items": _CELL}
@@ -50,23 +53,28 @@ def _array(items: dict) -> dict:
     return {"type": "array", "items": items}
 
 
-_ROBOTS = {
-    1: _object(
-        t=_INT,
-        robots=_array(_object(id=_INT, x=_INT, y=_INT, soc=_NUMBER, state=_STATE, task=_ID_OR_NULL)),
-    ),
-    2: {
+def _columns(version: int) -> dict:
+    return {
         **_object(
             t=_INT,
             x=_array(_INT),
             y=_array(_INT),
             soc=_array(_NUMBER),
-            state=_array(_STATE),
+            state=_array(_STATES[version]),
             task=_array(_ID_OR_NULL),
         ),
         "description": "Every robot at step t, one column per field, index = robot id; all columns "
         "have the fleet's length. soc in %, task null when the robot has none.",
-    },
+    }
+
+
+_ROBOTS = {
+    1: _object(
+        t=_INT,
+        robots=_array(_object(id=_INT, x=_INT, y=_INT, soc=_NUMBER, state=_STATES[1], task=_ID_OR_NULL)),
+    ),
+    2: _columns(2),
+    3: _columns(3),
 }
 
 

@@ -3,22 +3,11 @@
 A robot is described by a few fields that only make sense together. `state` is what it is
 doing (`RobotState`, the names the MCAP record uses); `waiting` says it holds its cell until
 it may plan its next leg, the one `intent` names; a robot on a leg has that leg's cells in
-its row of the leg buffer. The legal combinations, outside a call into the simulator:
-
-    state       waiting  leg   intent                          task
-    IDLE        no       no    none                            none
-    TO_ORIGIN   no       yes   none                            yes
-    TO_ORIGIN   yes      no    (TO_ORIGIN, origin)             yes
-    TO_DEST     as TO_ORIGIN, intent (TO_DEST, destination)
-    TO_DOCK     no       yes   none                            none
-    TO_DOCK     yes      no    (TO_DOCK, dock)                 none
-    CHARGING    no       no    none                            none
-    ASIDE       no       yes   none (task none), or the leg it resumes afterwards
-
-`Fleet.violations` checks exactly this table. The fleet alone writes these fields: the other
-parts ask it by the rule (`head_for`, `set_off`, `send_aside`, `begin_charge`, ...). Parked
-robots (idle ones, and waiting ones) are the ones the planner may send aside: `movable`
-derives them, so no flag can drift.
+its row of the leg buffer. The legal combinations, outside a call into the simulator, are
+tabled in heural.sim.episode.states (`Fleet.violations` checks them). The fleet alone writes
+these fields: the other parts ask it by the rule (`head_for`, `set_off`, `send_aside`,
+`begin_charge`, `strand`, ...). Parked robots (idle ones, and waiting ones, with a move's
+charge left) are the ones the planner may send aside: `movable` derives them, so no flag can drift.
 
 Legs are kept in a buffer as wide as the longest leg a plan can have (it widens for a longer
 one, such as a step-wise planner's leg, which grows by a cell a step: `follow`), with the
@@ -35,7 +24,7 @@ from heural.sim.rules import battery as _battery
 from heural.sim.episode import parts
 from heural.sim.episode.parts import Part
 from heural.sim.episode.states import (CHARGING, IDLE, STATE_NAMES, TASK_LEGS, TO_DEST, TO_DOCK,  # noqa: F401
-                                       TO_ORIGIN, ASIDE, RobotState, violations)
+                                       TO_ORIGIN, ASIDE, STRANDED, RobotState, violations)
 
 NONE = -1
 
@@ -88,10 +77,6 @@ class Fleet(Part):
         self.queue[j, m] = task
         self.queue_len[j] = m + 1
 
-    def queued(self, j: int) -> np.ndarray:
-        """The tasks queued for robot j, in order (a view: valid until the queue changes)."""
-        return self.queue[j, :self.queue_len[j]]
-
     # ----------------------------------------------------------------- what a robot does
     def head_for(self, j: int, state: int) -> None:
         """Robot j is to head for a goal in `state` (it sets off, or waits for its turn)."""
@@ -114,8 +99,7 @@ class Fleet(Part):
         return waited
 
     def pushed(self, rows: np.ndarray, cells: np.ndarray, charging: bool, rate: float) -> int:
-        """Parked robots `rows` were pushed one move, onto cells[j], and stay there; returns how many
-        of those moves their SOC did not cover."""
+        """Parked robots `rows` were pushed one move onto cells[j], where they stay: the moves their SOC did not cover."""
         return _push(rows, cells, self.cell, self.soc, charging, rate)
 
     # ----------------------------------------------------------------- legs
@@ -169,7 +153,7 @@ class Fleet(Part):
             battery.discharge_per_move, battery.charge_per_step, battery.charge_to, cells, socs)
         return cells, socs
 
-    # ----------------------------------------------------------------- waiting
+    # ----------------------------------------------------------------- waiting; who may be moved; invariants
     def wait(self, j: int, state: int, goal: int, t: int) -> None:
         """Robot j holds its cell from step t (or from when it began to wait) until it may head for `goal` in `state`."""
         wait(self.waiting, self.wait_since, self.intent_state, self.intent_goal, j, state, goal, t)
@@ -178,14 +162,12 @@ class Fleet(Part):
         """Robot j sets off at step t: the steps it waited (0 if it was not waiting)."""
         return int(stop_waiting(self.waiting, self.wait_since, j, t))
 
-    # ----------------------------------------------------------------- who may be moved
-    def movable(self, planning: int) -> np.ndarray:
-        """Parked robots the planner may send aside while robot `planning` plans: idle or waiting."""
-        return _movable(self.state, self.waiting, planning)
+    def movable(self, planning: int, rate: float) -> np.ndarray:
+        """Parked robots the planner may send aside while `planning` plans: idle or waiting, a move left at `rate`."""
+        return _movable(self.state, self.waiting, self.soc, rate, planning)
 
-    # ----------------------------------------------------------------- invariants
     def violations(self) -> list[str]:
-        """The robots whose fields break the table of the module docstring, one line each."""
+        """The robots whose fields break the table of legal combinations (heural.sim.episode.states), one line each."""
         return violations(self)
 
 
@@ -306,17 +288,35 @@ def _follow(cells, leg_len, leg_cells, leg_moves):
             leg_len[j] = k + 1
 
 
+_after_moves = njit(cache=True)(_battery.after_moves)
+_moves_left = njit(cache=True)(_battery.moves_left)
+
+
 @njit(cache=True)
-def _movable(state, waiting, planning):
+def _movable(state, waiting, soc, rate, planning):
     movable = np.empty(state.shape[0], dtype=np.bool_)
     for j in range(state.shape[0]):
-        movable[j] = waiting[j] or state[j] == IDLE
+        movable[j] = (waiting[j] or state[j] == IDLE) and (rate == 0 or _moves_left(soc[j], rate) > 0)
     movable[planning] = False
     return movable
 
 
-_after_moves = njit(cache=True)(_battery.after_moves)
-_moves_left = njit(cache=True)(_battery.moves_left)
+@njit(cache=True)
+def cut(intent_state, intent_goal, j, s, goal):
+    """Robot j's leg in RobotState s ends short of `goal`, where its charge runs out: the goal stays its intent."""
+    intent_state[j], intent_goal[j] = s, goal
+
+
+@njit(cache=True)
+def strand(state, j):
+    """Robot j ran flat where it stands: a fixed obstacle, its intent (the leg it resumes) kept."""
+    state[j] = STRANDED
+
+
+@njit(cache=True)
+def rescued(soc, j, level):
+    """Robot j was charged in place to `level` (its rescue)."""
+    soc[j] = max(soc[j], level)
 _after_charging = njit(cache=True)(_battery.after_charging)
 
 

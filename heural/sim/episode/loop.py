@@ -34,7 +34,7 @@ import numpy as np
 from numba import njit
 
 from heural.sim.episode import events, fleet, ledger, look_ahead, metrics, schedule, tasks
-from heural.sim.episode.states import ASIDE, CHARGING, IDLE, TO_DEST, TO_DOCK, TO_ORIGIN
+from heural.sim.episode.states import ASIDE, CHARGING, IDLE, STRANDED, TO_DEST, TO_DOCK, TO_ORIGIN
 from heural.sim.rules import battery
 from heural.sim.world.distances import bfs_row
 
@@ -53,6 +53,7 @@ Episode = namedtuple("Episode", (
 _is_full = njit(cache=True)(battery.is_full)
 _needs_charge = njit(cache=True)(battery.needs_charge)
 _charge_steps = njit(cache=True)(battery.charge_steps)
+_moves_left = njit(cache=True)(battery.moves_left)
 
 
 @njit(cache=True)
@@ -162,15 +163,29 @@ def _log(ep, nums, t, task, kind, robot):
 
 @njit(cache=True)
 def _on_event(ep, nums, j, t):
-    """Robot j's event at step t: the end of its wait, of its charge or of its leg (docs/model.md, The episode loop)."""
+    """Robot j's event at step t: the end of its wait, of its charge, of its rescue or of its leg (docs/model.md,
+    The episode loop; The battery and the docks)."""
     if ep.waiting[j]:
         return START_LEG, ep.intent_state[j], ep.intent_goal[j]
     st = ep.state[j]
     if st == CHARGING:
         fleet.charged(ep.soc, ep.state, ep.intent_state, ep.intent_goal, j, ep.bat[3])
         return LEAVE_DOCK, ep.dock_of[j], 0
+    if st == STRANDED:
+        fleet.rescued(ep.soc, j, ep.bat[2])
+        return _resume(ep, j, t)
     leg, steps = fleet.end_leg(ep.cell, ep.leg_len, ep.leg_cells, ep.leg_moves, j)
     fleet.spent(ep.soc, j, metrics.moved(ep.counts, leg, steps, ep.soc[j], ep.charging, ep.bat[0]))
+    # An intent on a task or dock leg: the motion cut it where the charge runs out (or short of it); an aside
+    # may use the last of it. Flat, the robot strands where it stands until its rescue; else it plans again.
+    cut = st != ASIDE and ep.intent_state[j] != NONE
+    if (cut or st == ASIDE) and ep.charging and _moves_left(ep.soc[j], ep.bat[0]) == 0:
+        fleet.strand(ep.state, j)
+        metrics.stranded(ep.counts, np.int64(ep.bat[4]))
+        schedule.at(ep.due, t + np.int64(ep.bat[4]), j)
+        return GO, 0, 0
+    if cut:
+        return START_LEG, ep.intent_state[j], ep.intent_goal[j]
     k = ep.task[j]
     if st == TO_ORIGIN:
         _log(ep, nums, t, k, events.PICKED, j)
@@ -189,11 +204,17 @@ def _on_event(ep, nums, j, t):
         _reanchor(ep, j, 0, 0)
         return GO, 0, 0
     if st == ASIDE:
-        if ep.intent_state[j] != NONE:
-            return START_LEG, ep.intent_state[j], ep.intent_goal[j]
-        fleet.stand_idle(ep.state, ep.intent_state, ep.intent_goal, j)
-        return _next_job(ep, j, t)
+        return _resume(ep, j, t)
     return GO, 0, 0
+
+
+@njit(cache=True)
+def _resume(ep, j, t):
+    """Robot j, back from an aside or a rescue, resumes the leg it had to go on (its intent), or its next job."""
+    if ep.intent_state[j] != NONE:
+        return START_LEG, ep.intent_state[j], ep.intent_goal[j]
+    fleet.stand_idle(ep.state, ep.intent_state, ep.intent_goal, j)
+    return _next_job(ep, j, t)
 
 
 @njit(cache=True)

@@ -7,8 +7,10 @@ from heural.sim.episode.parts import Part
 from heural.sim.rules import battery as _battery
 
 # The realized counts, one int64 each in `EpisodeMetrics.counts`, where the compiled loop adds to them.
-COUNTS = ("moves", "wait_steps", "charging_visits", "empty_moves", "busy_steps", "delivered", "makespan")
-MOVES, WAIT_STEPS, CHARGING_VISITS, EMPTY_MOVES, BUSY_STEPS, DELIVERED, MAKESPAN = range(len(COUNTS))
+COUNTS = ("moves", "wait_steps", "charging_visits", "empty_moves", "busy_steps", "delivered", "makespan", "strandings",
+          "stranded_steps")
+MOVES, WAIT_STEPS, CHARGING_VISITS, EMPTY_MOVES, BUSY_STEPS, DELIVERED, MAKESPAN, STRANDINGS, STRANDED_STEPS = \
+    range(len(COUNTS))
 
 _after_moves = njit(cache=True)(_battery.after_moves)
 _moves_left = njit(cache=True)(_battery.moves_left)
@@ -77,6 +79,8 @@ class EpisodeMetrics(Part):
             "wait_steps": counts["wait_steps"],
             "charging_visits": counts["charging_visits"],
             "empty_moves": counts["empty_moves"],
+            "strandings": counts["strandings"],
+            "stranded_steps": counts["stranded_steps"],
             "utilization": counts["busy_steps"] / (self.n_robots * span),
         }
 
@@ -111,6 +115,14 @@ def moved(counts, moves, steps, soc, charging, rate):
         return soc
     counts[EMPTY_MOVES] += max(0, moves - _moves_left(soc, rate))
     return _after_moves(soc, moves, rate)
+
+
+@njit(cache=True)
+def stranded(counts, steps):
+    """A robot ran flat and stands stranded for `steps` steps, its rescue (the last rescue of an episode
+    may end after its makespan: its steps count whole, as the technician's time they are)."""
+    counts[STRANDINGS] += 1
+    counts[STRANDED_STEPS] += steps
 
 
 @njit(cache=True)

@@ -22,6 +22,9 @@ rules the solver knows nothing of are kept here, A*'s wherever they apply:
 - **Moves.** A leg's moves count in its robot's SOC and in the episode's moves and waits when
   it ends, as with A*; a parked robot pushed aside pays for its move at once, and an idle one
   is free, for select_robot, where it lands.
+- **Flat.** A robot whose charge is spent (`battery`, with `charging`) is fixed: its only move is
+  to stay, and nobody pushes it. One that runs flat on its leg ends it where it stands, its goal
+  kept as its intent; the loop strands it there (heural.sim.episode.loop) until its rescue.
 - **Stuck.** A solver always finds a step, so a robot is stuck when it has come no nearer its
   goal than before on its leg for `stuck_bound` steps.
 
@@ -35,6 +38,7 @@ import numpy as np
 from numba import njit
 
 from heural.planning.planner import Leg
+from heural.sim.episode import fleet as _fleet
 from heural.sim.episode.fleet import CHARGING, IDLE, NONE, STATE_NAMES, TASK_LEGS, TO_DOCK, Fleet
 from heural.sim.episode.ledger import Ledger
 from heural.sim.episode.metrics import EpisodeMetrics
@@ -64,6 +68,8 @@ class Stepwise(Queuing):
         self.setup, self.distances, self.xy = setup, setup.distances, setup.layout.grid.xy
         self.stuck_bound, self.service_steps = p.planner.stuck_bound, p.service_steps
         self.battery, self.charging = p.battery, p.charging
+        # % a move, 0 without a battery: a robot whose charge is spent is fixed (module docstring, Flat).
+        self.rate = p.battery.discharge_per_move if p.charging else 0.0
         self.fleet, self.ledger, self.schedule, self.metrics = fleet, ledger, schedule, metrics
         self.log = UNLOGGED
         self.solver = setup.solver.fork()
@@ -133,7 +139,8 @@ class Stepwise(Queuing):
         """Every robot one solver step on, from step t to `until` = t + 1, if any is on a leg."""
         f = self.fleet
         pos, goal, fixed, listed = self._scratch
-        if not _situation(f.leg_len, f.leg_cells, f.cell, f.state, self.arrive_at, self.goal, pos, goal, fixed):
+        if not _situation(f.leg_len, f.leg_cells, f.leg_moves, f.cell, f.state, f.soc, self.rate, self.arrive_at,
+                          self.goal, pos, goal, fixed):
             return
         nxt = self.solver.step(pos, goal, fixed)
         f.follow(nxt)
@@ -148,6 +155,9 @@ class Stepwise(Queuing):
             self._arrive(j, until)
         for j in listed[2, :done].tolist():
             self._release(j, until)
+        if self.rate:
+            for j in listed[0, :_flat(f.leg_len, f.leg_moves, f.soc, self.rate, self.arrive_at, listed[0])].tolist():
+                self._run_flat(j, until)
 
     # ----------------------------------------------------------------- the rules
     def _may_go(self, j: int, state: int, goal: int) -> bool:
@@ -184,6 +194,15 @@ class Stepwise(Queuing):
         self.goal[j] = self.owner[cell] = NONE
         self.wake(self.queues.first_for(cell), t)
 
+    def _run_flat(self, j: int, t: int) -> None:
+        """j's charge ran out on its leg at step t: the leg ends where it stands (its event now), its goal
+        given up and kept as its intent."""
+        f = self.fleet
+        _fleet.cut(f.intent_state, f.intent_goal, j, int(f.state[j]), int(self.goal[j]))
+        self._release(j, t)
+        self.arrive_at[j] = t
+        self.schedule.at(t, j)
+
     def _pushed(self, rows: np.ndarray, nxt: np.ndarray) -> None:
         """Parked robots `rows` were pushed onto their `nxt` cells: they stay there, and pay the move
         (as EpisodeMetrics.moved counts one move each); the idle ones are free where they landed."""
@@ -204,19 +223,37 @@ def _scratch(n: int) -> tuple:
 
 
 @njit(cache=True)
-def _situation(leg_len, leg_cells, cell, state, arrive_at, owned, pos, goal, fixed):
+def _situation(leg_len, leg_cells, leg_moves, cell, state, soc, rate, arrive_at, owned, pos, goal, fixed):
     """The solver's input: where each robot stands (a leg's last cell is now), its goal (its own cell
-    unless it travels) and whether it is fixed (charging, or on its goal for its service); whether
-    any robot is on a leg."""
+    unless it travels) and whether it is fixed (charging, on its goal for its service, or with its
+    charge spent at `rate`, 0 for no battery); whether any robot is on a leg."""
     moving = False
     for j in range(cell.shape[0]):
         on_leg = leg_len[j] > 0
         pos[j] = leg_cells[j, leg_len[j] - 1] if on_leg else cell[j]
         travelling = on_leg and arrive_at[j] == NONE
         goal[j] = owned[j] if travelling else pos[j]
-        fixed[j] = (on_leg and not travelling) or state[j] == CHARGING
+        moves = leg_moves[j, leg_len[j] - 1] if on_leg else 0
+        fixed[j] = (on_leg and not travelling) or state[j] == CHARGING or (rate > 0 and _spent(moves, soc[j], rate))
         moving = moving or on_leg
     return moving
+
+
+@njit(cache=True)
+def _spent(moves, soc, rate):
+    """Whether `moves` moves from `soc` leave no move's charge."""
+    return moves >= _fleet._moves_left(soc, rate)
+
+
+@njit(cache=True)
+def _flat(leg_len, leg_moves, soc, rate, arrive_at, out):
+    """The robots still travelling whose charge their leg has spent, into `out`; returns how many."""
+    n = 0
+    for j in range(leg_len.shape[0]):
+        if leg_len[j] and arrive_at[j] == NONE and _spent(leg_moves[j, leg_len[j] - 1], soc[j], rate):
+            out[n] = j
+            n += 1
+    return n
 
 
 @njit(cache=True)

@@ -28,8 +28,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from heural.planning.planner import Leg, PlanResult, _plan_leg, extended, held_by
-from heural.planning.reservation import ALWAYS, ReservationTable
+from heural.planning.planner import Leg, PlanResult, _plan_leg
+from heural.planning.reservation import ALWAYS, ReservationTable, _reserve, extended, held_by, last_stop
 from heural.sim.episode import fleet as _fleet, loop as _loop, metrics as _metrics, schedule as _schedule
 from heural.sim.episode.fleet import ASIDE, NONE, STATE_NAMES, TASK_LEGS, TO_DEST, TO_DOCK, TO_ORIGIN, Fleet
 from heural.sim.episode.ledger import Ledger
@@ -60,6 +60,8 @@ class Traffic(Queuing):
         self.setup, self.planner, self.xy = setup, setup.planner, setup.layout.grid.xy
         self.max_backoff, self.stuck_bound = p.planner.max_backoff, p.planner.stuck_bound
         self.service_steps = p.service_steps
+        # % a move, 0 without a battery: a robot plans only the moves its charge covers (`start_leg`).
+        self.rate = p.battery.discharge_per_move if p.charging else 0.0
         self.fleet, self.ledger, self.schedule, self.metrics = fleet, ledger, schedule, metrics
         self.log = UNLOGGED
         self.table = self.planner.new_table()
@@ -104,18 +106,19 @@ class Traffic(Queuing):
         f, q, tb, sp = self.fleet, self.queues, self.table, self.planner.space
         found, self._found = self._found, None
         status, value = found if found is not None else start_leg(
-            f.ints, f.flags, f.leg_cells, f.leg_moves, q.goal_first, q.goal_next, q.goal_of, q.dock_first,
+            f.ints, f.floats, f.flags, f.leg_cells, f.leg_moves, q.goal_first, q.goal_next, q.goal_of, q.dock_first,
             self.schedule.due, self.fail_since, self.planner.neighbors, self.planner.distances.row(goal), tb.stamp,
             tb.owner, tb.base, tb.cells, self.planner.slack, sp.max_expansions, sp.nodes, sp.index, sp.seen, sp.mark,
-            sp.buckets, sp.path, j, state, goal, t, self.service_steps)
+            sp.buckets, sp.path, j, state, goal, t, self.service_steps, self.rate)
         if status == SET_OFF:
             self._set_off(j, state, t, value)
             return True
         if status == WAITS:
             return False
         start = int(f.cell[j])
+        budget = moves_left(f.soc, self.rate) if self.rate else None
         result = PlanResult(None, blocked_by=value) if status == BLOCKED else \
-            self.planner.plan_around(tb, j, start, goal, t, f.movable(j))
+            self.planner.plan_around(tb, j, start, goal, t, f.movable(j, self.rate), budget)
         if result.leg is None and result.blocked_by >= 0 and q.first_for(goal) == NONE:
             q.queue_for(goal, j)
         for aside in result.asides:
@@ -206,13 +209,26 @@ SET_OFF, WAITS, BLOCKED, NO_PATH = range(4)
 
 
 @njit(cache=True)
-def start_leg(f_ints, f_flags, leg_cells, leg_moves, goal_first, goal_next, goal_of, dock_first, due, fail_since,
-              neighbors, h, stamp, owner, base, cells, slack, max_expansions, nodes, index, seen, mark, buckets, path,
-              j, s, goal, t, service_steps):
+def moves_left(soc, rate):
+    """The moves each robot's charge covers at `rate` % a move (heural.sim.rules.battery.moves_left)."""
+    out = np.empty(soc.shape[0], dtype=np.int64)
+    for j in range(soc.shape[0]):
+        out[j] = _fleet._moves_left(soc[j], rate)
+    return out
+
+
+@njit(cache=True)
+def start_leg(f_ints, f_floats, f_flags, leg_cells, leg_moves, goal_first, goal_next, goal_of, dock_first, due,
+              fail_since, neighbors, h, stamp, owner, base, cells, slack, max_expansions, nodes, index, seen, mark,
+              buckets, path, j, s, goal, t, service_steps, rate):
     """Robot j heads for `goal` in RobotState s at step t: the goal and dock queues' turn (module
     docstring), then the planner's holder rule and plain search (heural.planning.planner.Planner.plan),
     and the leg set off (`got_leg`). Returns (status, value): the statuses above. The fleet comes as
-    its blocks (`Fleet.ints`, `Fleet.flags`): numba unboxes each argument, so fewer is faster."""
+    its blocks (`Fleet.ints`, `Fleet.floats`, `Fleet.flags`): numba unboxes each argument, so fewer is faster.
+
+    With a battery (`rate` % a move, else 0) the leg is cut where j's charge runs out, at the latest
+    cell where it may stop (heural.planning.reservation.last_stop), before it is reserved; a cut
+    that would not leave the start while j has charge is no plain path."""
     state, wait_since, intent_state, intent_goal = (f_ints[_fleet.STATE], f_ints[_fleet.WAIT_SINCE],
                                                     f_ints[_fleet.INTENT_STATE], f_ints[_fleet.INTENT_GOAL])
     dock_of, cell, leg_t0, leg_len = f_ints[_fleet.DOCK_OF], f_ints[_fleet.CELL], f_ints[_fleet.LEG_T0], \
@@ -225,14 +241,20 @@ def start_leg(f_ints, f_flags, leg_cells, leg_moves, goal_first, goal_next, goal
             _queues.queue_for(goal_first, goal_next, goal_of, goal, j)
         _fleet.wait(waiting, wait_since, intent_state, intent_goal, j, s, goal, t)
         return WAITS, 0
-    movable = _fleet._movable(state, waiting, j)
+    movable = _fleet._movable(state, waiting, f_floats[_fleet.SOC], rate, j)
     holder = held_by(cells, movable, j, goal)
     if holder >= 0:
         return BLOCKED, holder
     n = _plan_leg(neighbors, h, stamp, owner, base, cells, movable, ALWAYS, j, cell[j], goal, t, slack,
-                  max_expansions, nodes, index, seen, mark, buckets, path, True)
+                  max_expansions, nodes, index, seen, mark, buckets, path, False)
     if n < 0:
         return NO_PATH, 0
+    if rate:
+        budget = _fleet._moves_left(f_floats[_fleet.SOC, j], rate)
+        full, n = n, last_stop(stamp, owner, base, cells, j, t, path[:n], budget)
+        if n == 1 and full > 1 and budget > 0:
+            return NO_PATH, 0
+    _reserve(stamp, owner, base, cells, j, t, path[:n])
     return SET_OFF, got_leg(waiting, wait_since, intent_state, intent_goal, leg_t0, leg_len, leg_cells, leg_moves,
                             goal_first, goal_next, goal_of, due, fail_since, stamp, owner, base, cells, j, s, goal,
                             cell[j], t, path[:n], service_steps)
@@ -245,14 +267,18 @@ def got_leg(waiting, wait_since, intent_state, intent_goal, leg_t0, leg_len, leg
     """Robot j, on `start`, got `path` (reserved, from step t) to `goal` in RobotState s: it leaves the
     goal's queue, and the cell it leaves may be the next robot's goal; on a task leg it stays its
     service on the goal; it sets off, its back-off starts afresh, and its event is the leg's end.
+    A path cut short of the goal (where j's charge runs out) keeps the goal as j's intent.
     Returns the steps it waited."""
     _queues.wake(waiting, due, _queues.claim(goal_first, goal_next, goal_of, goal), t)
     if goal != start:
         _queues.wake(waiting, due, goal_first[start], t)
-    if (s == TO_ORIGIN or s == TO_DEST) and service_steps:
+    cut = path[path.shape[0] - 1] != goal
+    if (s == TO_ORIGIN or s == TO_DEST) and service_steps and not cut:
         path = extended(stamp, owner, base, cells, j, t, path, service_steps)
     waited = _fleet.set_off(waiting, wait_since, intent_state, intent_goal, leg_t0, leg_len, leg_cells, leg_moves,
                             j, t, path, t)
+    if cut:
+        _fleet.cut(intent_state, intent_goal, j, s, goal)
     fail_since[j] = NONE
     _schedule.at(due, t + path.shape[0] - 1, j)
     return waited
@@ -276,9 +302,11 @@ def advance(f_ints, f_floats, f_flags, leg_cells, leg_moves, queue, l_ints, l_fl
             cap, between, rows, n_rows, t, outstanding, cont, j, got, t_end, moves, step, deciding)
         if status != _loop.START_LEG or rows.shape[0] or not table.shape[0]:
             return status, t, outstanding, n_rows, j, a, b, NONE, 0
-        found, value = start_leg(f_ints, f_flags, leg_cells, leg_moves, goal_first, goal_next, goal_of, dock_first, due,
-                                 fail_since, neighbors, table[b], stamp, owner, base, cells, slack, max_expansions,
-                                 nodes, index, seen, mark, buckets, path, j, a, b, t, service_steps)
+        rate = bat[0] if charging else 0.0
+        found, value = start_leg(f_ints, f_floats, f_flags, leg_cells, leg_moves, goal_first, goal_next, goal_of,
+                                 dock_first, due, fail_since, neighbors, table[b], stamp, owner, base, cells, slack,
+                                 max_expansions, nodes, index, seen, mark, buckets, path, j, a, b, t, service_steps,
+                                 rate)
         if found != SET_OFF and found != WAITS:
             return status, t, outstanding, n_rows, j, a, b, found, value
         got, t_end, moves = found == SET_OFF, 0, 0

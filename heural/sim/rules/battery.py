@@ -10,7 +10,7 @@ rule is therefore one edit, seen by both sides.
 import math
 from dataclasses import dataclass
 
-from heural.checks import number
+from heural.checks import integer, number
 
 # Tolerance of SOC comparisons and of the charge-time rounding, far below one move's discharge.
 # SOC is a float sum of per-move steps: a trip that ends exactly on the threshold must not count
@@ -68,12 +68,16 @@ class Battery:
     threshold: float = 30.0
     # SOC (%) a robot charges to before it leaves the dock.
     charge_to: float = 100.0
+    # Steps a robot that ran flat (SOC 0, docs/model.md, The battery and the docks) stands stranded,
+    # a fixed obstacle, until a technician has charged it in place to `threshold`.
+    rescue_steps: int = 300
 
     def __post_init__(self):
         number(self.discharge_per_move, "battery.discharge_per_move", lambda v: 0 < v <= 100, "in (0, 100]")
         number(self.charge_factor, "battery.charge_factor", lambda v: v > 0, "> 0")
         charge_to = number(self.charge_to, "battery.charge_to", lambda v: 0 < v <= 100, "in (0, 100]")
         number(self.threshold, "battery.threshold", lambda v: 0 <= v < charge_to, f"in [0, charge_to={charge_to:g})")
+        integer(self.rescue_steps, "battery.rescue_steps", 1)
 
     @property
     def charge_per_step(self) -> float:

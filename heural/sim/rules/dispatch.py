@@ -50,9 +50,10 @@ class Dispatcher:
         self.dock_rows = np.stack([distances.row(int(k)) for k in self.docks], axis=1).astype(np.int64).T
         self.battery = battery
         self.charging = charging
-        # The battery's figures as one array for the kernels: (discharge_per_move, charge_per_step, threshold, charge_to).
+        # The battery's figures as one array for the kernels: (discharge_per_move, charge_per_step, threshold, charge_to,
+        # rescue_steps).
         self.bat = np.array([battery.discharge_per_move, battery.charge_per_step,
-                              battery.threshold, battery.charge_to])
+                              battery.threshold, battery.charge_to, battery.rescue_steps])
 
     def estimate(self, origins, carry, now: int, free_at, end_cell, end_soc, dock_free_at) -> Estimates:
         """Estimates for tasks from origins[i] with d(o, d) carry[i], and robots summarised by the three arrays."""
