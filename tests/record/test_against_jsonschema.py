@@ -70,7 +70,7 @@ def messages(tmp_path_factory) -> list[tuple[int, str, object]]:
     folder = tmp_path_factory.mktemp("episodes")
     files = [(1, DATA / "tiny_v1.mcap"), (2, DATA / "tiny_v2.mcap")]
     for i, episode in enumerate(EPISODES):
-        files.append((2, folder / f"{i}.mcap"))
+        files.append((3, folder / f"{i}.mcap"))
         record(files[-1][1], *episode)
     return [(version, m.topic, m.data) for version, path in files for m in read_messages(path)
             if m.topic != "/robots" or m.data["t"] % 8 == 0]

@@ -79,10 +79,10 @@ def v1_ids(ids):
 
 
 CASES = {
-    "newer version": (edit(messages(), "/episode", 0, setting("schema_version", 3)),
-                      "/episode says schema_version 3; this reader reads versions 1, 2"),
+    "newer version": (edit(messages(), "/episode", 0, setting("schema_version", 4)),
+                      "/episode says schema_version 4; this reader reads versions 1, 2, 3"),
     "no version": (edit(messages(), "/episode", 0, removing("schema_version")),
-                   "/episode says schema_version null; this reader reads versions 1, 2"),
+                   "/episode says schema_version null; this reader reads versions 1, 2, 3"),
     "episode not first": ([m for m in messages() if m[0] == "/robots"][:1] + messages(),
                           "the first message is on /robots, not /episode"),
     "second episode": (messages()[:3] + messages()[:1] + messages()[3:], "a second /episode message, at step 0"),

@@ -23,7 +23,7 @@ from heural.sim.episode.fleet import RobotState
 DATA = Path(__file__).parent / "data"
 
 EPISODE = {
-    "schema_version": 2,
+    "schema_version": 3,
     "config": {"fleet": 2, "la": 5, "charging": False},
     "seed": 7,
     "policy": "fifo",
@@ -172,7 +172,7 @@ def test_robots_are_the_json_text_json_writes(tmp_path):
 def test_the_simulators_state_codes_are_the_records():
     # The simulator passes its state codes as they are; the writer names them by ROBOT_STATES,
     # which must stay the names of docs/model.md, The MCAP record schema, whatever the enum is called in the code.
-    assert ROBOT_STATES == ("idle", "to_origin", "to_dest", "to_dock", "charging", "aside")
+    assert ROBOT_STATES == ("idle", "to_origin", "to_dest", "to_dock", "charging", "aside", "stranded")
     assert [ROBOT_STATES[s] for s in RobotState] == [s.name.lower() for s in RobotState]
 
 
@@ -209,7 +209,10 @@ def test_each_fixture_carries_the_schemas_of_its_version(version):
         summary = make_reader(file).get_summary()
     carried = {c.topic: json.loads(summary.schemas[c.schema_id].data) for c in summary.channels.values()}
     assert carried == schemas(version)
-    assert (schemas(1)["/robots"] != schemas(2)["/robots"]) and SCHEMAS == schemas(2)
+    assert schemas(1)["/robots"] != schemas(2)["/robots"] != schemas(3)["/robots"] and SCHEMAS == schemas(3)
+    # Version 3 names one state more: a robot stranded on a flat battery.
+    assert schemas(3)["/robots"]["properties"]["state"]["items"]["enum"] == [*schemas(2)["/robots"]["properties"][
+        "state"]["items"]["enum"], "stranded"]
 
 
 def _write_long(writer, steps):

@@ -54,11 +54,14 @@ def recorded_digest(path, *overrides: str) -> tuple[int, str]:
     return count, digest.hexdigest()
 
 
+# Schema version 3 changed these digests and no count: read as version 2 and without the summary's strandings
+# and stranded_steps (0 in all three), the messages give the version-2 digests to the bit (352f5326..., b759cb44...,
+# b834cce2...).
 @pytest.mark.parametrize("overrides, expected", [
-    (("tasks=60", "charging=true"), (1533, "352f532671a2bbaee28db16a0f859b2bcdf37d0fffadf168bbd4224f75b7b378")),
-    (("tasks=60", "charging=false"), (1512, "b759cb449c1d36adea801af156080481d3aa77a85000361f12998219d709c800")),
+    (("tasks=60", "charging=true"), (1533, "bcfc0743838725fb1d2103d9c05fc50babcb762e0bca30b6d2a30d552a72da2e")),
+    (("tasks=60", "charging=false"), (1512, "e6c74933588ac6be180b1333584f5f08b9115bbd130d22a07518b76e1f43e849")),
     (("tasks=60", "charging=true", "planner=pibt"),
-     (1423, "b834cce2a4f877639adbb3b2b54ee541afe8da5b03b65f915dcac2cdeac92e4e")),
+     (1423, "64d5e688ca22a22a970d7bcd9de1192d7438015458d0a37cb65587a9bafee2f5")),
 ])
 def test_a_recorded_episode_reads_back_as_the_recorder_of_one_call_per_event_wrote_it(tmp_path, overrides, expected):
     assert recorded_digest(tmp_path / "episode.mcap", *overrides) == expected
