@@ -111,3 +111,21 @@ def test_the_record_of_a_stranding_is_valid_and_names_it(tiny_warehouse, tmp_pat
 def test_the_rescue_takes_at_least_a_step():
     with pytest.raises(ConfigError, match=r"^battery.rescue_steps=0: allowed an integer >= 1$"):
         Battery(rescue_steps=0)
+
+
+def test_pibt_strands_a_parked_robot_pushed_onto_its_last_move_and_pushes_it_no_further(tiny_warehouse):
+    # r1 stands idle on (2, 3) with 1 %, in r0's way along row 3 with T0 (1, 3) -> (4, 3): pushed onto
+    # (2, 2) at 2, it is flat there and strands (its rescue would end at 22, after the episode).
+    wh = tiny_warehouse(SimParams(la=2, battery=BATTERY, planner=Pibt()), [(0, 1, 3, 4, 3)],
+                        [(0, 3, 5.0), (2, 3, 1.0)])
+    trace = Trace()
+    wh.watch(trace)
+    while wh.next_decision():
+        wh.decide(0)
+    summary = wh.summary()
+    assert (summary["delivered"], summary["makespan"], summary["moves"]) == (1, 4, 5)
+    assert (summary["strandings"], summary["stranded_steps"], summary["empty_moves"]) == (1, 20, 0)
+    assert column(trace, 1, range(5)) == [(2, 3), (2, 3), (2, 2), (2, 2), (2, 2)]
+    assert column(trace, 1, range(2, 5), "state") == [STRANDED] * 3
+    assert column(trace, 0, range(5)) == [(0, 3), (1, 3), (2, 3), (3, 3), (4, 3)]
+    assert int(wh.schedule.due[1]) == 22

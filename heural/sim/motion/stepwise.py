@@ -24,7 +24,9 @@ rules the solver knows nothing of are kept here, A*'s wherever they apply:
   is free, for select_robot, where it lands.
 - **Flat.** A robot whose charge is spent (`battery`, with `charging`) is fixed: its only move is
   to stay, and nobody pushes it. One that runs flat on its leg ends it where it stands, its goal
-  kept as its intent; the loop strands it there (heural.sim.episode.loop) until its rescue.
+  kept as its intent; the loop strands it there (heural.sim.episode.loop) until its rescue. A
+  parked robot pushed onto its last move's charge strands where it lands, its intent (if it
+  waits) kept: else an idle one could stand flat in the way for ever.
 - **Stuck.** A solver always finds a step, so a robot is stuck when it has come no nearer its
   goal than before on its leg for `stuck_bound` steps.
 
@@ -38,7 +40,7 @@ import numpy as np
 from numba import njit
 
 from heural.planning.planner import Leg
-from heural.sim.episode import fleet as _fleet
+from heural.sim.episode import fleet as _fleet, metrics as _metrics
 from heural.sim.episode.fleet import CHARGING, IDLE, NONE, STATE_NAMES, TASK_LEGS, TO_DOCK, Fleet
 from heural.sim.episode.ledger import Ledger
 from heural.sim.episode.metrics import EpisodeMetrics
@@ -148,7 +150,7 @@ class Stepwise(Queuing):
         pushed, arrived, done, stuck = _moved(nxt, pos, goal, f.leg_len, self.arrive_at, rows, index, until,
                                               self.stuck_bound, self.nearest, self.since, listed)
         if pushed:
-            self._pushed(listed[0, :pushed], nxt)
+            self._pushed(listed[0, :pushed], nxt, until)
         if stuck != NONE:
             self._stuck(stuck, until)
         for j in listed[1, :arrived].tolist():
@@ -203,12 +205,25 @@ class Stepwise(Queuing):
         self.arrive_at[j] = t
         self.schedule.at(t, j)
 
-    def _pushed(self, rows: np.ndarray, nxt: np.ndarray) -> None:
+    def _pushed(self, rows: np.ndarray, nxt: np.ndarray, t: int) -> None:
         """Parked robots `rows` were pushed onto their `nxt` cells: they stay there, and pay the move
         (as EpisodeMetrics.moved counts one move each); the idle ones are free where they landed."""
         f = self.fleet
         self.metrics.pushed(rows.size, f.pushed(rows, nxt, self.charging, self.battery.discharge_per_move))
         self.ledger.pushed(rows[f.state[rows] == IDLE], f.cell, f.soc)
+        if self.rate:
+            for j in rows.tolist():
+                if _spent(0, f.soc[j], self.rate):
+                    self._strand(j, t)
+
+    def _strand(self, j: int, t: int) -> None:
+        """Parked robot j, pushed onto its last move's charge by step t, strands where it landed until its
+        rescue (as the loop strands a robot whose leg ran flat); a waiting one's wait ends there."""
+        f, steps = self.fleet, self.battery.rescue_steps
+        self.metrics.waited(_fleet.stop_waiting(f.waiting, f.wait_since, j, t))
+        _fleet.strand(f.state, j)
+        _metrics.stranded(self.metrics.counts, steps)
+        self.schedule.at(t + steps, j)
 
     def _stuck(self, j: int, t: int) -> None:
         (x, y), (gx, gy) = self.xy[self.fleet.leg_cells[j, self.fleet.leg_len[j] - 1]], self.xy[self.goal[j]]
