@@ -122,13 +122,11 @@ class Planner:
         return ReservationTable(self.neighbors.shape[0], self.ring)
 
     def plan(self, tb: ReservationTable, robot: int, start: int, goal: int, t0: int,
-             movable: np.ndarray, budget: np.ndarray | None = None) -> PlanResult:
+             movable: np.ndarray) -> PlanResult:
         """Plan `robot` from `start` at step `t0` to a safe stop on `goal`, against table `tb`.
 
         `movable[k]` says robot k is parked and may be sent aside; a robot sent aside is
-        cleared in it; `budget[k]` is the moves robot k has charge for (None: no battery, heural.sim.motion.traffic
-        cuts the robot's own leg, plan_around the leg it plans around). On success the leg and the asides are
-        reserved; on failure nothing
+        cleared in it. On success the leg and the asides are reserved; on failure nothing
         has changed (the robot keeps holding `start`). The first two steps (`held_by`, then the
         search with its reservation) are also what a compiled caller runs itself before it calls
         `plan_around`.
@@ -139,14 +137,17 @@ class Planner:
         leg = self._search(tb, robot, start, goal, t0, movable, ALWAYS, reserve=True)
         if leg is not None:
             return PlanResult(leg)
-        return self.plan_around(tb, robot, start, goal, t0, movable, budget)
+        return self.plan_around(tb, robot, start, goal, t0, movable)
 
     def plan_around(self, tb: ReservationTable, robot: int, start: int, goal: int, t0: int,
                     movable: np.ndarray, budget: np.ndarray | None = None) -> PlanResult:
         """`plan` once the plain search has failed: plan through the parked robots and send them aside
-        (the module docstring), or nothing (and then nothing has changed). A leg the robot has not
-        the charge for ends where it can stop (`last_stop`); one that would not leave its start while
-        it has charge is no plan."""
+        (the module docstring), or nothing (and then nothing has changed).
+
+        With a battery, `budget[k]` is the moves robot k has charge for (None: no battery): a leg the
+        robot has not the charge for ends where it can stop (`last_stop`), one that would not leave
+        its start while it has charge is no plan, and robots go aside only within their charge. (A
+        compiled caller cuts its plain search's leg the same way, heural.sim.motion.traffic.start_leg.)"""
         # Through parked robots: if they were what blocked the way, the path is close to
         # free and quick to find, so this search gets a quarter of the budget.
         probe = self._search(tb, robot, start, goal, t0, movable, t0 + self.clear_steps,

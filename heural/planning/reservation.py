@@ -16,6 +16,12 @@ independent table from exactly these, which is what forking or restoring an epis
 without copying the ring. Rings are recycled through a pool, and each table stamps its
 entries with a `base` of its own (a fresh generation in the high 32 bits), so a recycled
 ring's old entries are never valid and nothing needs clearing.
+
+Three questions to the table are shared by the planner and the simulator's compiled leg start
+(heural.sim.motion.traffic): who holds a goal and cannot move (`held_by`), a leg extended by a
+service on its goal (`extended`), and how much of a path a robot follows on the charge it has,
+stopping only on a cell it may hold from then on (`last_stop`: a stopped robot must be in no
+plan's way, and plans already made are not revised).
 """
 
 import itertools
