@@ -99,6 +99,11 @@ class Stepwise(Queuing):
         f = self.fleet
         f.head_for(j, state)
         self._release(j, t)
+        if self.rate and f.cell[j] != goal and _spent(0, f.soc[j], self.rate):
+            # Flat where it stands, it can neither go nor wait its turn: it strands, its queues keeping it.
+            _fleet.cut(f.intent_state, f.intent_goal, j, state, goal)
+            self._strand(j, t)
+            return False
         if not self._may_go(j, state, goal):
             f.wait(j, state, goal, t)
             return False
@@ -217,8 +222,9 @@ class Stepwise(Queuing):
                     self._strand(j, t)
 
     def _strand(self, j: int, t: int) -> None:
-        """Parked robot j, pushed onto its last move's charge by step t, strands where it landed until its
-        rescue (as the loop strands a robot whose leg ran flat); a waiting one's wait ends there."""
+        """Parked robot j, with no move's charge left at step t (pushed onto its last, or told to set off
+        with none), strands where it stands until its rescue (as the loop strands a robot whose leg ran
+        flat); a waiting one's wait ends there."""
         f, steps = self.fleet, self.battery.rescue_steps
         self.metrics.waited(_fleet.stop_waiting(f.waiting, f.wait_since, j, t))
         _fleet.strand(f.state, j)
