@@ -60,8 +60,7 @@ class PlanResult(NamedTuple):
 
 
 class _Moves:
-    """The reservations made to clear the way for one leg, to be taken back together; `budget[k]` the
-    moves robot k has charge for (None: no battery)."""
+    """The reservations made to clear the way for one leg, to be taken back together (`budget`: plan_around's)."""
 
     def __init__(self, table: ReservationTable, movable: np.ndarray, budget: np.ndarray | None):
         self.table = table
@@ -78,8 +77,19 @@ class _Moves:
             self.movable[leg.robot] = False
 
     def fits(self, leg: Leg) -> bool:
-        """Whether the leg's robot has the charge for its moves: a robot sent aside never runs flat on the way."""
+        """Whether the leg's robot has the charge for its moves."""
         return self.budget is None or leg.moves <= self.budget[leg.robot]
+
+    def within_charge(self, leg: Leg, avoid: np.ndarray, mark: int) -> Leg | None:
+        """The aside, or its part up to where the robot may stop on its charge (`last_stop`; it strands
+        there) unless that is its start or a cell marked in `avoid` (the legs being cleared)."""
+        if self.fits(leg):
+            return leg
+        tb = self.table
+        n = int(last_stop(tb.stamp, tb.owner, tb.base, tb.cells, leg.robot, leg.t0, leg.cells, self.budget[leg.robot]))
+        if n == 1 or avoid[leg.cells[n - 1]] == mark:
+            return None
+        return Leg(leg.robot, leg.t0, leg.cells[:n])
 
     def mark(self) -> tuple[int, int]:
         return len(self.tokens), len(self.asides)
@@ -142,12 +152,11 @@ class Planner:
     def plan_around(self, tb: ReservationTable, robot: int, start: int, goal: int, t0: int,
                     movable: np.ndarray, budget: np.ndarray | None = None) -> PlanResult:
         """`plan` once the plain search has failed: plan through the parked robots and send them aside
-        (the module docstring), or nothing (and then nothing has changed).
-
-        With a battery, `budget[k]` is the moves robot k has charge for (None: no battery): a leg the
-        robot has not the charge for ends where it can stop (`last_stop`), one that would not leave
-        its start while it has charge is no plan, and robots go aside only within their charge. (A
-        compiled caller cuts its plain search's leg the same way, heural.sim.motion.traffic.start_leg.)"""
+        (the module docstring), or nothing (and then nothing has changed). With a battery (`budget[k]`
+        the moves robot k has charge for, else None) a leg beyond it ends where the robot can stop
+        (`last_stop`, as traffic.start_leg cuts a plain leg), one that would not leave its start with
+        charge left is no plan, and robots go aside as far as their charge takes them (stranding there,
+        off the legs being cleared)."""
         # Through parked robots: if they were what blocked the way, the path is close to
         # free and quick to find, so this search gets a quarter of the budget.
         probe = self._search(tb, robot, start, goal, t0, movable, t0 + self.clear_steps,
@@ -230,13 +239,15 @@ class Planner:
             for target in self._aside_targets(moves.table, k, cell, through, skip, push, moves.movable):
                 if not push:
                     leg = self._search(moves.table, k, cell, int(target), t0, moves.movable, ALWAYS)
-                    if leg is not None and moves.fits(leg):
+                    leg = leg and moves.within_charge(leg, self._avoid, self._avoid_mark)
+                    if leg is not None:
                         moves.reserve(leg, aside=True)
                         return True
                     continue
                 leg = self._search(moves.table, k, cell, int(target), t0, moves.movable, t0 + self.clear_steps,
                                    self.space.max_expansions // 4)
-                if leg is None or not moves.fits(leg):
+                leg = leg and moves.within_charge(leg, self._avoid, self._avoid_mark)
+                if leg is None:
                     continue
                 start, avoided = moves.mark(), self._avoid[leg.cells]
                 self._avoid[leg.cells] = self._avoid_mark
