@@ -177,9 +177,13 @@ def _on_event(ep, nums, j, t):
     leg, steps = fleet.end_leg(ep.cell, ep.leg_len, ep.leg_cells, ep.leg_moves, j)
     fleet.spent(ep.soc, j, metrics.moved(ep.counts, leg, steps, ep.soc[j], ep.charging, ep.bat[0]))
     # An intent on a task or dock leg: the motion cut it where the charge runs out (or short of it); an aside
-    # may use the last of it. Flat, the robot strands where it stands until its rescue; else it plans again.
+    # may use the last of it, or leave a robot queuing for a dock too little to get there. Flat, the robot
+    # strands where it stands until its rescue; else it plans again.
     cut = st != ASIDE and ep.intent_state[j] != NONE
-    if (cut or st == ASIDE) and ep.charging and _moves_left(ep.soc[j], ep.bat[0]) == 0:
+    left = _moves_left(ep.soc[j], ep.bat[0]) if ep.charging else 1
+    short = st == ASIDE and ep.intent_state[j] == TO_DOCK and ep.charging and \
+        left < _d(ep.table, ep.neighbors, ep.cell[j], ep.intent_goal[j])
+    if (cut or st == ASIDE) and left == 0 or short:
         fleet.strand(ep.state, j)
         metrics.stranded(ep.counts, np.int64(ep.bat[4]))
         schedule.at(ep.due, t + np.int64(ep.bat[4]), j)
