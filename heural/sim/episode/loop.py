@@ -176,14 +176,15 @@ def _on_event(ep, nums, j, t):
         return _resume(ep, j, t)
     leg, steps = fleet.end_leg(ep.cell, ep.leg_len, ep.leg_cells, ep.leg_moves, j)
     fleet.spent(ep.soc, j, metrics.moved(ep.counts, leg, steps, ep.soc[j], ep.charging, ep.bat[0]))
-    # An intent on a task or dock leg: the motion cut it where the charge runs out (or short of it); an aside
-    # may use the last of it, or leave a robot queuing for a dock too little to get there. Flat, the robot
-    # strands where it stands until its rescue; else it plans again.
+    # An intent on a task or dock leg: the motion cut it where the charge runs out (or short of it, or to its
+    # one cell: the robot must stay, heural.sim.motion.traffic.start_leg); an aside may use the last of the
+    # charge, or leave a robot queuing for a dock too little to get there. Then the robot strands where it
+    # stands until its rescue; with charge left on a cut leg it plans again.
     cut = st != ASIDE and ep.intent_state[j] != NONE
     left = _moves_left(ep.soc[j], ep.bat[0]) if ep.charging else 1
     short = st == ASIDE and ep.intent_state[j] == TO_DOCK and ep.charging and \
         left < _d(ep.table, ep.neighbors, ep.cell[j], ep.intent_goal[j])
-    if (cut or st == ASIDE) and left == 0 or short:
+    if (cut or st == ASIDE) and left == 0 or short or (cut and steps == 0):
         fleet.strand(ep.state, j)
         metrics.stranded(ep.counts, np.int64(ep.bat[4]))
         schedule.at(ep.due, t + np.int64(ep.bat[4]), j)

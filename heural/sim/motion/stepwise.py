@@ -105,6 +105,11 @@ class Stepwise(Queuing):
             self._strand(j, t)
             return False
         if not self._may_go(j, state, goal):
+            if self.rate and _fleet._moves_left(f.soc[j], self.rate) < self.distances.d(int(f.cell[j]), goal):
+                # Too little charge to reach the goal and a turn to wait: an obstacle that cannot make way.
+                _fleet.cut(f.intent_state, f.intent_goal, j, state, goal)
+                self._strand(j, t)
+                return False
             f.wait(j, state, goal, t)
             return False
         cell = int(f.cell[j])

@@ -229,16 +229,21 @@ def start_leg(f_ints, f_floats, f_flags, leg_cells, leg_moves, goal_first, goal_
     With a battery (`rate` % a move, else 0) the leg is cut where j's charge runs out, at the latest
     cell where it may stop (heural.planning.reservation.last_stop), before it is reserved; a cut
     that would not leave the start while j has charge is no plain path; a robot with no move left
-    strands at once, whatever its turn."""
+    strands at once, whatever its turn, and so does one that must wait its turn without the charge
+    to reach its goal."""
     state, wait_since, intent_state, intent_goal = (f_ints[_fleet.STATE], f_ints[_fleet.WAIT_SINCE],
                                                     f_ints[_fleet.INTENT_STATE], f_ints[_fleet.INTENT_GOAL])
     dock_of, cell, leg_t0, leg_len = f_ints[_fleet.DOCK_OF], f_ints[_fleet.CELL], f_ints[_fleet.LEG_T0], \
         f_ints[_fleet.LEG_LEN]
     waiting = f_flags[_fleet.WAITING]
     _fleet.head_for(state, j, s)
-    if rate and cell[j] != goal and _fleet._moves_left(f_floats[_fleet.SOC, j], rate) == 0:
-        # Flat where it stands, it can neither go nor wait its turn: a leg of its one cell (which it holds), cut
-        # short of the goal, ends at once and the loop strands it; its queues keep it.
+    first = goal_first[goal]
+    turn = not ((s == TO_DOCK and dock_first[dock_of[j]] != j) or (first != NONE and first != j))
+    left = _fleet._moves_left(f_floats[_fleet.SOC, j], rate) if rate else 0
+    if rate and cell[j] != goal and (left == 0 or (not turn and left < h[cell[j]])):
+        # Flat where it stands, or to wait its turn with too little charge to reach the goal (an obstacle that
+        # cannot make way): a leg of its one cell (which it holds), cut short of the goal, ends at once and the
+        # loop strands it; its queues keep it.
         path[0] = cell[j]
         waited = _fleet.set_off(waiting, wait_since, intent_state, intent_goal, leg_t0, leg_len, leg_cells, leg_moves,
                                 j, t, path[:1], t)
@@ -246,8 +251,7 @@ def start_leg(f_ints, f_floats, f_flags, leg_cells, leg_moves, goal_first, goal_
         fail_since[j] = NONE
         _schedule.at(due, t, j)
         return SET_OFF, waited
-    first = goal_first[goal]
-    if (s == TO_DOCK and dock_first[dock_of[j]] != j) or (first != NONE and first != j):
+    if not turn:
         if first != NONE:
             _queues.queue_for(goal_first, goal_next, goal_of, goal, j)
         _fleet.wait(waiting, wait_since, intent_state, intent_goal, j, s, goal, t)
