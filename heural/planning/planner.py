@@ -21,7 +21,7 @@ import numpy as np
 from numba import njit
 
 from heural.planning.astar import UNREACHABLE, SearchSpace, space_time_astar
-from heural.planning.reservation import ALWAYS, ReservationTable, _reserve
+from heural.planning.reservation import ALWAYS, ReservationTable, _reserve, extended, held_by, last_stop
 from heural.planning.settings import AStar
 
 
@@ -60,11 +60,12 @@ class PlanResult(NamedTuple):
 
 
 class _Moves:
-    """The reservations made to clear the way for one leg, to be taken back together."""
+    """The reservations made to clear the way for one leg, to be taken back together (`budget`: plan_around's)."""
 
-    def __init__(self, table: ReservationTable, movable: np.ndarray):
+    def __init__(self, table: ReservationTable, movable: np.ndarray, budget: np.ndarray | None):
         self.table = table
         self.movable = movable
+        self.budget = budget
         self.tokens: list[tuple] = []
         self.asides: list[Leg] = []
 
@@ -74,6 +75,21 @@ class _Moves:
         if aside:
             self.asides.append(leg)
             self.movable[leg.robot] = False
+
+    def fits(self, leg: Leg) -> bool:
+        """Whether the leg's robot has the charge for its moves."""
+        return self.budget is None or leg.moves <= self.budget[leg.robot]
+
+    def within_charge(self, leg: Leg, avoid: np.ndarray, mark: int) -> Leg | None:
+        """The aside, or its part up to where the robot may stop on its charge (`last_stop`; it strands
+        there) unless that is its start or a cell marked in `avoid` (the legs being cleared)."""
+        if self.fits(leg):
+            return leg
+        tb = self.table
+        n = int(last_stop(tb.stamp, tb.owner, tb.base, tb.cells, leg.robot, leg.t0, leg.cells, self.budget[leg.robot]))
+        if n == 1 or avoid[leg.cells[n - 1]] == mark:
+            return None
+        return Leg(leg.robot, leg.t0, leg.cells[:n])
 
     def mark(self) -> tuple[int, int]:
         return len(self.tokens), len(self.asides)
@@ -134,17 +150,26 @@ class Planner:
         return self.plan_around(tb, robot, start, goal, t0, movable)
 
     def plan_around(self, tb: ReservationTable, robot: int, start: int, goal: int, t0: int,
-                    movable: np.ndarray) -> PlanResult:
+                    movable: np.ndarray, budget: np.ndarray | None = None) -> PlanResult:
         """`plan` once the plain search has failed: plan through the parked robots and send them aside
-        (the module docstring), or nothing (and then nothing has changed)."""
+        (the module docstring), or nothing (and then nothing has changed). With a battery (`budget[k]`
+        the moves robot k has charge for, else None) a leg beyond it ends where the robot can stop
+        (`last_stop`, as traffic.start_leg cuts a plain leg), one that would not leave its start with
+        charge left is no plan, and robots go aside as far as their charge takes them (stranding there,
+        off the legs being cleared)."""
         # Through parked robots: if they were what blocked the way, the path is close to
         # free and quick to find, so this search gets a quarter of the budget.
         probe = self._search(tb, robot, start, goal, t0, movable, t0 + self.clear_steps,
                              self.space.max_expansions // 4)
         if probe is None:
             return PlanResult(None)
+        if budget is not None:
+            n = int(last_stop(tb.stamp, tb.owner, tb.base, tb.cells, robot, t0, probe.cells, budget[robot]))
+            if n == 1 < len(probe.cells) and budget[robot]:
+                return PlanResult(None)
+            probe = Leg(robot, t0, probe.cells[:n])
         blockers = self._blockers(tb, probe, movable)
-        moves = _Moves(tb, movable)
+        moves = _Moves(tb, movable, budget)
         for spread in (False, True) if len(blockers) > 1 else (False,):
             if self._clear_way(probe, blockers, moves, spread):
                 return PlanResult(probe, moves.asides)
@@ -179,7 +204,7 @@ class Planner:
             return None
         start, goal = int(probe.cells[0]), int(probe.cells[-1])
         leg = self._search(moves.table, probe.robot, start, goal, probe.t0, moves.movable, ALWAYS)
-        if leg is None:
+        if leg is None or not moves.fits(leg):
             moves.rollback()
             return None
         moves.table.reserve(probe.robot, probe.t0, leg.cells)
@@ -214,12 +239,14 @@ class Planner:
             for target in self._aside_targets(moves.table, k, cell, through, skip, push, moves.movable):
                 if not push:
                     leg = self._search(moves.table, k, cell, int(target), t0, moves.movable, ALWAYS)
+                    leg = leg and moves.within_charge(leg, self._avoid, self._avoid_mark)
                     if leg is not None:
                         moves.reserve(leg, aside=True)
                         return True
                     continue
                 leg = self._search(moves.table, k, cell, int(target), t0, moves.movable, t0 + self.clear_steps,
                                    self.space.max_expansions // 4)
+                leg = leg and moves.within_charge(leg, self._avoid, self._avoid_mark)
                 if leg is None:
                     continue
                 start, avoided = moves.mark(), self._avoid[leg.cells]
@@ -273,28 +300,6 @@ class Planner:
             if movable[k] and all(k != other for other, _ in found):
                 found.append((int(k), int(cell)))
         return found
-
-
-@njit(cache=True)
-def held_by(cells, movable, robot, goal):
-    """The robot that holds `goal` and cannot be moved (on its way there, or charging on it), or -1:
-    then no plan to `goal` can succeed until it moves (`cells` the table's per-cell arrays)."""
-    holder = cells[1, goal]
-    if holder >= 0 and holder != robot and not movable[holder]:
-        return holder
-    return -1
-
-
-@njit(cache=True)
-def extended(stamp, owner, base, cells, robot, t0, path, steps):
-    """The path (from step t0) with the robot staying `steps` more steps on its goal, those reserved
-    (`Planner.extend`)."""
-    n = path.shape[0]
-    out = np.empty(n + steps, dtype=path.dtype)
-    out[:n] = path
-    out[n:] = path[n - 1]
-    _reserve(stamp, owner, base, cells, robot, t0 + n - 1, out[n - 1:])
-    return out
 
 
 @njit(cache=True)
