@@ -12,7 +12,7 @@ compiled loop (heural.sim.episode.loop) by this module's kernels (`free`, `book_
 import numpy as np
 from numba import njit
 
-from heural.sim.rules.dispatch import Dispatcher, Estimates, _after_moves, _best_dock, _charge_steps, _fold
+from heural.sim.rules.dispatch import RESERVE, Dispatcher, Estimates, _after_moves, _begin, _best_dock, _charge_steps, _fold
 from heural.sim.episode.fleet import CHARGING, TO_DOCK, TO_ORIGIN
 from heural.sim.episode import parts
 from heural.sim.episode.parts import Part
@@ -66,11 +66,12 @@ def free(free_at, end_cell, end_soc, j, t, cell, soc):
 @njit(cache=True)
 def book_dock(dock_rows, dock_free_at, cell, soc, t, bat):
     """Book the dock where a robot on `cell` with `soc`, free at t, starts charging earliest: (dock index,
-    the step its charge ends). It sets off once the robot booked before it has charged, so its charge
-    begins `d(cell, dock)` steps after the later of t and the dock's last booking."""
-    k = _best_dock(dock_rows[:, cell], t, dock_free_at)
+    the step its charge ends). Its charge begins as the dock rule has it (heural.sim.rules.dispatch,
+    `_begin`): `d(cell, dock)` steps after the later of t and the dock's last booking (`queue`), or
+    at the later of its arrival and that booking's end (`reserve`)."""
+    k = _best_dock(dock_rows[:, cell], t, dock_free_at, bat[RESERVE])
     dist = dock_rows[k, cell]
-    begin = max(t, dock_free_at[k]) + dist
+    begin = _begin(t, dock_free_at[k], dist, bat[RESERVE])
     dock_free_at[k] = begin + _charge_steps(_after_moves(soc, dist, bat[0]), bat[3], bat[1])
     return k, dock_free_at[k]
 

@@ -138,6 +138,7 @@ def advance(f_ints, f_floats, f_flags, leg_cells, leg_moves, queue, l_ints, l_fl
         if la_bounds[look_ahead.SIZE] and nums[1] < cap:
             return DECIDE, t, nums[1], nums[0], NONE, 0, 0
         if counts[metrics.DELIVERED] == t_gen.shape[0]:
+            metrics.finish_charges(counts, state == CHARGING, charge_end, t)
             return FINISH, t, nums[1], nums[0], NONE, 0, 0
         event = schedule.next_time(due)
         arrival = tasks.arrival(t_gen, la_bounds[look_ahead.TAIL])
@@ -182,9 +183,13 @@ def _on_event(ep, nums, j, t):
         metrics.deliver(ep.counts, ep.latencies, t, ep.t_gen[k], ep.started[k])
         return _next_job(ep, j, t)
     if st == TO_DOCK:
+        dock = ep.docks[ep.dock_of[j]]
+        if ep.cell[j] != dock:
+            # On the dock's approach (the `reserve` rule, heural.sim.motion.queues): it steps on when its turn comes.
+            return START_LEG, TO_DOCK, dock
         end = t + _charge_steps(ep.soc[j], ep.bat[3], ep.bat[1])
         fleet.begin_charge(ep.state, ep.charge_start, ep.charge_end, j, t, end)
-        metrics.charge_visit(ep.counts)
+        metrics.charge_visit(ep.counts, end - t)
         schedule.at(ep.due, end, j)
         _reanchor(ep, j, 0, 0)
         return GO, 0, 0

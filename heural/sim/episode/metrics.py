@@ -7,8 +7,9 @@ from heural.sim.episode.parts import Part
 from heural.sim.rules import battery as _battery
 
 # The realized counts, one int64 each in `EpisodeMetrics.counts`, where the compiled loop adds to them.
-COUNTS = ("moves", "wait_steps", "charging_visits", "empty_moves", "busy_steps", "delivered", "makespan")
-MOVES, WAIT_STEPS, CHARGING_VISITS, EMPTY_MOVES, BUSY_STEPS, DELIVERED, MAKESPAN = range(len(COUNTS))
+COUNTS = ("moves", "wait_steps", "charging_visits", "empty_moves", "busy_steps", "delivered", "makespan",
+          "charging_steps")
+MOVES, WAIT_STEPS, CHARGING_VISITS, EMPTY_MOVES, BUSY_STEPS, DELIVERED, MAKESPAN, CHARGING_STEPS = range(len(COUNTS))
 
 _after_moves = njit(cache=True)(_battery.after_moves)
 _moves_left = njit(cache=True)(_battery.moves_left)
@@ -26,8 +27,8 @@ class EpisodeMetrics(Part):
     NUMBERS = ("decisions", "trto", "ttgt", "penalty", "cost")
     ARRAYS = ("counts", "latencies")
 
-    def __init__(self, n_robots: int, n_tasks: int):
-        self.n_robots = n_robots
+    def __init__(self, n_robots: int, n_tasks: int, n_docks: int):
+        self.n_robots, self.n_docks = n_robots, n_docks
         self.decisions, self.trto, self.ttgt, self.penalty, self.cost = 0, 0.0, 0.0, 0.0, 0.0
         self.counts = np.zeros(len(COUNTS), dtype=np.int64)
         self.latencies = np.zeros(n_tasks, dtype=np.int64)
@@ -78,6 +79,8 @@ class EpisodeMetrics(Part):
             "charging_visits": counts["charging_visits"],
             "empty_moves": counts["empty_moves"],
             "utilization": counts["busy_steps"] / (self.n_robots * span),
+            # The share of the docks' steps up to the makespan spent charging a robot.
+            "dock_use": counts["charging_steps"] / (self.n_docks * span) if self.n_docks else 0.0,
         }
 
 
@@ -114,9 +117,19 @@ def moved(counts, moves, steps, soc, charging, rate):
 
 
 @njit(cache=True)
-def charge_visit(counts):
-    """A robot began a charge on a dock."""
+def charge_visit(counts, steps):
+    """A robot began a charge of `steps` steps on a dock."""
     counts[CHARGING_VISITS] += 1
+    counts[CHARGING_STEPS] += steps
+
+
+@njit(cache=True)
+def finish_charges(counts, charging, charge_end, t):
+    """The episode ended at step t: the steps of the charges under way (`charging`: robot j is on a dock)
+    past t do not count in the docks' use."""
+    for j in range(charging.shape[0]):
+        if charging[j] and charge_end[j] > t:
+            counts[CHARGING_STEPS] -= charge_end[j] - t
 
 
 @njit(cache=True)

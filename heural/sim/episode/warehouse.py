@@ -90,7 +90,7 @@ class Warehouse(Part):
         self.ledger = Ledger(self.setup.dispatcher, fleet.cell, fleet.soc)
         self.la = LookAhead(p.la)
         self.schedule = Schedule(n)
-        self.metrics = EpisodeMetrics(n, len(tasks))
+        self.metrics = EpisodeMetrics(n, len(tasks), len(self.layout.docks))
         self.traffic = self.setup.motion(self.setup, fleet, self.ledger, self.schedule, self.metrics)
         self.t = self.outstanding = 0
 

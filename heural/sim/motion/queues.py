@@ -5,7 +5,11 @@
   so that none is starved by robots that happen to try at a better moment. When the cell is
   given up, the first robot queued for it is woken.
 - **Dock queues.** Robots go to a dock in the order they booked it: only the head of a
-  dock's queue heads there, the others wait where they stand until it has charged.
+  dock's queue heads there. By the `queue` dock rule the others wait where they stand until
+  it has charged; by the `reserve` rule (heural.sim.rules.battery, DOCK_RULES) the robot next
+  after the head heads at once for the dock's approach, a free cell beside the dock, and waits
+  there, so that it steps on as soon as the head has charged and left (`dock_goal`). Only that
+  one robot a dock heads for its approach, so robots in line never push each other off it.
 
 Each queue is a linked list through per-robot arrays: a robot queues for one goal and one dock
 at a time, so `goal_next[j]` / `dock_next[j]` is the robot after it. Each cell keeps the first
@@ -31,12 +35,15 @@ class Queues(Part):
     """The goal queue of every cell and the queue of every dock, as linked lists (module docstring)."""
 
     ARRAYS = ("goal_first", "goal_next", "goal_of", "dock_first", "dock_last", "dock_next")
+    # Each dock's approach cell (`approaches`); empty by the `queue` dock rule, which has none.
+    FROZEN = ("approach",)
 
-    def __init__(self, n_robots: int, n_cells: int, n_docks: int):
+    def __init__(self, n_robots: int, n_cells: int, n_docks: int, approach: np.ndarray):
         self.goal_first = np.full(n_cells, NONE, dtype=np.int32)
         for name, size in (("goal_next", n_robots), ("goal_of", n_robots), ("dock_first", n_docks),
                            ("dock_last", n_docks), ("dock_next", n_robots)):
             setattr(self, name, np.full(size, NONE, dtype=np.int64))
+        self.approach = approach
 
     # ----------------------------------------------------------------- goal queues
     def first_for(self, cell: int) -> int:
@@ -85,6 +92,24 @@ class Queues(Part):
         return int(nxt)
 
 
+def approaches(setup) -> np.ndarray:
+    """Each dock's approach cell by the `reserve` dock rule (none by `queue`, or without charging): the
+    dock's free neighbour with the most free neighbours of its own (then the lowest cell), so that a
+    robot waiting there leaves the most room to pass it; a dock's neighbour that is a dock is left out."""
+    p, layout = setup.params, setup.layout
+    if not (p.charging and p.battery.reserves):
+        return np.empty(0, dtype=np.int64)
+    neighbors, docks = layout.grid.neighbors, np.asarray(layout.docks, dtype=np.int64)
+    degree = (neighbors >= 0).sum(axis=1)
+    out = np.empty(len(docks), dtype=np.int64)
+    for k, dock in enumerate(docks.tolist()):
+        near = [int(c) for c in neighbors[dock] if c >= 0 and c not in docks]
+        if not near:
+            raise ValueError(f"dock {k} has no free neighbour that is not a dock: the reserve rule has no approach")
+        out[k] = min(near, key=lambda c: (-degree[c], c))
+    return out
+
+
 class Queuing(Part):
     """The queue rules both motions share, over their `queues`, `fleet` and `schedule`."""
 
@@ -130,6 +155,23 @@ def claim(goal_first, goal_next, goal_of, cell):
     nxt = goal_next[j]
     goal_first[cell], goal_next[j], goal_of[j] = nxt, NONE, NONE
     return nxt
+
+
+@njit(cache=True)
+def dock_goal(dock_first, dock_next, approach, waiting, due, k, j, cell, dock, t):
+    """Where robot j, booked on dock k (on cell `dock`), heads at step t, or NONE: it waits where it stands.
+
+    The head of the dock's queue heads for the dock, and the robot next after it is woken to head
+    for the dock's approach (`reserve` only: `approach` is empty by the `queue` rule); the next
+    robot heads for the approach unless it stands there already."""
+    head = dock_first[k]
+    if head == j:
+        if approach.shape[0]:
+            wake(waiting, due, dock_next[j], t)
+        return dock
+    if approach.shape[0] and dock_next[head] == j and cell != approach[k]:
+        return approach[k]
+    return NONE
 
 
 @njit(cache=True)

@@ -15,7 +15,8 @@ rules the solver knows nothing of are kept here, A*'s wherever they apply:
   Two robots with one goal would push each other off it in turn, and a robot aimed at a
   fixed robot's cell waits beside it with ever higher priority, a wall in an aisle.
 - **Docks.** As with A*, only the head of a dock's queue heads there, once the robot before
-  it has charged; the others wait where they are.
+  it has charged; by the `reserve` dock rule the robot next after it heads for the dock's
+  approach, if nobody owns it, and waits there; the others wait where they are.
 - **Parking.** Idle and waiting robots get their own cell as goal at every step, so one
   pushed aside stays where it lands. Charging robots, and robots loading or unloading
   (`service_steps`), are fixed.
@@ -41,7 +42,7 @@ from heural.sim.episode.metrics import EpisodeMetrics
 from heural.sim.motion.protocol import MotionSetup, Stuck
 from heural.sim.episode import loop
 from heural.sim.episode.events import UNLOGGED
-from heural.sim.motion.queues import Queues, Queuing
+from heural.sim.motion.queues import Queues, Queuing, approaches, dock_goal
 from heural.sim.episode.schedule import Schedule
 
 
@@ -70,7 +71,7 @@ class Stepwise(Queuing):
         self.solver.reset(fleet.cell, p.planner.seed)
         for name in self.ARRAYS:
             setattr(self, name, np.full(fleet.n, NONE, dtype=np.int64))
-        self.queues = Queues(fleet.n, setup.layout.grid.n_free, len(setup.layout.docks))
+        self.queues = Queues(fleet.n, setup.layout.grid.n_free, len(setup.layout.docks), approaches(setup))
         self.rebuild()
 
     def rebuild(self) -> None:
@@ -91,9 +92,11 @@ class Stepwise(Queuing):
         f = self.fleet
         f.head_for(j, state)
         self._release(j, t)
-        if not self._may_go(j, state, goal):
+        to = self._dock_goal(j, goal, t) if state == TO_DOCK else goal
+        if to == NONE or not self._may_go(j, goal, to):
             f.wait(j, state, goal, t)
             return False
+        goal = to
         cell = int(f.cell[j])
         self.metrics.waited(f.set_off(j, Leg(j, t, np.array([cell], dtype=np.int32)), t))
         self.goal[j], self.owner[goal] = goal, j
@@ -150,12 +153,19 @@ class Stepwise(Queuing):
             self._release(j, until)
 
     # ----------------------------------------------------------------- the rules
-    def _may_go(self, j: int, state: int, goal: int) -> bool:
-        """Whether j heads for `goal` now: first in its dock's queue, and nobody else owning the goal or
-        queuing for it before j. If another robot stands in its way, j joins the goal's queue."""
+    def _dock_goal(self, j: int, dock: int, t: int) -> int:
+        """Where j, booked on the dock on cell `dock`, heads now: the dock, its approach, or NONE (it waits)."""
+        q, f = self.queues, self.fleet
+        return int(dock_goal(q.dock_first, q.dock_next, q.approach, f.waiting, self.schedule.due, f.dock_of[j], j,
+                             f.cell[j], dock, t))
+
+    def _may_go(self, j: int, goal: int, to: int) -> bool:
+        """Whether j heads for `to` now: nobody else owning `goal` or queuing for it before j (if another
+        robot stands in its way, j joins the goal's queue). `to` is `goal`, or by the `reserve` rule the
+        approach of j's dock, taken only while nobody owns it or queues for it."""
         queues = self.queues
-        if state == TO_DOCK and queues.first_at_dock(self.fleet.dock_of[j]) != j:
-            return False
+        if to != goal:
+            return self.owner[to] == NONE and queues.first_for(to) == NONE
         first = queues.first_for(goal)
         if self.owner[goal] != NONE or first not in (NONE, j):
             queues.queue_for(goal, j)

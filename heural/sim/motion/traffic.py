@@ -7,7 +7,9 @@ does not waits where it stands, where others may move it aside, until it is woke
 retry comes. The rules:
 
 - **Goal and dock queues** (heural.sim.motion.queues, which PIBT shares): a robot may plan to a goal
-  only when nobody queues before it, and to a dock only at the head of the dock's queue. A
+  only when nobody queues before it, and to a dock only at the head of the dock's queue; by the
+  `reserve` dock rule the robot next after the head plans to the dock's approach, if nobody holds
+  it, and waits there (a waiting robot may be sent aside, to let the robot on the dock out). A
   robot that finds its goal taken by a robot that cannot move starts the goal's queue; a
   robot plans its way there once it heads it, and leaves the queue when it gets a plan.
 - **Back-off.** A robot whose plans keep failing tries again after 1, 2, 4, ... steps since
@@ -37,7 +39,7 @@ from heural.sim.episode.metrics import EpisodeMetrics
 from heural.sim.motion.protocol import MotionSetup, Stuck
 from heural.sim.episode.events import UNLOGGED
 from heural.sim.motion import queues as _queues
-from heural.sim.motion.queues import Queues, Queuing
+from heural.sim.motion.queues import Queues, Queuing, approaches
 from heural.sim.episode.schedule import Schedule
 
 
@@ -66,7 +68,7 @@ class Traffic(Queuing):
         # The table's per-cell arrays: its state that the legs under way do not hold. A fork shares
         # them until `rebuild` gives its table a copy.
         self.cells = self.table.cells
-        self.queues = Queues(fleet.n, setup.layout.grid.n_free, len(setup.layout.docks))
+        self.queues = Queues(fleet.n, setup.layout.grid.n_free, len(setup.layout.docks), approaches(setup))
         # Per robot: the step its plans began to fail, NONE while they do not.
         self.fail_since = np.full(fleet.n, NONE, dtype=np.int64)
         # What the compiled leg start in `advance` found for the leg it left to `start_leg`, if any.
@@ -86,7 +88,8 @@ class Traffic(Queuing):
         leg start it leaves to Python (`START_LEG`) goes on from what it found (`start_leg`)."""
         q, tb, sp = self.queues, self.table, self.planner.space
         *stop, found, value = advance(
-            *args, q.goal_first, q.goal_next, q.goal_of, q.dock_first, self.fail_since, tb.stamp, tb.owner, tb.base,
+            *args, q.goal_first, q.goal_next, q.goal_of, q.dock_first, q.dock_next, q.approach, self.fail_since,
+            tb.stamp, tb.owner, tb.base,
             tb.cells, self.planner.slack, sp.max_expansions, sp.nodes, sp.index, sp.seen, sp.mark, sp.buckets, sp.path,
             self.service_steps)
         self._found = None if found == NONE else (int(found), int(value))
@@ -103,11 +106,13 @@ class Traffic(Queuing):
         """
         f, q, tb, sp = self.fleet, self.queues, self.table, self.planner.space
         found, self._found = self._found, None
+        near = self.planner.distances.row(int(q.approach[f.dock_of[j]])) if state == TO_DOCK and q.approach.size \
+            else EMPTY_ROW
         status, value = found if found is not None else start_leg(
-            f.ints, f.flags, f.leg_cells, f.leg_moves, q.goal_first, q.goal_next, q.goal_of, q.dock_first,
-            self.schedule.due, self.fail_since, self.planner.neighbors, self.planner.distances.row(goal), tb.stamp,
-            tb.owner, tb.base, tb.cells, self.planner.slack, sp.max_expansions, sp.nodes, sp.index, sp.seen, sp.mark,
-            sp.buckets, sp.path, j, state, goal, t, self.service_steps)
+            f.ints, f.flags, f.leg_cells, f.leg_moves, q.goal_first, q.goal_next, q.goal_of, q.dock_first, q.dock_next,
+            q.approach, self.schedule.due, self.fail_since, self.planner.neighbors, self.planner.distances.row(goal),
+            near, tb.stamp, tb.owner, tb.base, tb.cells, self.planner.slack, sp.max_expansions, sp.nodes, sp.index,
+            sp.seen, sp.mark, sp.buckets, sp.path, j, state, goal, t, self.service_steps)
         if status == SET_OFF:
             self._set_off(j, state, t, value)
             return True
@@ -203,16 +208,19 @@ class Traffic(Queuing):
 # What the compiled `start_leg` did: j set off (the value: the steps it waited), waits for its turn,
 # cannot plan while the goal's holder cannot move (the value: that robot), or found no plain path.
 SET_OFF, WAITS, BLOCKED, NO_PATH = range(4)
+# The distance row `start_leg` gets for a dock's approach when the robot is not heading for one.
+EMPTY_ROW = np.empty(0, dtype=np.uint16)
 
 
 @njit(cache=True)
-def start_leg(f_ints, f_flags, leg_cells, leg_moves, goal_first, goal_next, goal_of, dock_first, due, fail_since,
-              neighbors, h, stamp, owner, base, cells, slack, max_expansions, nodes, index, seen, mark, buckets, path,
-              j, s, goal, t, service_steps):
+def start_leg(f_ints, f_flags, leg_cells, leg_moves, goal_first, goal_next, goal_of, dock_first, dock_next, approach,
+              due, fail_since, neighbors, h, near_h, stamp, owner, base, cells, slack, max_expansions, nodes, index,
+              seen, mark, buckets, path, j, s, goal, t, service_steps):
     """Robot j heads for `goal` in RobotState s at step t: the goal and dock queues' turn (module
     docstring), then the planner's holder rule and plain search (heural.planning.planner.Planner.plan),
     and the leg set off (`got_leg`). Returns (status, value): the statuses above. The fleet comes as
-    its blocks (`Fleet.ints`, `Fleet.flags`): numba unboxes each argument, so fewer is faster."""
+    its blocks (`Fleet.ints`, `Fleet.flags`): numba unboxes each argument, so fewer is faster. `h` is
+    d(., goal); `near_h` d(., the approach of j's dock) on a dock leg by the `reserve` rule."""
     state, wait_since, intent_state, intent_goal = (f_ints[_fleet.STATE], f_ints[_fleet.WAIT_SINCE],
                                                     f_ints[_fleet.INTENT_STATE], f_ints[_fleet.INTENT_GOAL])
     dock_of, cell, leg_t0, leg_len = f_ints[_fleet.DOCK_OF], f_ints[_fleet.CELL], f_ints[_fleet.LEG_T0], \
@@ -220,12 +228,27 @@ def start_leg(f_ints, f_flags, leg_cells, leg_moves, goal_first, goal_next, goal
     waiting = f_flags[_fleet.WAITING]
     _fleet.head_for(state, j, s)
     first = goal_first[goal]
-    if (s == TO_DOCK and dock_first[dock_of[j]] != j) or (first != NONE and first != j):
+    to = goal
+    if s == TO_DOCK:
+        to = _queues.dock_goal(dock_first, dock_next, approach, waiting, due, dock_of[j], j, cell[j], goal, t)
+    if to == NONE or (first != NONE and first != j):
         if first != NONE:
             _queues.queue_for(goal_first, goal_next, goal_of, goal, j)
         _fleet.wait(waiting, wait_since, intent_state, intent_goal, j, s, goal, t)
         return WAITS, 0
     movable = _fleet._movable(state, waiting, j)
+    if to != goal:
+        # The dock's approach: taken only if nobody holds it or queues for it, else j waits where it stands.
+        n = -1
+        if goal_first[to] == NONE and (cells[1, to] < 0 or cells[1, to] == j):
+            n = _plan_leg(neighbors, near_h, stamp, owner, base, cells, movable, ALWAYS, j, cell[j], to, t, slack,
+                          max_expansions, nodes, index, seen, mark, buckets, path, True)
+        if n < 0:
+            _fleet.wait(waiting, wait_since, intent_state, intent_goal, j, s, goal, t)
+            return WAITS, 0
+        return SET_OFF, got_leg(waiting, wait_since, intent_state, intent_goal, leg_t0, leg_len, leg_cells, leg_moves,
+                                goal_first, goal_next, goal_of, due, fail_since, stamp, owner, base, cells, j, s, to,
+                                cell[j], t, path[:n], service_steps)
     holder = held_by(cells, movable, j, goal)
     if holder >= 0:
         return BLOCKED, holder
@@ -262,8 +285,8 @@ def got_leg(waiting, wait_since, intent_state, intent_goal, leg_t0, leg_len, leg
 def advance(f_ints, f_floats, f_flags, leg_cells, leg_moves, queue, l_ints, l_floats, dock_free_at, la_ints, la_bounds,
             due, counts, latencies, fixed, started, table, neighbors, docks, dock_rows, bat, charging, longest_trip, cap,
             between, rows, n_rows, t, outstanding, cont, j, got, t_end, moves, step, deciding, goal_first, goal_next,
-            goal_of, dock_first, fail_since, stamp, owner, base, cells, slack, max_expansions, nodes, index, seen, mark,
-            buckets, path, service_steps):
+            goal_of, dock_first, dock_next, approach, fail_since, stamp, owner, base, cells, slack, max_expansions,
+            nodes, index, seen, mark, buckets, path, service_steps):
     """heural.sim.episode.loop.advance with the common leg start (`start_leg`) in the same call
     (`Traffic.advance`): the loop's arguments first, then start_leg's own. Returns the loop's
     result, then (status, value) of the compiled leg start it stopped after (NONE if it did not try).
@@ -276,9 +299,11 @@ def advance(f_ints, f_floats, f_flags, leg_cells, leg_moves, queue, l_ints, l_fl
             cap, between, rows, n_rows, t, outstanding, cont, j, got, t_end, moves, step, deciding)
         if status != _loop.START_LEG or rows.shape[0] or not table.shape[0]:
             return status, t, outstanding, n_rows, j, a, b, NONE, 0
-        found, value = start_leg(f_ints, f_flags, leg_cells, leg_moves, goal_first, goal_next, goal_of, dock_first, due,
-                                 fail_since, neighbors, table[b], stamp, owner, base, cells, slack, max_expansions,
-                                 nodes, index, seen, mark, buckets, path, j, a, b, t, service_steps)
+        near_h = table[approach[f_ints[_fleet.DOCK_OF, j]]] if a == TO_DOCK and approach.shape[0] else table[b]
+        found, value = start_leg(f_ints, f_flags, leg_cells, leg_moves, goal_first, goal_next, goal_of, dock_first,
+                                 dock_next, approach, due, fail_since, neighbors, table[b], near_h, stamp, owner, base,
+                                 cells, slack, max_expansions, nodes, index, seen, mark, buckets, path, j, a, b, t,
+                                 service_steps)
         if found != SET_OFF and found != WAITS:
             return status, t, outstanding, n_rows, j, a, b, found, value
         got, t_end, moves = found == SET_OFF, 0, 0

@@ -11,11 +11,18 @@ import math
 from dataclasses import dataclass
 
 from heural.checks import number
+from heural.errors import ConfigError
 
 # Tolerance of SOC comparisons and of the charge-time rounding, far below one move's discharge.
 # SOC is a float sum of per-move steps: a trip that ends exactly on the threshold must not count
 # as below it through rounding (at 0.2 % a move, 32.8 - 14 * 0.2 = 29.999999999999996).
 SOC_EPS = 1e-9
+
+# How robots take turns on a dock (docs/model.md, The battery and the docks). `queue`: a robot heads
+# for its dock once the robot booked before it has charged and left, so the dock idles while it
+# travels (the paper's set-ups). `reserve`: a robot books the dock where its charge can begin first
+# counting its own trip, sets off at once, and the next in line waits beside the dock.
+DOCK_RULES = ("queue", "reserve")
 
 
 def after_moves(soc: float, moves: int, rate: float) -> float:
@@ -68,16 +75,39 @@ class Battery:
     threshold: float = 30.0
     # SOC (%) a robot charges to before it leaves the dock.
     charge_to: float = 100.0
+    # How robots take turns on a dock (DOCK_RULES): `queue`, the paper's set-ups' rule, or `reserve`.
+    dock_rule: str = "queue"
+    # SOC points the `reserve` rule keeps above the threshold when it decides to charge: the moves a
+    # robot may be pushed aside while it waits near its dock (docs/model.md, The battery and the docks).
+    # The `queue` rule keeps none, so the paper's set-ups decide as the paper does.
+    reserve: float = 10.0
 
     def __post_init__(self):
         number(self.discharge_per_move, "battery.discharge_per_move", lambda v: 0 < v <= 100, "in (0, 100]")
         number(self.charge_factor, "battery.charge_factor", lambda v: v > 0, "> 0")
         charge_to = number(self.charge_to, "battery.charge_to", lambda v: 0 < v <= 100, "in (0, 100]")
         number(self.threshold, "battery.threshold", lambda v: 0 <= v < charge_to, f"in [0, charge_to={charge_to:g})")
+        if self.dock_rule not in DOCK_RULES:
+            raise ConfigError(f"battery.dock_rule={self.dock_rule!r}: expected one of {', '.join(DOCK_RULES)}")
+        if self.dock_rule == "reserve":
+            room = charge_to - self.threshold
+            number(self.reserve, "battery.reserve", lambda v: 0 <= v < room, f"in [0, charge_to - threshold = {room:g})")
+        else:
+            number(self.reserve, "battery.reserve", lambda v: v >= 0, ">= 0")
 
     @property
     def charge_per_step(self) -> float:
         return self.charge_factor * self.discharge_per_move
+
+    @property
+    def reserves(self) -> bool:
+        """Whether docks are reserved ahead (`reserve`) rather than taken in turn (`queue`)."""
+        return self.dock_rule == "reserve"
+
+    @property
+    def charge_below(self) -> float:
+        """The SOC a trip must end above not to need a charge: the threshold, plus the reserve rule's margin."""
+        return self.threshold + (self.reserve if self.reserves else 0.0)
 
     def after_moves(self, soc: float, moves: int) -> float:
         return after_moves(soc, moves, self.discharge_per_move)
@@ -89,7 +119,7 @@ class Battery:
         return charge_steps(soc, self.charge_to, self.charge_per_step)
 
     def needs_charge(self, soc: float, moves: int) -> bool:
-        return needs_charge(soc, moves, self.discharge_per_move, self.threshold)
+        return needs_charge(soc, moves, self.discharge_per_move, self.charge_below)
 
     def is_full(self, soc: float) -> bool:
         return is_full(soc, self.charge_to)

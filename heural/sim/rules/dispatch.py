@@ -20,6 +20,8 @@ from heural.sim.rules.battery import Battery
 _after_moves = njit(cache=True)(_battery.after_moves)
 _charge_steps = njit(cache=True)(_battery.charge_steps)
 _needs_charge = njit(cache=True)(_battery.needs_charge)
+# The row of `Dispatcher.bat` that says whether docks are reserved ahead (the `reserve` dock rule).
+RESERVE = 4
 
 
 class Estimates(NamedTuple):
@@ -50,9 +52,11 @@ class Dispatcher:
         self.dock_rows = np.stack([distances.row(int(k)) for k in self.docks], axis=1).astype(np.int64).T
         self.battery = battery
         self.charging = charging
-        # The battery's figures as one array for the kernels: (discharge_per_move, charge_per_step, threshold, charge_to).
+        # The battery's figures as one array for the kernels: (discharge_per_move, charge_per_step, the SOC
+        # a trip must end above (the threshold, plus the reserve rule's margin), charge_to, 1 if docks are
+        # reserved ahead else 0).
         self.bat = np.array([battery.discharge_per_move, battery.charge_per_step,
-                              battery.threshold, battery.charge_to])
+                              battery.charge_below, battery.charge_to, float(battery.reserves)])
 
     def estimate(self, origins, carry, now: int, free_at, end_cell, end_soc, dock_free_at) -> Estimates:
         """Estimates for tasks from origins[i] with d(o, d) carry[i], and robots summarised by the three arrays."""
@@ -73,21 +77,27 @@ class Dispatcher:
 
     def nearest_dock(self, cell: int, t_avail: int, dock_free_at) -> int:
         """The dock index where a robot at `cell`, free at `t_avail`, starts charging earliest."""
-        return int(_best_dock(self.dock_rows[:, cell], t_avail, dock_free_at))
+        return int(_best_dock(self.dock_rows[:, cell], t_avail, dock_free_at, self.bat[RESERVE]))
 
 
 @njit(cache=True)
-def _best_dock(to_dock, t_avail, dock_free_at):
-    """The dock where charging starts earliest, then the nearest, then the lowest index.
+def _begin(t_avail, dock_free, to_dock, reserve):
+    """The step a robot free at `t_avail`, `to_dock` moves from a dock booked until `dock_free`, starts
+    charging there. By the `queue` rule it sets off once the robot booked before it has charged, so
+    its trip comes after the later of the two; by the `reserve` rule it sets off at once and waits
+    beside the dock, so its trip overlaps the charge before it (heural.sim.rules.battery, DOCK_RULES)."""
+    if reserve:
+        return max(t_avail + to_dock, dock_free)
+    return max(t_avail, dock_free) + to_dock
 
-    A robot sets off for a dock only once the robot before it in that dock's queue has
-    charged (heural.sim.episode.loop, _go_charge), so it starts charging `d(cell, dock)` steps after
-    the later of its own free time and the dock's.
-    """
+
+@njit(cache=True)
+def _best_dock(to_dock, t_avail, dock_free_at, reserve):
+    """The dock where charging starts earliest (`_begin`), then the nearest, then the lowest index."""
     best = 0
-    best_begin = max(t_avail, dock_free_at[0]) + to_dock[0]
+    best_begin = _begin(t_avail, dock_free_at[0], to_dock[0], reserve)
     for k in range(1, to_dock.shape[0]):
-        begin = max(t_avail, dock_free_at[k]) + to_dock[k]
+        begin = _begin(t_avail, dock_free_at[k], to_dock[k], reserve)
         if begin < best_begin or (begin == best_begin and to_dock[k] < to_dock[best]):
             best, best_begin = k, begin
     return best
@@ -101,8 +111,8 @@ def _booking(dock_rows, cell, t_avail, soc, dock_free_at, bat):
     robot some task would take below the threshold.
     """
     to_dock = dock_rows[:, cell]
-    k = _best_dock(to_dock, t_avail, dock_free_at)
-    begin = max(t_avail, dock_free_at[k]) + to_dock[k]
+    k = _best_dock(to_dock, t_avail, dock_free_at, bat[RESERVE])
+    begin = _begin(t_avail, dock_free_at[k], to_dock[k], bat[RESERVE])
     return k, begin + _charge_steps(_after_moves(soc, to_dock[k], bat[0]), bat[3], bat[1])
 
 
