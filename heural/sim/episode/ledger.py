@@ -77,6 +77,19 @@ def book_dock(dock_rows, dock_free_at, cell, soc, t, bat):
 
 
 @njit(cache=True)
+def docked(dock_free_at, k, booked_end, end):
+    """A robot plugged into dock k: its charge, booked to end at `booked_end`, ends at `end` (the `reserve`
+    rule's bookings, kept to what happens). If it was the dock's last booking, the dock is booked until
+    `end`; if it came late, the bookings after it on that dock are as late, and the dock's end moves
+    with them. Traffic makes a trip longer than `d`, so without this a late dock looks free early and
+    draws robots from docks that really are."""
+    if dock_free_at[k] == booked_end:
+        dock_free_at[k] = end
+    elif end > booked_end:
+        dock_free_at[k] += end - booked_end
+
+
+@njit(cache=True)
 def reanchor(state, charge_end, cell, dock_of, task, soc, queue, queue_len, docks, t_end, moves, origin, dest, carry,
              rows, row_of, dock_rows, dock_free_at, charging, bat, free_at, end_cell, end_soc, j):
     """Re-anchor robot j's summary on its leg (ending at step t_end after `moves` moves) or charge, then

@@ -36,6 +36,7 @@ from numba import njit
 from heural.sim.episode import events, fleet, ledger, look_ahead, metrics, schedule, tasks
 from heural.sim.episode.states import ASIDE, CHARGING, IDLE, TO_DEST, TO_DOCK, TO_ORIGIN
 from heural.sim.rules import battery
+from heural.sim.rules.dispatch import RESERVE
 from heural.sim.world.distances import bfs_row
 
 NONE = -1
@@ -188,6 +189,8 @@ def _on_event(ep, nums, j, t):
             # On the dock's approach (the `reserve` rule, heural.sim.motion.queues): it steps on when its turn comes.
             return START_LEG, TO_DOCK, dock
         end = t + _charge_steps(ep.soc[j], ep.bat[3], ep.bat[1])
+        if ep.bat[RESERVE]:
+            ledger.docked(ep.dock_free_at, ep.dock_of[j], ep.charge_end[j], end)
         fleet.begin_charge(ep.state, ep.charge_start, ep.charge_end, j, t, end)
         metrics.charge_visit(ep.counts, end - t)
         schedule.at(ep.due, end, j)

@@ -85,9 +85,10 @@ def _begin(t_avail, dock_free, to_dock, reserve):
     """The step a robot free at `t_avail`, `to_dock` moves from a dock booked until `dock_free`, starts
     charging there. By the `queue` rule it sets off once the robot booked before it has charged, so
     its trip comes after the later of the two; by the `reserve` rule it sets off at once and waits
-    beside the dock, so its trip overlaps the charge before it (heural.sim.rules.battery, DOCK_RULES)."""
+    beside the dock, so its trip overlaps the charge before it, and it steps on the step after the
+    robot before it has charged (heural.sim.rules.battery, DOCK_RULES)."""
     if reserve:
-        return max(t_avail + to_dock, dock_free)
+        return max(t_avail + to_dock, dock_free + 1)
     return max(t_avail, dock_free) + to_dock
 
 
