@@ -51,8 +51,9 @@ test-all: $(STAMP) ## Install, then run every test, slow ones included
 bench: $(STAMP) ## Install, then time the simulator per task (a Markdown table); BASE=REV: ratios against git revision REV, side by side
 	$(PY) -m heural.bench $(if $(BASE),--base $(BASE))
 
-scale: $(STAMP) ## Install, then each planner for 100 to 1,600 robots on the warehouse map, measured: a Markdown table, scale.json (the figures) and scale.png
-	$(PY) -m heural.bench scale
+scale: $(STAMP) ## Install, then each planner for 100 to 1,600 robots on the warehouse map, with charging (one dock per 8 robots) and without: both tables, their data and plots in results/scale/ and docs/
+	$(PY) -m heural.bench scale --data results/scale/charging.json --plot docs/scale.png | tee results/scale/charging.md
+	$(PY) -m heural.bench scale --data results/scale/no_charging.json --plot docs/scale_nocharging.png charging=false | tee results/scale/no_charging.md
 
 tables: $(STAMP) ## Install, then build the paper's Tables 1-6, Figure 3 and REPORT.md from runs/ (or RUNS=DIR) into analysis/out/
 	$(PY) -m analysis.tables --runs $(RUNS) $(if $(STREAM),--stream $(STREAM))

@@ -5,17 +5,19 @@
     python -m heural.bench scale --from DATA.json [--plot PATH]
 
 Every run is fifo on `layout=movingai layout.map=warehouse-10-20-10-2-1.map` (161 x 63, 5,699
-free cells, 8 docks), charging at 0.1 % a move, 20 tasks per robot from the first "similar"
-test list (gauss), recording off; `KEY=VALUE` overrides go to every run (for instance
-`charging=false`: the planners without the docks). Each (planner, fleet) runs in a fresh
+free cells), charging at 0.1 % a move with one dock per 8 robots (`layout.robots_per_dock=8`:
+a busy dock sustains 16 moving robots, docs/model.md, The battery and the docks) and the
+`reserve` dock rule, 20 tasks per robot from the first "similar" test list (gauss), recording
+off; `KEY=VALUE` overrides go to every run (for instance `charging=false`: the planners on the
+same floor without charging). Each (planner, fleet) runs in a fresh
 process, so that its peak memory is its own, after a warm-up episode of a few tasks that
 loads the compiled kernels. A run still going after `--limit` seconds is stopped and shown
 as over the limit; one that raises Stuck, as stuck. Planner `solver` is PIBT alone on a
 stream of random goals (heural.bench.solver), the ceiling before any warehouse rule.
 
 Per run: tasks per step (tasks over the makespan), wait steps per move, utilization, how the
-docks are used (the robots waiting for one, on average over the episode, and the share of the
-docks' steps spent charging: with charging, 8 docks bound the throughput of a large fleet),
+docks are used (the robots waiting for one, on average over the episode, and the episode's
+`dock_use`, the share of the docks' steps spent charging: heural.sim.episode.metrics),
 moves made at 0 % SOC, ms per task (the run's CPU time over its tasks, so that other jobs on a
 shared machine do not count; its wall time beside it), peak resident memory. The figures go
 to `--data` as JSON with the command, the commit and the machine, and the Markdown table and
@@ -36,27 +38,27 @@ import numpy as np
 
 from heural.bench import scale_report
 from heural.errors import ConfigError, OneLineParser
-from heural.sim.episode.fleet import CHARGING, TO_DOCK
+from heural.sim.episode.fleet import TO_DOCK
 from heural.sim.episode.observer import Observer
 
 FLEETS = (100, 200, 400, 800, 1600)
 PLANNERS = ("astar", "pibt", "solver")
 MAP = "warehouse-10-20-10-2-1.map"
-BASE = ["policy=fifo", "layout=movingai", f"layout.map={MAP}", "charging=true", "battery.discharge_per_move=0.1"]
+BASE = ["policy=fifo", "layout=movingai", f"layout.map={MAP}", "charging=true", "battery.discharge_per_move=0.1",
+        "battery.dock_rule=reserve", "layout.n_docks=null", "layout.robots_per_dock=8"]
 WARM_UP_TASKS = 20
 SOLVER_STEPS = 3000
 
 
-class DockUse(Observer):
-    """Counts the robot-steps spent waiting for a dock and charging on one."""
+class DockQueue(Observer):
+    """Counts the robot-steps spent waiting for a dock (the docks' own use is the episode's `dock_use`)."""
 
     def __init__(self):
-        self.waiting = self.charging = 0
+        self.waiting = 0
 
     def advance(self, wh, events, until: int) -> None:
-        f, span = wh.fleet, until - wh.t
-        self.waiting += span * int(np.count_nonzero((f.state == TO_DOCK) & f.waiting))
-        self.charging += span * int(np.count_nonzero(f.state == CHARGING))
+        f = wh.fleet
+        self.waiting += (until - wh.t) * int(np.count_nonzero((f.state == TO_DOCK) & f.waiting))
 
 
 def run_one(planner: str, fleet: int, tasks_per_robot: int, overrides: list[str]) -> dict:
@@ -87,7 +89,7 @@ def run_one(planner: str, fleet: int, tasks_per_robot: int, overrides: list[str]
     policy = make_policy(load_option("policy", "fifo"))
     try:
         run_episode(setup, policy, generate(dataset, WARM_UP_TASKS, setup.layout, fleet, config.charging, seed))
-        docks = DockUse()
+        docks = DockQueue()
         started = time.process_time()
         summary = run_episode(setup, policy, generate(dataset, tasks, setup.layout, fleet, config.charging, seed),
                               docks)
@@ -95,7 +97,7 @@ def run_one(planner: str, fleet: int, tasks_per_robot: int, overrides: list[str]
         return {"stuck": str(err), **_peak()}
     span = summary["makespan"]
     return {"tasks": tasks, "cpu_seconds": time.process_time() - started,
-            "dock_queue": docks.waiting / span, "docks_charging": docks.charging / (len(setup.layout.docks) * span),
+            "dock_queue": docks.waiting / span, "docks_charging": summary["dock_use"],
             **{k: summary[k] for k in ("makespan", "moves", "wait_steps", "utilization", "empty_moves", "seconds")},
             **_peak()}
 

@@ -118,7 +118,8 @@ def markdown(data: dict, data_path, plot_path) -> str:
     setting = " ".join(data["overrides"]) or "none"
     lines = [f"Measured by `{data['command']}` at commit {data['commit']}{note}.", "",
              f"Machine: {data['machine']}", "",
-             f"fifo on {data['map']}, charging at 0.1 % a move, {data['tasks_per_robot']} tasks per robot (gauss), "
+             f"fifo on {data['map']}, charging at 0.1 % a move with one dock per 8 robots and the `reserve` dock rule, "
+             f"{data['tasks_per_robot']} tasks per robot (gauss), "
              f"recording off; overrides: {setting}; each run in a fresh process, at most {data['limit']:g} s; ms per "
              f"task is CPU time (wall time in brackets). `solver`: PIBT alone, {data['solver_steps']:,} steps of "
              f"random goals.", "",
