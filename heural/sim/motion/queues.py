@@ -35,15 +35,12 @@ class Queues(Part):
     """The goal queue of every cell and the queue of every dock, as linked lists (module docstring)."""
 
     ARRAYS = ("goal_first", "goal_next", "goal_of", "dock_first", "dock_last", "dock_next")
-    # Each dock's approach cell (`approaches`); empty by the `queue` dock rule, which has none.
-    FROZEN = ("approach",)
 
-    def __init__(self, n_robots: int, n_cells: int, n_docks: int, approach: np.ndarray):
+    def __init__(self, n_robots: int, n_cells: int, n_docks: int):
         self.goal_first = np.full(n_cells, NONE, dtype=np.int32)
         for name, size in (("goal_next", n_robots), ("goal_of", n_robots), ("dock_first", n_docks),
                            ("dock_last", n_docks), ("dock_next", n_robots)):
             setattr(self, name, np.full(size, NONE, dtype=np.int64))
-        self.approach = approach
 
     # ----------------------------------------------------------------- goal queues
     def first_for(self, cell: int) -> int:
@@ -93,7 +90,8 @@ class Queues(Part):
 
 
 def approaches(setup) -> np.ndarray:
-    """Each dock's approach cell by the `reserve` dock rule (none by `queue`, or without charging): the
+    """Each dock's approach cell by the `reserve` dock rule (none by `queue`, or without charging), which
+    the motions keep as the run's (read-only, shared by forks, derived again on a restore): the
     dock's free neighbour with the most free neighbours of its own (then the lowest cell), so that a
     robot waiting there leaves the most room to pass it; a dock's neighbour that is a dock is left out."""
     p, layout = setup.params, setup.layout

@@ -71,7 +71,9 @@ class Stepwise(Queuing):
         self.solver.reset(fleet.cell, p.planner.seed)
         for name in self.ARRAYS:
             setattr(self, name, np.full(fleet.n, NONE, dtype=np.int64))
-        self.queues = Queues(fleet.n, setup.layout.grid.n_free, len(setup.layout.docks), approaches(setup))
+        self.queues = Queues(fleet.n, setup.layout.grid.n_free, len(setup.layout.docks))
+        # Each dock's approach cell by the `reserve` dock rule (heural.sim.motion.queues, approaches).
+        self.approach = approaches(setup)
         self.rebuild()
 
     def rebuild(self) -> None:
@@ -156,7 +158,7 @@ class Stepwise(Queuing):
     def _dock_goal(self, j: int, dock: int, t: int) -> int:
         """Where j, booked on the dock on cell `dock`, heads now: the dock, its approach, or NONE (it waits)."""
         q, f = self.queues, self.fleet
-        return int(dock_goal(q.dock_first, q.dock_next, q.approach, f.waiting, self.schedule.due, f.dock_of[j], j,
+        return int(dock_goal(q.dock_first, q.dock_next, self.approach, f.waiting, self.schedule.due, f.dock_of[j], j,
                              f.cell[j], dock, t))
 
     def _may_go(self, j: int, goal: int, to: int) -> bool:

@@ -68,7 +68,9 @@ class Traffic(Queuing):
         # The table's per-cell arrays: its state that the legs under way do not hold. A fork shares
         # them until `rebuild` gives its table a copy.
         self.cells = self.table.cells
-        self.queues = Queues(fleet.n, setup.layout.grid.n_free, len(setup.layout.docks), approaches(setup))
+        self.queues = Queues(fleet.n, setup.layout.grid.n_free, len(setup.layout.docks))
+        # Each dock's approach cell by the `reserve` dock rule (heural.sim.motion.queues, approaches).
+        self.approach = approaches(setup)
         # Per robot: the step its plans began to fail, NONE while they do not.
         self.fail_since = np.full(fleet.n, NONE, dtype=np.int64)
         # What the compiled leg start in `advance` found for the leg it left to `start_leg`, if any.
@@ -88,7 +90,7 @@ class Traffic(Queuing):
         leg start it leaves to Python (`START_LEG`) goes on from what it found (`start_leg`)."""
         q, tb, sp = self.queues, self.table, self.planner.space
         *stop, found, value = advance(
-            *args, q.goal_first, q.goal_next, q.goal_of, q.dock_first, q.dock_next, q.approach, self.fail_since,
+            *args, q.goal_first, q.goal_next, q.goal_of, q.dock_first, q.dock_next, self.approach, self.fail_since,
             tb.stamp, tb.owner, tb.base,
             tb.cells, self.planner.slack, sp.max_expansions, sp.nodes, sp.index, sp.seen, sp.mark, sp.buckets, sp.path,
             self.service_steps)
@@ -106,11 +108,11 @@ class Traffic(Queuing):
         """
         f, q, tb, sp = self.fleet, self.queues, self.table, self.planner.space
         found, self._found = self._found, None
-        near = self.planner.distances.row(int(q.approach[f.dock_of[j]])) if state == TO_DOCK and q.approach.size \
+        near = self.planner.distances.row(int(self.approach[f.dock_of[j]])) if state == TO_DOCK and self.approach.size \
             else EMPTY_ROW
         status, value = found if found is not None else start_leg(
             f.ints, f.flags, f.leg_cells, f.leg_moves, q.goal_first, q.goal_next, q.goal_of, q.dock_first, q.dock_next,
-            q.approach, self.schedule.due, self.fail_since, self.planner.neighbors, self.planner.distances.row(goal),
+            self.approach, self.schedule.due, self.fail_since, self.planner.neighbors, self.planner.distances.row(goal),
             near, tb.stamp, tb.owner, tb.base, tb.cells, self.planner.slack, sp.max_expansions, sp.nodes, sp.index,
             sp.seen, sp.mark, sp.buckets, sp.path, j, state, goal, t, self.service_steps)
         if status == SET_OFF:
