@@ -171,6 +171,9 @@ def _on_event(ep, nums, j, t):
     if st == CHARGING:
         fleet.charged(ep.soc, ep.state, ep.intent_state, ep.intent_goal, j, ep.bat[3])
         return LEAVE_DOCK, ep.dock_of[j], 0
+    if st == IDLE and ep.bat[RESERVE]:
+        # Pushed below the charging level while idle (the `reserve` rule, heural.sim.motion.stepwise).
+        return _next_job(ep, j, t)
     leg, steps = fleet.end_leg(ep.cell, ep.leg_len, ep.leg_cells, ep.leg_moves, j)
     fleet.spent(ep.soc, j, metrics.moved(ep.counts, leg, steps, ep.soc[j], ep.charging, ep.bat[0]))
     k = ep.task[j]

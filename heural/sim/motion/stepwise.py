@@ -146,7 +146,7 @@ class Stepwise(Queuing):
         pushed, arrived, done, stuck = _moved(nxt, pos, goal, f.leg_len, self.arrive_at, rows, index, until,
                                               self.stuck_bound, self.nearest, self.since, listed)
         if pushed:
-            self._pushed(listed[0, :pushed], nxt)
+            self._pushed(listed[0, :pushed], nxt, until)
         if stuck != NONE:
             self._stuck(stuck, until)
         for j in listed[1, :arrived].tolist():
@@ -196,12 +196,19 @@ class Stepwise(Queuing):
         self.goal[j] = self.owner[cell] = NONE
         self.wake(self.queues.first_for(cell), t)
 
-    def _pushed(self, rows: np.ndarray, nxt: np.ndarray) -> None:
-        """Parked robots `rows` were pushed onto their `nxt` cells: they stay there, and pay the move
-        (as EpisodeMetrics.moved counts one move each); the idle ones are free where they landed."""
+    def _pushed(self, rows: np.ndarray, nxt: np.ndarray, t: int) -> None:
+        """Parked robots `rows` were pushed onto their `nxt` cells at step t: they stay there, and pay the
+        move (as EpisodeMetrics.moved counts one move each); the idle ones are free where they landed.
+        By the `reserve` dock rule an idle one pushed below `threshold + reserve` has an event at t, at
+        which it goes to charge (heural.sim.episode.loop, `_on_event`): pushes cost charge, and an idle
+        robot has no event of its own to notice it by."""
         f = self.fleet
         self.metrics.pushed(rows.size, f.pushed(rows, nxt, self.charging, self.battery.discharge_per_move))
-        self.ledger.pushed(rows[f.state[rows] == IDLE], f.cell, f.soc)
+        idle = rows[f.state[rows] == IDLE]
+        self.ledger.pushed(idle, f.cell, f.soc)
+        if self.charging and self.battery.reserves:
+            for j in idle[f.soc[idle] < self.battery.charge_below].tolist():
+                self.schedule.at(t, j)
 
     def _stuck(self, j: int, t: int) -> None:
         (x, y), (gx, gy) = self.xy[self.fleet.leg_cells[j, self.fleet.leg_len[j] - 1]], self.xy[self.goal[j]]
