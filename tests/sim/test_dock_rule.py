@@ -11,7 +11,7 @@ import pytest
 from heural.errors import ConfigError
 from heural.planning.settings import Pibt
 from heural.sim.episode import ledger
-from heural.sim.episode.fleet import IDLE, TO_DOCK
+from heural.sim.episode.fleet import CHARGING, IDLE, TO_DOCK
 from heural.sim.episode.observer import Observer
 from heural.sim.episode.warehouse import Warehouse
 from heural.sim.motion.queues import approaches
@@ -189,3 +189,32 @@ def test_a_bad_dock_rule_or_reserve_is_one_line(kwargs, message):
     with pytest.raises(ConfigError) as err:
         Battery(**kwargs)
     assert str(err.value) == message
+
+
+def test_by_the_reserve_rule_an_idle_robot_pushed_below_its_charging_level_goes_to_charge():
+    # A corridor y = 1, x 0..7, with the dock at (0, 0) and a pocket at (0, 2) off its west end. r0
+    # (full, at (1,1)) takes T0 (2,1)->(7,1); idle r1 (40.1 % at (4,1)) is in its way and PIBT pushes
+    # it west, 5 moves to 39.1 %. By `queue` it stays idle where it lands (the pocket, above the
+    # threshold); by `reserve` the first push takes it below 30 + 10 and it goes to the dock: it is
+    # charging there when T0 is delivered (at 14, with 19 moves under both rules).
+    passable = np.ones((3, 8), bool)
+    passable[0, 1:] = passable[2, 1:] = False
+    grid = Grid.from_passable(passable)
+    free = np.arange(grid.n_free, dtype=np.int32)
+    dock = grid.index(0, 0)
+    layout = Layout("corridor", grid, np.array([dock], dtype=np.int32), free[free != dock], free[free != dock], False,
+                    np.ones(grid.n_free, bool))
+    distances = DistanceTable(grid)
+    tasks = pd.DataFrame([(0, 0, 2, 1, 7, 1)], columns=["task_id", "t_gen", "ox", "oy", "dx", "dy"], dtype=np.int64)
+    robots = pd.DataFrame({"robot": [0, 1], "x": [1, 4], "y": [1, 1], "soc": [100.0, 40.1]})
+    ends = {}
+    for rule in ("queue", "reserve"):
+        params = SimParams(la=1, battery=Battery(discharge_per_move=0.2, dock_rule=rule), planner=Pibt())
+        wh = Warehouse(Setup(layout, distances, params, 2, 1))
+        wh.reset(Dataset(tasks, robots, {}))
+        while wh.next_decision():
+            wh.decide(0)
+        s = wh.summary()
+        ends[rule] = ((s["makespan"], s["moves"], s["charging_visits"]), tuple(grid.xy[wh.fleet.cell[1]].tolist()),
+                      round(float(wh.fleet.soc[1]), 6), int(wh.fleet.state[1]))
+    assert ends == {"queue": ((14, 19, 0), (0, 2), 39.1, IDLE), "reserve": ((14, 19, 1), (0, 0), 39.1, CHARGING)}
