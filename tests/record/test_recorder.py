@@ -54,11 +54,12 @@ def recorded_digest(path, *overrides: str) -> tuple[int, str]:
     return count, digest.hexdigest()
 
 
+# The digests changed once, when the summary gained `dock_use` (the message counts did not).
 @pytest.mark.parametrize("overrides, expected", [
-    (("tasks=60", "charging=true"), (1533, "352f532671a2bbaee28db16a0f859b2bcdf37d0fffadf168bbd4224f75b7b378")),
-    (("tasks=60", "charging=false"), (1512, "b759cb449c1d36adea801af156080481d3aa77a85000361f12998219d709c800")),
+    (("tasks=60", "charging=true"), (1533, "318a4a238a4d5352db2c22882db4ea7f5dd501bea42ee4a6bea99a5b0b365363")),
+    (("tasks=60", "charging=false"), (1512, "5262a8d882f325d8120b3657f660d515ae91628c8e910da55ce40bd08c67a317")),
     (("tasks=60", "charging=true", "planner=pibt"),
-     (1423, "b834cce2a4f877639adbb3b2b54ee541afe8da5b03b65f915dcac2cdeac92e4e")),
+     (1423, "01a635081bdf8f788f3c060b835028740e2968b7849de38437fbfb042f58e3b6")),
 ])
 def test_a_recorded_episode_reads_back_as_the_recorder_of_one_call_per_event_wrote_it(tmp_path, overrides, expected):
     assert recorded_digest(tmp_path / "episode.mcap", *overrides) == expected
