@@ -154,7 +154,7 @@ class Planner:
         """`plan` once the plain search has failed: plan through the parked robots and send them aside
         (the module docstring), or nothing (and then nothing has changed). With a battery (`budget[k]`
         the moves robot k has charge for, else None) a leg beyond it ends where the robot can stop
-        (`last_stop`, as traffic.start_leg cuts a plain leg), one that would not leave its start with
+        (`last_stop`, as leg_start.start_leg cuts a plain leg), one that would not leave its start with
         charge left is no plan, and robots go aside as far as their charge takes them (stranding there,
         off the legs being cleared)."""
         # Through parked robots: if they were what blocked the way, the path is close to

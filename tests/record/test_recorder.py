@@ -54,14 +54,14 @@ def recorded_digest(path, *overrides: str) -> tuple[int, str]:
     return count, digest.hexdigest()
 
 
-# Schema version 3 changed these digests and no count: read as version 2 and without the summary's strandings
-# and stranded_steps (0 in all three), the messages give the version-2 digests to the bit (352f5326..., b759cb44...,
-# b834cce2...).
+# Schema version 3 and the summary's dock_use changed these digests and no count: read as version 2 and without
+# the summary's strandings and stranded_steps (0 in all three) and dock_use, the messages give the version-2
+# digests to the bit (352f5326..., b759cb44..., b834cce2...).
 @pytest.mark.parametrize("overrides, expected", [
-    (("tasks=60", "charging=true"), (1533, "bcfc0743838725fb1d2103d9c05fc50babcb762e0bca30b6d2a30d552a72da2e")),
-    (("tasks=60", "charging=false"), (1512, "e6c74933588ac6be180b1333584f5f08b9115bbd130d22a07518b76e1f43e849")),
+    (("tasks=60", "charging=true"), (1533, "5658efbdb6ae55a74599fa749901d9b2623975cce073a8a2208076ae45f6e38b")),
+    (("tasks=60", "charging=false"), (1512, "0ec56ce132f3d32a1f6b3f7ec0ba86f87ab32e196a0916f3b1616f84b7061082")),
     (("tasks=60", "charging=true", "planner=pibt"),
-     (1423, "64d5e688ca22a22a970d7bcd9de1192d7438015458d0a37cb65587a9bafee2f5")),
+     (1423, "6f5cdbc1769d7d53551bcb849f0d45fb0c4e722e95485ee40712cb9c4eeee8f3")),
 ])
 def test_a_recorded_episode_reads_back_as_the_recorder_of_one_call_per_event_wrote_it(tmp_path, overrides, expected):
     assert recorded_digest(tmp_path / "episode.mcap", *overrides) == expected

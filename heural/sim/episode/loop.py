@@ -36,6 +36,7 @@ from numba import njit
 from heural.sim.episode import events, fleet, ledger, look_ahead, metrics, schedule, tasks
 from heural.sim.episode.states import ASIDE, CHARGING, IDLE, STRANDED, TO_DEST, TO_DOCK, TO_ORIGIN
 from heural.sim.rules import battery
+from heural.sim.rules.dispatch import RESCUE, RESERVE
 from heural.sim.world.distances import bfs_row
 
 NONE = -1
@@ -139,6 +140,7 @@ def advance(f_ints, f_floats, f_flags, leg_cells, leg_moves, queue, l_ints, l_fl
         if la_bounds[look_ahead.SIZE] and nums[1] < cap:
             return DECIDE, t, nums[1], nums[0], NONE, 0, 0
         if counts[metrics.DELIVERED] == t_gen.shape[0]:
+            metrics.finish_charges(counts, state == CHARGING, charge_end, t)
             return FINISH, t, nums[1], nums[0], NONE, 0, 0
         event = schedule.next_time(due)
         arrival = tasks.arrival(t_gen, la_bounds[look_ahead.TAIL])
@@ -172,12 +174,16 @@ def _on_event(ep, nums, j, t):
         fleet.charged(ep.soc, ep.state, ep.intent_state, ep.intent_goal, j, ep.bat[3])
         return LEAVE_DOCK, ep.dock_of[j], 0
     if st == STRANDED:
+        # Rescued: charged in place to the level it charges below (bat[2]), from which a dock is in reach.
         fleet.rescued(ep.soc, j, ep.bat[2])
         return _resume(ep, j, t)
+    if st == IDLE and ep.bat[RESERVE]:
+        # Pushed below the charging level while idle (the `reserve` rule, heural.sim.motion.stepwise).
+        return _next_job(ep, j, t)
     leg, steps = fleet.end_leg(ep.cell, ep.leg_len, ep.leg_cells, ep.leg_moves, j)
     fleet.spent(ep.soc, j, metrics.moved(ep.counts, leg, steps, ep.soc[j], ep.charging, ep.bat[0]))
     # An intent on a task or dock leg: the motion cut it where the charge runs out (or short of it, or to its
-    # one cell: the robot must stay, heural.sim.motion.traffic.start_leg); an aside may use the last of the
+    # one cell: the robot must stay, heural.sim.motion.leg_start.start_leg); an aside may use the last of the
     # charge, or leave a robot queuing for a dock too little to get there. Then the robot strands where it
     # stands until its rescue; with charge left on a cut leg it plans again.
     cut = st != ASIDE and ep.intent_state[j] != NONE
@@ -186,8 +192,8 @@ def _on_event(ep, nums, j, t):
         left < _d(ep.table, ep.neighbors, ep.cell[j], ep.intent_goal[j])
     if (cut or st == ASIDE) and left == 0 or short or (cut and steps == 0):
         fleet.strand(ep.state, j)
-        metrics.stranded(ep.counts, np.int64(ep.bat[4]))
-        schedule.at(ep.due, t + np.int64(ep.bat[4]), j)
+        metrics.stranded(ep.counts, np.int64(ep.bat[RESCUE]))
+        schedule.at(ep.due, t + np.int64(ep.bat[RESCUE]), j)
         return GO, 0, 0
     if cut:
         return START_LEG, ep.intent_state[j], ep.intent_goal[j]
@@ -202,9 +208,15 @@ def _on_event(ep, nums, j, t):
         metrics.deliver(ep.counts, ep.latencies, t, ep.t_gen[k], ep.started[k])
         return _next_job(ep, j, t)
     if st == TO_DOCK:
+        dock = ep.docks[ep.dock_of[j]]
+        if ep.cell[j] != dock:
+            # On the dock's approach (the `reserve` rule, heural.sim.motion.queues): it steps on when its turn comes.
+            return START_LEG, TO_DOCK, dock
         end = t + _charge_steps(ep.soc[j], ep.bat[3], ep.bat[1])
+        if ep.bat[RESERVE]:
+            ledger.docked(ep.dock_free_at, ep.dock_of[j], ep.charge_end[j], end)
         fleet.begin_charge(ep.state, ep.charge_start, ep.charge_end, j, t, end)
-        metrics.charge_visit(ep.counts)
+        metrics.charge_visit(ep.counts, end - t)
         schedule.at(ep.due, end, j)
         _reanchor(ep, j, 0, 0)
         return GO, 0, 0

@@ -15,7 +15,8 @@ rules the solver knows nothing of are kept here, A*'s wherever they apply:
   Two robots with one goal would push each other off it in turn, and a robot aimed at a
   fixed robot's cell waits beside it with ever higher priority, a wall in an aisle.
 - **Docks.** As with A*, only the head of a dock's queue heads there, once the robot before
-  it has charged; the others wait where they are.
+  it has charged; by the `reserve` dock rule the robot next after it heads for the dock's
+  approach, if nobody owns it, and waits there; the others wait where they are.
 - **Parking.** Idle and waiting robots get their own cell as goal at every step, so one
   pushed aside stays where it lands. Charging robots, and robots loading or unloading
   (`service_steps`), are fixed.
@@ -47,7 +48,7 @@ from heural.sim.episode.metrics import EpisodeMetrics
 from heural.sim.motion.protocol import MotionSetup, Stuck
 from heural.sim.episode import loop
 from heural.sim.episode.events import UNLOGGED
-from heural.sim.motion.queues import Queues, Queuing
+from heural.sim.motion.queues import Queues, Queuing, approaches, dock_goal
 from heural.sim.episode.schedule import Schedule
 
 
@@ -79,6 +80,8 @@ class Stepwise(Queuing):
         for name in self.ARRAYS:
             setattr(self, name, np.full(fleet.n, NONE, dtype=np.int64))
         self.queues = Queues(fleet.n, setup.layout.grid.n_free, len(setup.layout.docks))
+        # Each dock's approach cell by the `reserve` dock rule (heural.sim.motion.queues, approaches).
+        self.approach = approaches(setup)
         self.rebuild()
 
     def rebuild(self) -> None:
@@ -104,7 +107,8 @@ class Stepwise(Queuing):
             _fleet.cut(f.intent_state, f.intent_goal, j, state, goal)
             self._strand(j, t)
             return False
-        if not self._may_go(j, state, goal):
+        to = self._dock_goal(j, goal, t) if state == TO_DOCK else goal
+        if to == NONE or not self._may_go(j, goal, to):
             if self.rate and _fleet._moves_left(f.soc[j], self.rate) < self.distances.d(int(f.cell[j]), goal):
                 # Too little charge to reach the goal and a turn to wait: an obstacle that cannot make way.
                 _fleet.cut(f.intent_state, f.intent_goal, j, state, goal)
@@ -112,6 +116,7 @@ class Stepwise(Queuing):
                 return False
             f.wait(j, state, goal, t)
             return False
+        goal = to
         cell = int(f.cell[j])
         self.metrics.waited(f.set_off(j, Leg(j, t, np.array([cell], dtype=np.int32)), t))
         self.goal[j], self.owner[goal] = goal, j
@@ -172,12 +177,19 @@ class Stepwise(Queuing):
                 self._run_flat(j, until)
 
     # ----------------------------------------------------------------- the rules
-    def _may_go(self, j: int, state: int, goal: int) -> bool:
-        """Whether j heads for `goal` now: first in its dock's queue, and nobody else owning the goal or
-        queuing for it before j. If another robot stands in its way, j joins the goal's queue."""
+    def _dock_goal(self, j: int, dock: int, t: int) -> int:
+        """Where j, booked on the dock on cell `dock`, heads now: the dock, its approach, or NONE (it waits)."""
+        q, f = self.queues, self.fleet
+        return int(dock_goal(q.dock_first, q.dock_next, self.approach, f.waiting, self.schedule.due, f.dock_of[j], j,
+                             f.cell[j], dock, t))
+
+    def _may_go(self, j: int, goal: int, to: int) -> bool:
+        """Whether j heads for `to` now: nobody else owning `goal` or queuing for it before j (if another
+        robot stands in its way, j joins the goal's queue). `to` is `goal`, or by the `reserve` rule the
+        approach of j's dock, taken only while nobody owns it or queues for it."""
         queues = self.queues
-        if state == TO_DOCK and queues.first_at_dock(self.fleet.dock_of[j]) != j:
-            return False
+        if to != goal:
+            return self.owner[to] == NONE and queues.first_for(to) == NONE
         first = queues.first_for(goal)
         if self.owner[goal] != NONE or first not in (NONE, j):
             queues.queue_for(goal, j)
@@ -216,8 +228,12 @@ class Stepwise(Queuing):
         self.schedule.at(t, j)
 
     def _pushed(self, rows: np.ndarray, nxt: np.ndarray, t: int) -> None:
-        """Parked robots `rows` were pushed onto their `nxt` cells: they stay there, and pay the move
-        (as EpisodeMetrics.moved counts one move each); the idle ones are free where they landed."""
+        """Parked robots `rows` were pushed onto their `nxt` cells at step t: they stay there, and pay the
+        move (as EpisodeMetrics.moved counts one move each); the idle ones are free where they landed.
+        One pushed onto its last move's charge strands there. By the `reserve` dock rule an idle one
+        pushed below `threshold + reserve` has an event at t, at which it goes to charge
+        (heural.sim.episode.loop, `_on_event`): pushes cost charge, and an idle robot has no event of
+        its own to notice it by."""
         f = self.fleet
         self.metrics.pushed(rows.size, f.pushed(rows, nxt, self.charging, self.battery.discharge_per_move))
         self.ledger.pushed(rows[f.state[rows] == IDLE], f.cell, f.soc)
@@ -225,6 +241,10 @@ class Stepwise(Queuing):
             for j in rows.tolist():
                 if _spent(0, f.soc[j], self.rate):
                     self._strand(j, t)
+        if self.charging and self.battery.reserves:
+            idle = rows[f.state[rows] == IDLE]
+            for j in idle[f.soc[idle] < self.battery.charge_below].tolist():
+                self.schedule.at(t, j)
 
     def _strand(self, j: int, t: int) -> None:
         """Parked robot j, with no move's charge left at step t (pushed onto its last, or told to set off

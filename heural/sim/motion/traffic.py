@@ -7,7 +7,9 @@ does not waits where it stands, where others may move it aside, until it is woke
 retry comes. The rules:
 
 - **Goal and dock queues** (heural.sim.motion.queues, which PIBT shares): a robot may plan to a goal
-  only when nobody queues before it, and to a dock only at the head of the dock's queue. A
+  only when nobody queues before it, and to a dock only at the head of the dock's queue; by the
+  `reserve` dock rule the robot next after the head plans to the dock's approach, if nobody holds
+  it, and waits there (a waiting robot may be sent aside, to let the robot on the dock out). A
   robot that finds its goal taken by a robot that cannot move starts the goal's queue; a
   robot plans its way there once it heads it, and leaves the queue when it gets a plan.
 - **Back-off.** A robot whose plans keep failing tries again after 1, 2, 4, ... steps since
@@ -17,8 +19,9 @@ retry comes. The rules:
 
 The table is episode state: its per-cell arrays (`cells`) are saved, and a fork's or a
 restored episode's table is rebuilt from them and the fleet's legs (heural.planning.reservation).
-Its `advance` runs the episode's compiled loop with the common leg start in the same call, so a
-leg that sets off (or a robot that waits for its turn) costs no round trip to Python.
+Its `advance` runs the episode's compiled loop with the common leg start (heural.sim.motion.leg_start)
+in the same call, so a leg that sets off (or a robot that waits for its turn) costs no round trip to
+Python.
 This is the `heural.sim.motion.protocol.Motion` of `planner=astar`: legs are planned whole, so robots move along them between events without
 being looked at.
 """
@@ -28,16 +31,16 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from heural.planning.planner import Leg, PlanResult, _plan_leg
-from heural.planning.reservation import ALWAYS, ReservationTable, _reserve, extended, held_by, last_stop
-from heural.sim.episode import fleet as _fleet, loop as _loop, metrics as _metrics, schedule as _schedule
-from heural.sim.episode.fleet import ASIDE, NONE, STATE_NAMES, TASK_LEGS, TO_DEST, TO_DOCK, TO_ORIGIN, Fleet
+from heural.planning.planner import Leg, PlanResult
+from heural.planning.reservation import ReservationTable
+from heural.sim.episode import fleet as _fleet, loop as _loop, metrics as _metrics
+from heural.sim.episode.fleet import ASIDE, NONE, STATE_NAMES, TO_DEST, TO_DOCK, TO_ORIGIN, Fleet
 from heural.sim.episode.ledger import Ledger
 from heural.sim.episode.metrics import EpisodeMetrics
 from heural.sim.motion.protocol import MotionSetup, Stuck
 from heural.sim.episode.events import UNLOGGED
-from heural.sim.motion import queues as _queues
-from heural.sim.motion.queues import Queues, Queuing
+from heural.sim.motion.leg_start import BLOCKED, SET_OFF, WAITS, got_leg, moves_left, start_leg
+from heural.sim.motion.queues import Queues, Queuing, approaches
 from heural.sim.episode.schedule import Schedule
 
 
@@ -69,6 +72,8 @@ class Traffic(Queuing):
         # them until `rebuild` gives its table a copy.
         self.cells = self.table.cells
         self.queues = Queues(fleet.n, setup.layout.grid.n_free, len(setup.layout.docks))
+        # Each dock's approach cell by the `reserve` dock rule (heural.sim.motion.queues, approaches).
+        self.approach = approaches(setup)
         # Per robot: the step its plans began to fail, NONE while they do not.
         self.fail_since = np.full(fleet.n, NONE, dtype=np.int64)
         # What the compiled leg start in `advance` found for the leg it left to `start_leg`, if any.
@@ -88,7 +93,8 @@ class Traffic(Queuing):
         leg start it leaves to Python (`START_LEG`) goes on from what it found (`start_leg`)."""
         q, tb, sp = self.queues, self.table, self.planner.space
         *stop, found, value = advance(
-            *args, q.goal_first, q.goal_next, q.goal_of, q.dock_first, self.fail_since, tb.stamp, tb.owner, tb.base,
+            *args, q.goal_first, q.goal_next, q.goal_of, q.dock_first, q.dock_next, self.approach, self.fail_since,
+            tb.stamp, tb.owner, tb.base,
             tb.cells, self.planner.slack, sp.max_expansions, sp.nodes, sp.index, sp.seen, sp.mark, sp.buckets, sp.path,
             self.service_steps)
         self._found = None if found == NONE else (int(found), int(value))
@@ -105,11 +111,14 @@ class Traffic(Queuing):
         """
         f, q, tb, sp = self.fleet, self.queues, self.table, self.planner.space
         found, self._found = self._found, None
+        near = self.planner.distances.row(int(self.approach[f.dock_of[j]])) if state == TO_DOCK and self.approach.size \
+            else EMPTY_ROW
         status, value = found if found is not None else start_leg(
             f.ints, f.floats, f.flags, f.leg_cells, f.leg_moves, q.goal_first, q.goal_next, q.goal_of, q.dock_first,
-            self.schedule.due, self.fail_since, self.planner.neighbors, self.planner.distances.row(goal), tb.stamp,
-            tb.owner, tb.base, tb.cells, self.planner.slack, sp.max_expansions, sp.nodes, sp.index, sp.seen, sp.mark,
-            sp.buckets, sp.path, j, state, goal, t, self.service_steps, self.rate)
+            q.dock_next, self.approach, self.schedule.due, self.fail_since, self.planner.neighbors,
+            self.planner.distances.row(goal), near, tb.stamp, tb.owner, tb.base, tb.cells, self.planner.slack,
+            sp.max_expansions, sp.nodes, sp.index, sp.seen, sp.mark, sp.buckets, sp.path, j, state, goal, t,
+            self.service_steps, self.rate)
         if status == SET_OFF:
             self._set_off(j, state, t, value)
             return True
@@ -203,108 +212,16 @@ class Traffic(Queuing):
         return max(t + min(max(1, waited), self.max_backoff), blocked_until + 1)
 
 
-# What the compiled `start_leg` did: j set off (the value: the steps it waited), waits for its turn,
-# cannot plan while the goal's holder cannot move (the value: that robot), or found no plain path.
-SET_OFF, WAITS, BLOCKED, NO_PATH = range(4)
-
-
-@njit(cache=True)
-def moves_left(soc, rate):
-    """The moves each robot's charge covers at `rate` % a move (heural.sim.rules.battery.moves_left)."""
-    out = np.empty(soc.shape[0], dtype=np.int64)
-    for j in range(soc.shape[0]):
-        out[j] = _fleet._moves_left(soc[j], rate)
-    return out
-
-
-@njit(cache=True)
-def start_leg(f_ints, f_floats, f_flags, leg_cells, leg_moves, goal_first, goal_next, goal_of, dock_first, due,
-              fail_since, neighbors, h, stamp, owner, base, cells, slack, max_expansions, nodes, index, seen, mark,
-              buckets, path, j, s, goal, t, service_steps, rate):
-    """Robot j heads for `goal` in RobotState s at step t: the goal and dock queues' turn (module
-    docstring), then the planner's holder rule and plain search (heural.planning.planner.Planner.plan),
-    and the leg set off (`got_leg`). Returns (status, value): the statuses above. The fleet comes as
-    its blocks (`Fleet.ints`, `Fleet.floats`, `Fleet.flags`): numba unboxes each argument, so fewer is faster.
-
-    With a battery (`rate` % a move, else 0) the leg is cut where j's charge runs out, at the latest
-    cell where it may stop (heural.planning.reservation.last_stop), before it is reserved; a cut
-    that would not leave the start while j has charge is no plain path; a robot with no move left
-    strands at once, whatever its turn, and so does one that must wait its turn without the charge
-    to reach its goal."""
-    state, wait_since, intent_state, intent_goal = (f_ints[_fleet.STATE], f_ints[_fleet.WAIT_SINCE],
-                                                    f_ints[_fleet.INTENT_STATE], f_ints[_fleet.INTENT_GOAL])
-    dock_of, cell, leg_t0, leg_len = f_ints[_fleet.DOCK_OF], f_ints[_fleet.CELL], f_ints[_fleet.LEG_T0], \
-        f_ints[_fleet.LEG_LEN]
-    waiting = f_flags[_fleet.WAITING]
-    _fleet.head_for(state, j, s)
-    first = goal_first[goal]
-    turn = not ((s == TO_DOCK and dock_first[dock_of[j]] != j) or (first != NONE and first != j))
-    left = _fleet._moves_left(f_floats[_fleet.SOC, j], rate) if rate else 0
-    if rate and cell[j] != goal and (left == 0 or (not turn and left < h[cell[j]])):
-        # Flat where it stands, or to wait its turn with too little charge to reach the goal (an obstacle that
-        # cannot make way): a leg of its one cell (which it holds), cut short of the goal, ends at once and the
-        # loop strands it; its queues keep it.
-        path[0] = cell[j]
-        waited = _fleet.set_off(waiting, wait_since, intent_state, intent_goal, leg_t0, leg_len, leg_cells, leg_moves,
-                                j, t, path[:1], t)
-        _fleet.cut(intent_state, intent_goal, j, s, goal)
-        fail_since[j] = NONE
-        _schedule.at(due, t, j)
-        return SET_OFF, waited
-    if not turn:
-        if first != NONE:
-            _queues.queue_for(goal_first, goal_next, goal_of, goal, j)
-        _fleet.wait(waiting, wait_since, intent_state, intent_goal, j, s, goal, t)
-        return WAITS, 0
-    movable = _fleet._movable(state, waiting, f_floats[_fleet.SOC], rate, j)
-    holder = held_by(cells, movable, j, goal)
-    if holder >= 0:
-        return BLOCKED, holder
-    n = _plan_leg(neighbors, h, stamp, owner, base, cells, movable, ALWAYS, j, cell[j], goal, t, slack,
-                  max_expansions, nodes, index, seen, mark, buckets, path, False)
-    if n < 0:
-        return NO_PATH, 0
-    if rate:
-        budget = _fleet._moves_left(f_floats[_fleet.SOC, j], rate)
-        full, n = n, last_stop(stamp, owner, base, cells, j, t, path[:n], budget)
-        if n == 1 and full > 1 and budget > 0:
-            return NO_PATH, 0
-    _reserve(stamp, owner, base, cells, j, t, path[:n])
-    return SET_OFF, got_leg(waiting, wait_since, intent_state, intent_goal, leg_t0, leg_len, leg_cells, leg_moves,
-                            goal_first, goal_next, goal_of, due, fail_since, stamp, owner, base, cells, j, s, goal,
-                            cell[j], t, path[:n], service_steps)
-
-
-@njit(cache=True)
-def got_leg(waiting, wait_since, intent_state, intent_goal, leg_t0, leg_len, leg_cells, leg_moves, goal_first,
-            goal_next, goal_of, due, fail_since, stamp, owner, base, cells, j, s, goal, start, t, path,
-            service_steps):
-    """Robot j, on `start`, got `path` (reserved, from step t) to `goal` in RobotState s: it leaves the
-    goal's queue, and the cell it leaves may be the next robot's goal; on a task leg it stays its
-    service on the goal; it sets off, its back-off starts afresh, and its event is the leg's end.
-    A path cut short of the goal (where j's charge runs out) keeps the goal as j's intent.
-    Returns the steps it waited."""
-    _queues.wake(waiting, due, _queues.claim(goal_first, goal_next, goal_of, goal), t)
-    if goal != start:
-        _queues.wake(waiting, due, goal_first[start], t)
-    cut = path[path.shape[0] - 1] != goal
-    if (s == TO_ORIGIN or s == TO_DEST) and service_steps and not cut:
-        path = extended(stamp, owner, base, cells, j, t, path, service_steps)
-    waited = _fleet.set_off(waiting, wait_since, intent_state, intent_goal, leg_t0, leg_len, leg_cells, leg_moves,
-                            j, t, path, t)
-    if cut:
-        _fleet.cut(intent_state, intent_goal, j, s, goal)
-    fail_since[j] = NONE
-    _schedule.at(due, t + path.shape[0] - 1, j)
-    return waited
+# The distance row `start_leg` gets for a dock's approach when the robot is not heading for one.
+EMPTY_ROW = np.empty(0, dtype=np.uint16)
 
 
 @njit(cache=True)
 def advance(f_ints, f_floats, f_flags, leg_cells, leg_moves, queue, l_ints, l_floats, dock_free_at, la_ints, la_bounds,
             due, counts, latencies, fixed, started, table, neighbors, docks, dock_rows, bat, charging, longest_trip, cap,
             between, rows, n_rows, t, outstanding, cont, j, got, t_end, moves, step, deciding, goal_first, goal_next,
-            goal_of, dock_first, fail_since, stamp, owner, base, cells, slack, max_expansions, nodes, index, seen, mark,
-            buckets, path, service_steps):
+            goal_of, dock_first, dock_next, approach, fail_since, stamp, owner, base, cells, slack, max_expansions,
+            nodes, index, seen, mark, buckets, path, service_steps):
     """heural.sim.episode.loop.advance with the common leg start (`start_leg`) in the same call
     (`Traffic.advance`): the loop's arguments first, then start_leg's own. Returns the loop's
     result, then (status, value) of the compiled leg start it stopped after (NONE if it did not try).
@@ -318,10 +235,11 @@ def advance(f_ints, f_floats, f_flags, leg_cells, leg_moves, queue, l_ints, l_fl
         if status != _loop.START_LEG or rows.shape[0] or not table.shape[0]:
             return status, t, outstanding, n_rows, j, a, b, NONE, 0
         rate = bat[0] if charging else 0.0
+        near_h = table[approach[f_ints[_fleet.DOCK_OF, j]]] if a == TO_DOCK and approach.shape[0] else table[b]
         found, value = start_leg(f_ints, f_floats, f_flags, leg_cells, leg_moves, goal_first, goal_next, goal_of,
-                                 dock_first, due, fail_since, neighbors, table[b], stamp, owner, base, cells, slack,
-                                 max_expansions, nodes, index, seen, mark, buckets, path, j, a, b, t, service_steps,
-                                 rate)
+                                 dock_first, dock_next, approach, due, fail_since, neighbors, table[b], near_h, stamp,
+                                 owner, base, cells, slack, max_expansions, nodes, index, seen, mark, buckets, path, j,
+                                 a, b, t, service_steps, rate)
         if found != SET_OFF and found != WAITS:
             return status, t, outstanding, n_rows, j, a, b, found, value
         got, t_end, moves = found == SET_OFF, 0, 0
