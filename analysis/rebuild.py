@@ -12,9 +12,10 @@ made to be stopped and started again:
 - an evaluation-only run stopped earlier has nothing to continue (its rows are written at the
   end), so its folder is emptied and the run starts again.
 
-The entries are in the order later ones need: PairNet's transfer runs load the checkpoints of
-the PairNet runs. `--only` keeps the folders matching any of the globs (e.g. `'table1/*'`), so
-two processes can share the machine's cores on disjoint parts. Each finished folder is printed
+The entries are in the order later ones need: PairNet's transfer runs (and the warehouse's PairNet
+trained at 10 robots) load the checkpoints of the PairNet runs. `--only` keeps the folders
+matching any of the globs (e.g. `'table1/*'`), so two processes can share the machine's cores
+on disjoint parts. Each finished folder is printed
 as `done <folder> <seconds> s`, for the caller to commit.
 """
 
@@ -83,7 +84,46 @@ def _pairnet() -> list[tuple[str, tuple[str, ...]]]:
     return runs
 
 
-RUNS = [*_table1(), *_planners(), *_pairnet()]
+# PairNet's DAgger at warehouse scale, cut to about 30 minutes a seed on this kind of machine (README, "The
+# allocator at warehouse scale"): fewer lists, fewer of the student's decisions labelled, and at 400 robots a
+# shorter teacher horizon, its decisions costing about 16 times those at 100 robots at H 20.
+WAREHOUSE_DAGGER = {
+    100: ("trainer.episodes=24", "trainer.teacher_episodes=8", "trainer.episodes_per_iteration=4",
+          "trainer.label_share=0.25", "trainer.validation_lists=3"),
+    400: ("trainer.episodes=6", "trainer.teacher_episodes=2", "trainer.episodes_per_iteration=2",
+          "trainer.label_share=0.1", "trainer.validation_lists=2", "trainer.teacher.horizon=5"),
+}
+# The rollout planner's test lists at warehouse scale: every list at 100 robots, 10 at 400, where a decision
+# forks 400 robots 5 times over its horizon.
+WAREHOUSE_ROLLOUT_LISTS = {100: 25, 400: 10}
+
+
+def _warehouse() -> list[tuple[str, tuple[str, ...]]]:
+    """The allocators on the Moving AI warehouse map (experiment=warehouse_100, warehouse_400), the similar lists:
+    the rules, the rollout, PairNet trained at 10 robots run unchanged (the charging agents above), and PairNet
+    trained there, 3 seeds each."""
+    runs = []
+    for fleet in (100, 400):
+        setting = (f"experiment=warehouse_{fleet}", "eval.sets=[similar]")
+        runs.append((f"warehouse/fleet-{fleet}_rules",
+                     (*setting, "policy=fifo", "eval.baselines=[bruteforce_aging,bruteforce,greedy_cost,lifo]",
+                      *RECORD_NONE)))
+        runs.append((f"warehouse/fleet-{fleet}_rollout",
+                     (*setting, "policy=rollout", "eval.baselines=[]", f"eval.lists={WAREHOUSE_ROLLOUT_LISTS[fleet]}",
+                      *RECORD_NONE)))
+        for seed in DRAW_SEEDS:
+            runs.append((f"warehouse/fleet-{fleet}_pairnet-10_seed-{seed}",
+                         (*setting, "agent=pairnet", "trainer.episodes=0", "eval.baselines=[]",
+                          f"policy.checkpoint={{out}}/pairnet/gauss_charging-true_seed-{seed}/checkpoints/best.pt",
+                          *RECORD_NONE)))
+            record = () if seed == 0 else RECORD_NONE
+            runs.append((f"warehouse/fleet-{fleet}_pairnet_seed-{seed}",
+                         (*setting, "agent=pairnet", f"seed={seed}", "eval.baselines=[]", "trainer.workers=1",
+                          *WAREHOUSE_DAGGER[fleet], *record)))
+    return runs
+
+
+RUNS = [*_table1(), *_planners(), *_pairnet(), *_warehouse()]
 
 
 def trains(overrides: tuple[str, ...]) -> bool:
