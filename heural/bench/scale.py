@@ -18,7 +18,8 @@ stream of random goals (heural.bench.solver), the ceiling before any warehouse r
 Per run: tasks per step (tasks over the makespan), wait steps per move, utilization, how the
 docks are used (the robots waiting for one, on average over the episode, and the episode's
 `dock_use`, the share of the docks' steps spent charging: heural.sim.episode.metrics),
-moves made at 0 % SOC, ms per task (the run's CPU time over its tasks, so that other jobs on a
+moves made at 0 % SOC (none since a robot at 0 % cannot move) and the robots that ran flat
+(`strandings`: stranded where they stood until their rescue), ms per task (the run's CPU time over its tasks, so that other jobs on a
 shared machine do not count; its wall time beside it), peak resident memory. The figures go
 to `--data` as JSON with the command, the commit and the machine, and the Markdown table and
 the PNG are rendered from them (heural.bench.scale_report); `--from` renders a data file
@@ -98,7 +99,8 @@ def run_one(planner: str, fleet: int, tasks_per_robot: int, overrides: list[str]
     span = summary["makespan"]
     return {"tasks": tasks, "cpu_seconds": time.process_time() - started,
             "dock_queue": docks.waiting / span, "docks_charging": summary["dock_use"],
-            **{k: summary[k] for k in ("makespan", "moves", "wait_steps", "utilization", "empty_moves", "seconds")},
+            **{k: summary[k] for k in ("makespan", "moves", "wait_steps", "utilization", "empty_moves", "strandings",
+                                        "seconds")},
             **_peak()}
 
 

@@ -22,9 +22,9 @@ from heural.errors import ConfigError
 
 # A run's figures in the data file; the solver's rows (PIBT alone) have no utilization or docks.
 FIGURES = ("tasks", "makespan", "wait_steps_per_move", "utilization", "dock_queue", "docks_charging",
-           "empty_moves", "ms_per_task", "ms_per_task_wall", "peak_mib")
+           "empty_moves", "strandings", "ms_per_task", "ms_per_task_wall", "peak_mib")
 # The figures the solver's rows (PIBT alone, no warehouse) leave null.
-OPTIONAL = ("utilization", "dock_queue", "docks_charging", "empty_moves")
+OPTIONAL = ("utilization", "dock_queue", "docks_charging", "empty_moves", "strandings")
 # What the data file says about how it was measured.
 HEADER = ("command", "commit", "note", "machine", "map", "tasks_per_robot", "limit", "overrides", "solver_steps")
 
@@ -87,13 +87,13 @@ def _number(value, optional: bool = False) -> bool:
 def _row(r: dict) -> list[str]:
     """The table cells after planner and fleet."""
     if "over" in r:
-        return ["", "", f"over the limit ({r['over']:g} s)", *[""] * 7]
+        return ["", "", f"over the limit ({r['over']:g} s)", *[""] * 8]
     if "stuck" in r:
-        return ["", "", f"stuck: {r['stuck']}", *[""] * 6, f"{r['peak_mib']:.0f}"]
+        return ["", "", f"stuck: {r['stuck']}", *[""] * 7, f"{r['peak_mib']:.0f}"]
     sim = r["utilization"] is not None
     return [f"{r['tasks']:,}", f"{r['makespan']:,}", f"{tasks_per_step(r):.3f}", f"{r['wait_steps_per_move']:.2f}",
             *((f"{r['utilization']:.2f}", f"{r['dock_queue']:.1f}", f"{r['docks_charging']:.2f}",
-               f"{r['empty_moves']:,}") if sim else [""] * 4),
+               f"{r['empty_moves']:,}", "" if r["strandings"] is None else f"{r['strandings']:,}") if sim else [""] * 5),
             f"{r['ms_per_task']:.2f} ({r['ms_per_task_wall']:.2f})", f"{r['peak_mib']:.0f}"]
 
 
@@ -124,8 +124,8 @@ def markdown(data: dict, data_path, plot_path) -> str:
              f"task is CPU time (wall time in brackets). `solver`: PIBT alone, {data['solver_steps']:,} steps of "
              f"random goals.", "",
              "| planner | robots | tasks | makespan | tasks / step | wait steps / move | utilization "
-             "| waiting for a dock | docks charging | moves at 0 % | ms / task | peak MiB |",
-             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+             "| waiting for a dock | docks charging | moves at 0 % | strandings | ms / task | peak MiB |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in data["runs"]:
         lines.append("| " + " | ".join([r["planner"], f"{r['fleet']:,}", *_row(r)]) + " |")
     extra = ratios(data["runs"])

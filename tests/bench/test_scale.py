@@ -15,7 +15,7 @@ from heural.errors import ConfigError
 ROOT = Path(__file__).resolve().parents[2]
 # What a run's process reports (heural.bench.scale.run_one).
 RAW = {"tasks": 1600, "makespan": 2000, "moves": 9000, "wait_steps": 900, "utilization": 0.5, "dock_queue": 12.3,
-       "docks_charging": 0.5, "empty_moves": 3, "cpu_seconds": 1.2, "seconds": 2.0, "peak_mib": 700.0}
+       "docks_charging": 0.5, "empty_moves": 0, "strandings": 3, "cpu_seconds": 1.2, "seconds": 2.0, "peak_mib": 700.0}
 HEADER = {"command": "python -m heural.bench scale", "commit": "abc1234", "note": "", "machine": "a box",
           "map": "warehouse-10-20-10-2-1.map", "tasks_per_robot": 20, "limit": 60.0, "overrides": [], "solver_steps": 3000}
 
@@ -34,11 +34,12 @@ def test_a_runs_figures_are_its_counts_over_its_tasks_and_moves():
     assert tasks_per_step(r) == 1600 / 2000
     assert r["wait_steps_per_move"] == 900 / 9000
     assert r["ms_per_task"] == pytest.approx(0.75) and r["ms_per_task_wall"] == pytest.approx(1.25)
-    assert r["empty_moves"] == 3
+    assert (r["empty_moves"], r["strandings"]) == (0, 3)
     # The solver's rows have no warehouse: no utilization, docks or SOC.
     solver = figures({"tasks": 10, "makespan": 3000, "moves": 0, "wait_steps": 5, "cpu_seconds": 0.1,
                       "seconds": 0.1, "peak_mib": 225.0})
-    assert (solver["utilization"], solver["dock_queue"], solver["empty_moves"]) == (None, None, None)
+    assert (solver["utilization"], solver["dock_queue"], solver["empty_moves"], solver["strandings"]) == \
+        (None, None, None, None)
     assert solver["wait_steps_per_move"] == 5
 
 
@@ -47,10 +48,10 @@ def test_the_table_shows_each_run_in_its_columns():
                          ("pibt", 3200, figures({"stuck": "step 9: robot 3 ...", "peak_mib": 900.0}))),
                     "d.json", "p.png")
     header, rule, *body = rows(text)
-    assert header.count(" | ") == 11 and rule == "|---" * 12 + "|"
-    assert body == ["| pibt | 1,600 | 1,600 | 2,000 | 0.800 | 0.10 | 0.50 | 12.3 | 0.50 | 3 | 0.75 (1.25) | 700 |",
-                    "| astar | 1,600 |  |  | over the limit (60 s) |  |  |  |  |  |  |  |",
-                    "| pibt | 3,200 |  |  | stuck: step 9: robot 3 ... |  |  |  |  |  |  | 900 |"]
+    assert header.count(" | ") == 12 and rule == "|---" * 13 + "|"
+    assert body == ["| pibt | 1,600 | 1,600 | 2,000 | 0.800 | 0.10 | 0.50 | 12.3 | 0.50 | 0 | 3 | 0.75 (1.25) | 700 |",
+                    "| astar | 1,600 |  |  | over the limit (60 s) |  |  |  |  |  |  |  |  |",
+                    "| pibt | 3,200 |  |  | stuck: step 9: robot 3 ... |  |  |  |  |  |  |  | 900 |"]
     lines = text.splitlines()
     assert lines[0] == "Measured by `python -m heural.bench scale` at commit abc1234."
     assert "overrides: none;" in text and "at most 60 s;" in text
@@ -91,12 +92,13 @@ def test_a_tiny_run_prints_the_table_and_writes_the_data_and_the_plot(tmp_path):
     out = subprocess.run(command, capture_output=True, text=True, check=True)
     body = [line.split(" | ") for line in rows(out.stdout)[2:]]
     assert [r[:3] for r in body] == [["| pibt", "20", "40"], ["| solver", "20", body[1][2]]]
-    assert all(len(r) == 12 for r in body)
+    assert all(len(r) == 13 for r in body)
     saved = json.loads((tmp_path / "s.json").read_text())
     pibt = saved["runs"][0]
     assert (pibt["planner"], pibt["fleet"], pibt["tasks"]) == ("pibt", 20, 40)
     # Tasks per step is tasks over makespan; without charging no move is made at 0 %.
-    assert body[0][4] == f"{40 / pibt['makespan']:.3f}" and body[0][9] == "0" and pibt["empty_moves"] == 0
+    assert body[0][4] == f"{40 / pibt['makespan']:.3f}" and body[0][9:11] == ["0", "0"]
+    assert (pibt["empty_moves"], pibt["strandings"]) == (0, 0)
     assert saved["overrides"] == ["charging=false"] and saved["command"].endswith("--limit 600 charging=false")
     assert "overrides: charging=false" in out.stdout
     assert out.stdout.splitlines()[-1] == f"plot: {tmp_path / 'scale.png'}"
