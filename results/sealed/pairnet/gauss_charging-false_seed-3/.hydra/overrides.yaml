@@ -1,0 +1,6 @@
+- experiment=table1_gauss
+- agent=pairnet
+- charging=false
+- seed=3
+- trainer.workers=1
+- eval.record=0
