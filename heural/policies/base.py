@@ -53,6 +53,9 @@ class Policy(abc.ABC):
     # What a learned policy was trained on; None for a rule, which is the same policy on any
     # fleet and task count.
     trained_on: TrainedOn | None = None
+    # (code, lead) of the compiled twin of `choose` (heural.sim.rules.allocation), for a rule that has
+    # one: a fork plays it in the compiled loop (heural.sim.episode.warehouse.Warehouse.play); None: in Python.
+    rule: tuple[int, int] | None = None
 
     def reset(self, seed: int | None) -> None:
         """Start an episode; a policy without randomness or memory has nothing to do."""

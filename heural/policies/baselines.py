@@ -6,25 +6,25 @@ newest task) fifo's mirror, so that an agent that learned a constant rule shows 
 bruteforce plus the paper's own explanation of why its agent beats bruteforce (no task left
 to pass the penalty threshold), written as a rule. All of them choose only the task; the robot is
 `select_robot`'s, so for a slot i the pair is (i, argmin_j completion[i, j]).
+
+Each deterministic rule is written once, compiled (heural.sim.rules.allocation); its `rule` names it,
+so that a fork plays it in the compiled loop (heural.sim.episode.warehouse.Warehouse.play).
 """
 
 import numpy as np
 
 from heural.policies.base import Choice, Policy
 from heural.policies.settings import AgingRule
-from heural.sim.rules.reward import step_costs
+from heural.sim.rules import allocation
+from heural.sim.rules.reward import as_array
 from heural.sim.episode.view import DecisionView
-
-
-def _bruteforce_slot(completion: np.ndarray) -> int:
-    """The slot of the (task, robot) pair that finishes earliest; ties to the lower slot, then robot."""
-    return int(np.argmin(completion, axis=None)) // completion.shape[1]
 
 
 class Fifo(Policy):
     """The task that entered the LA first: slot 0, since the LA keeps entry order."""
 
     name = "fifo"
+    rule = (allocation.FIFO, 0)
 
     def choose(self, view: DecisionView) -> Choice:
         return Choice(0)
@@ -34,6 +34,7 @@ class Lifo(Policy):
     """The task that entered the LA last: the constant rule an agent must beat to have learned anything."""
 
     name = "lifo"
+    rule = (allocation.LIFO, 0)
 
     def choose(self, view: DecisionView) -> Choice:
         return Choice(view.la_size - 1)
@@ -43,9 +44,10 @@ class Bruteforce(Policy):
     """The paper's "brute-force optimal": over every LA task x robot pair, the earliest completion by `d`."""
 
     name = "bruteforce"
+    rule = (allocation.BRUTEFORCE, 0)
 
     def choose(self, view: DecisionView) -> Choice:
-        return Choice(_bruteforce_slot(view.estimates.completion))
+        return Choice(allocation.bruteforce(view.estimates.completion, len(view.slots)))
 
 
 class Random(Policy):
@@ -67,17 +69,16 @@ class Random(Policy):
 class GreedyCost(Policy):
     """The slot with the lowest step cost of equation 1, given the robot select_robot would pick.
 
-    Equation 1 (heural.sim.rules.reward.step_costs) for all slots at once; ties go to the lower slot.
+    Equation 1 (heural.sim.rules.reward) for each slot; ties go to the lower slot.
     """
 
     name = "greedy_cost"
+    rule = (allocation.GREEDY_COST, 0)
 
     def choose(self, view: DecisionView) -> Choice:
         est = view.estimates
-        slots = np.arange(len(view.slots))
-        j = np.argmin(est.completion, axis=1)
-        *_, cost = step_costs(est.trto[slots, j], est.t_exec[slots, j], view.t_stamp, view.t, view.params.reward)
-        return Choice(int(np.argmin(cost)))
+        return Choice(allocation.greedy_cost(est.completion, est.trto, est.t_exec, view.t_stamp, len(view.slots),
+                                             view.t, as_array(view.params.reward)))
 
 
 class BruteforceAging(Policy):
@@ -94,14 +95,11 @@ class BruteforceAging(Policy):
 
     def __init__(self, options: AgingRule):
         self.lead = options.lead
+        self.rule = (allocation.BRUTEFORCE_AGING, self.lead)
 
     def choose(self, view: DecisionView) -> Choice:
-        threshold = view.params.reward.t_threshold
-        age = view.t - view.t_stamp
-        due = (age >= threshold - self.lead) & (age <= threshold)
-        if due.any():
-            return Choice(int(np.argmax(np.where(due, age, -1))))
-        return Choice(_bruteforce_slot(view.estimates.completion))
+        return Choice(allocation.bruteforce_aging(view.estimates.completion, view.t_stamp, len(view.slots), view.t,
+                                                  view.params.reward.t_threshold, self.lead))
 
 
 # The rules by their `policy` names, in the registry's order: heural.policies registers them, and the

@@ -13,10 +13,9 @@ def run_episode(setup: Setup, policy: Policy, dataset, observer: Observer | None
     wh = Warehouse(setup)
     started = time.perf_counter()
     wh.reset(dataset, observer)
-    while wh.next_decision():
-        view = wh.view()
-        choice = policy.choose(view)
-        wh.decide(choice.slot, view, probs=choice.probs)
+    # Every decision, each by `policy.choose` in Python, or by a rule's compiled twin in the compiled loop
+    # while nobody watches (the same episode either way: Warehouse.play).
+    wh.play(policy)
     seconds = time.perf_counter() - started
     summary = wh.summary()
     summary["seconds"] = seconds

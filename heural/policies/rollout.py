@@ -138,10 +138,6 @@ class Rollout(SlotPlanner):
         before = fork.cost_so_far()
         # The fork is in the state `view` describes, so its estimates serve the first decision too.
         fork.decide(slot, view)
-        for _ in range(self.horizon):
-            # With every task chosen, the rest of the fork's episode costs nothing more.
-            if fork.every_task_chosen() or not fork.next_decision():
-                break
-            fork_view = fork.view()
-            fork.decide(self.base.choose(fork_view).slot, fork_view)
+        # With every task chosen, the rest of the fork's episode costs nothing more (play stops there).
+        fork.play(self.base, self.horizon)
         return fork.cost_so_far() - before + fork.la_charge()

@@ -119,14 +119,15 @@ def test_no_module_writes_into_a_part_it_does_not_own():
     assert found == []
 
 
-def test_the_scan_finds_a_write_through_a_local_name_and_a_bare_number_and_only_into_parts():
+def test_the_scan_finds_a_write_through_a_local_name_and_to_a_whole_field_and_only_into_parts():
     owned = owners()
-    source = ("def f(self, j):\n    f, m = self.fleet, 0\n    f.state[j], x = 1, 2\n    self.metrics.cost += 1\n"
+    source = ("def f(self, j):\n    f, m = self.fleet, 0\n    f.state[j], x = 1, 2\n    self.metrics.counts += 1\n"
               "    self.table.cells[0] = m\n")
     assert foreign_writes(source, "sim/traffic.py", owned) == [
-        "sim/traffic.py:3: f.state[j], x = (1, 2)", "sim/traffic.py:4: self.metrics.cost += 1"]
+        "sim/traffic.py:3: f.state[j], x = (1, 2)", "sim/traffic.py:4: self.metrics.counts += 1"]
     # The owner writes its own fields, also on another object of its kind (a copy it builds).
-    assert foreign_writes("def f(self, new):\n    self.cost += 1\n    new.cost = 0\n", "sim/metrics.py", owned) == []
+    assert foreign_writes("def f(self, new):\n    self.counts += 1\n    new.counts = 0\n", "sim/metrics.py",
+                          owned) == []
 
 
 def test_every_part_declares_the_fields_the_fleet_and_queues_hold():

@@ -45,8 +45,11 @@ CELL, STATE, TASK, INTENT_STATE, INTENT_GOAL, WAIT_SINCE, CHARGE_START, CHARGE_E
 FLOATS = {"soc": 100.0}    # SOC where it stands (at the start of its leg, or of its charge)
 FLAGS = {"waiting": False}
 SOC = WAITING = 0          # their rows
-# Room for queued tasks a robot's row starts with; it widens for more (`assign`).
+# Room for queued tasks a robot's row starts with; it widens for more (`queue_room`).
 _QUEUE_WIDTH = 4
+# The battery rule's compiled twins (heural.sim.rules.battery writes each once).
+_after_moves, _moves_left, _after_charging = (njit(cache=True)(f) for f in (_battery.after_moves, _battery.moves_left,
+                                                                             _battery.after_charging))
 
 
 class Fleet(Part):
@@ -69,13 +72,11 @@ class Fleet(Part):
         self.queue = np.full((n, _QUEUE_WIDTH), NONE, dtype=np.int64)
 
     # ----------------------------------------------------------------- tasks
-    def assign(self, j: int, task: int) -> None:
-        """Robot j was given `task`: it joins the end of j's queue."""
+    def queue_room(self, j: int) -> None:
+        """Robot j's queue has room for one more task (widened if it had not): `enqueue` needs it."""
         m = int(self.queue_len[j])
         if m == self.queue.shape[1]:
             self.queue = np.pad(self.queue, ((0, 0), (0, m)), constant_values=NONE)
-        self.queue[j, m] = task
-        self.queue_len[j] = m + 1
 
     # ----------------------------------------------------------------- what a robot does
     def head_for(self, j: int, state: int) -> None:
@@ -172,10 +173,16 @@ class Fleet(Part):
 
 
 @njit(cache=True)
+def enqueue(queue, queue_len, j, task):
+    """Robot j was given `task`: it joins the end of j's queue (which has room: `Fleet.queue_room`)."""
+    queue[j, queue_len[j]] = task
+    queue_len[j] += 1
+
+
+@njit(cache=True)
 def take_task(queue, queue_len, task, j):
     """Robot j starts the first task of its queue: it carries it out from now; returns it."""
-    m = queue_len[j]
-    first = queue[j, 0]
+    m, first = queue_len[j], queue[j, 0]
     queue[j, :m - 1] = queue[j, 1:m].copy()
     queue_len[j] = m - 1
     task[j] = first
@@ -191,8 +198,7 @@ def deliver(task, j):
 @njit(cache=True)
 def stand_idle(state, intent_state, intent_goal, j):
     """Robot j has nothing to do: idle, with no intent."""
-    state[j] = IDLE
-    intent_state[j] = intent_goal[j] = NONE
+    state[j], intent_state[j], intent_goal[j] = IDLE, NONE, NONE
 
 
 @njit(cache=True)
@@ -204,8 +210,7 @@ def book_dock(dock_of, charge_end, j, k, end):
 @njit(cache=True)
 def begin_charge(state, charge_start, charge_end, j, t, end):
     """Robot j, on its dock, charges from step t to step `end`."""
-    state[j] = CHARGING
-    charge_start[j], charge_end[j] = t, end
+    state[j], charge_start[j], charge_end[j] = CHARGING, t, end
 
 
 @njit(cache=True)
@@ -288,10 +293,6 @@ def _follow(cells, leg_len, leg_cells, leg_moves):
             leg_len[j] = k + 1
 
 
-_after_moves = njit(cache=True)(_battery.after_moves)
-_moves_left = njit(cache=True)(_battery.moves_left)
-
-
 @njit(cache=True)
 def _movable(state, waiting, soc, rate, planning):
     movable = np.empty(state.shape[0], dtype=np.bool_)
@@ -317,7 +318,6 @@ def strand(state, j):
 def rescued(soc, j, level):
     """Robot j was charged in place to `level` (its rescue)."""
     soc[j] = max(soc[j], level)
-_after_charging = njit(cache=True)(_battery.after_charging)
 
 
 @njit(cache=True)

@@ -6,7 +6,8 @@ task is assigned, and re-anchored (`reanchor`) on the real plan when a leg is pl
 charge begins, since a plan may be longer than `d`: the queue of tasks still waiting for
 the robot is then folded onto that real end. `dock_free_at[k]` is when dock k's last booked
 charge ends. The ledger alone writes these arrays; the other parts ask it by the rule, and the
-compiled loop (heural.sim.episode.loop) by this module's kernels (`free`, `book_dock`, `reanchor`).
+compiled decision and loop (heural.sim.episode.decision, loop) by this module's kernels (`assign`, `free`,
+`book_dock`, `reanchor`).
 """
 
 import numpy as np
@@ -43,12 +44,6 @@ class Ledger(Part):
         return self.dispatcher.estimate(origins, carry, now, self.free_at, self.end_cell, self.end_soc,
                                         self.dock_free_at)
 
-    def assign(self, j: int, est: Estimates, i: int, dest: int) -> None:
-        """Robot j was given task i of `est` (whose destination is `dest`): it is free after it."""
-        self.free_at[j] = est.completion[i, j]
-        self.end_cell[j] = dest
-        self.end_soc[j] = est.end_soc[i, j]
-
     def aside(self, j: int, t: int, cell: int) -> None:
         """Idle robot j was sent aside: it is free where its aside leg ends, at step t on `cell`."""
         self.free_at[j], self.end_cell[j] = t, cell
@@ -56,6 +51,12 @@ class Ledger(Part):
     def pushed(self, rows: np.ndarray, cells: np.ndarray, socs: np.ndarray) -> None:
         """Idle robots `rows` were pushed aside: each is free where it landed, cells[j] with socs[j]."""
         self.end_cell[rows], self.end_soc[rows] = cells[rows], socs[rows]
+
+@njit(cache=True)
+def assign(ints, floats, j, completion, dest, end_soc):
+    """Robot j was given a task it completes at step `completion` on `dest` with `end_soc`: it is free after it."""
+    ints[FREE_AT, j], ints[END_CELL, j], floats[END_SOC, j] = completion, dest, end_soc
+
 
 @njit(cache=True)
 def free(free_at, end_cell, end_soc, j, t, cell, soc):

@@ -84,13 +84,16 @@ class LookAhead(Part):
         """int64 [K]: t_stamp of each slot of `slots()`."""
         return self.stamps[self._slot_of[self.size]] if self.size else self.stamps[:0]
 
-    def take(self, slot: int) -> tuple[int, int]:
-        """Remove the task in `slot` (and so all its copies); returns (task, t_stamp)."""
+    def check(self, slot: int) -> None:
+        """Raise IndexError unless `slot` is one of the K slots of a decision (there are none while the LA is empty)."""
         if not 0 <= slot < (self.k if self.size else 0):
             raise IndexError(f"LA slot {slot} outside 0..{(self.k if self.size else 0) - 1}")
-        i = slot if slot < self.size else 0
-        self.bounds[SIZE] -= 1
-        return _take(self.tasks, self.stamps, i, self.size + 1)
+
+    def take(self, slot: int) -> tuple[int, int]:
+        """Remove the task in `slot` (and so all its copies); returns (task, t_stamp)."""
+        self.check(slot)
+        task, t_stamp = take(self.ints, self.bounds, slot)
+        return int(task), int(t_stamp)
 
     def __len__(self) -> int:
         return self.size
@@ -122,10 +125,13 @@ def fill(tasks, stamps, bounds, now):
 
 
 @njit(cache=True)
-def _take(tasks, stamps, i, size):
-    """The task in LA place i leaves: those entered after it move up a place, so the LA stays in order
-    of entry; returns (task, t_stamp) of the one that left."""
+def take(ints, bounds, slot):
+    """The task in `slot` leaves (a copy of slot 0 is slot 0's task): those entered after it move up a
+    place, so the LA stays in order of entry; returns (task, t_stamp) of the one that left."""
+    tasks, stamps, size = ints[TASKS], ints[STAMPS], bounds[SIZE]
+    i = slot if slot < size else 0
     taken = (tasks[i], stamps[i])
     for k in range(i, size - 1):
         tasks[k], stamps[k] = tasks[k + 1], stamps[k + 1]
+    bounds[SIZE] = size - 1
     return taken

@@ -20,6 +20,11 @@ stopped (`cont`):
   and nobody watches) or stops with `MOVE` (the step) for the observer and the motion's `move`,
   then `MOVED`.
 
+A decision is the policy's, in Python (`DECIDE`; the warehouse goes on with `AFTER_DECISION`),
+unless the loop is to play a rule (`ctl`, `PLAYS`: `Warehouse.play`, in a fork nobody watches):
+then it takes the next `PLAYS` decisions itself, each by the rule's compiled choice
+(heural.sim.episode.decision), and stops with `DECIDED` after the last.
+
 The motion runs this loop (`Motion.advance`): A*'s (heural.sim.motion.traffic) calls it from a
 compiled call of its own that starts the common legs itself, so only the rest stop in Python.
 The parts come as their blocks (heural.sim.episode.parts, ROWS), numba's cost being per argument.
@@ -33,23 +38,27 @@ from collections import namedtuple
 import numpy as np
 from numba import njit
 
-from heural.sim.episode import events, fleet, ledger, look_ahead, metrics, schedule, tasks
+from heural.sim.episode import decision, events, fleet, ledger, look_ahead, metrics, schedule, tasks
 from heural.sim.episode.states import ASIDE, CHARGING, IDLE, STRANDED, TO_DEST, TO_DOCK, TO_ORIGIN
 from heural.sim.rules import battery
 from heural.sim.rules.dispatch import RESCUE, RESERVE
-from heural.sim.world.distances import bfs_row
+from heural.sim.world.distances import bfs_rows as _bfs_rows, d_or_bfs as _d
 
 NONE = -1
 # What `advance` stopped for (module docstring).
 GO, DECIDE, FINISH, START_LEG, DOCK_LEG, LEAVE_DOCK, ADVANCE, MOVE, NOTHING_LEFT, DECIDED = range(10)
 # Where it goes on from.
 ON, LEG_DONE, DOCK_DONE, DOCK_LEFT, STEP, MOVED, AFTER_DECISION = range(7)
+# The places of `ctl`, the loop's control between calls: whether it goes on after a decision, how many
+# decisions it is still to take itself, and by which rule (heural.sim.rules.allocation) with what lead.
+DECIDING, PLAYS, RULE, LEAD = range(4)
 
 # The arrays every rule of the loop reads, by name: what `advance` unpacks from the parts' blocks once a call.
 Episode = namedtuple("Episode", (
     "cell soc state task waiting intent_state intent_goal charge_start charge_end dock_of leg_len leg_cells "
     "leg_moves queue queue_len free_at end_cell end_soc dock_free_at la_tasks la_stamps la_bounds due counts "
-    "latencies t_gen origin dest carry started table neighbors docks dock_rows bat charging longest_trip rows"))
+    "latencies t_gen origin dest carry started table neighbors docks dock_rows bat charging longest_trip rows "
+    "l_ints l_floats la_ints figures reward"))
 
 _is_full = njit(cache=True)(battery.is_full)
 _needs_charge = njit(cache=True)(battery.needs_charge)
@@ -58,33 +67,17 @@ _moves_left = njit(cache=True)(battery.moves_left)
 
 
 @njit(cache=True)
-def _bfs_rows(neighbors, goals):
-    """rows[i] = d(., goals[i]), by breadth-first search: the distances of a map too large for the
-    all-pairs table (which is then empty), as heural.sim.world.distances computes them."""
-    rows = np.empty((goals.shape[0], neighbors.shape[0]), dtype=np.uint16)
-    for i in range(goals.shape[0]):
-        bfs_row(neighbors, goals[i], rows[i])
-    return rows
-
-
-@njit(cache=True)
-def _d(table, neighbors, a, goal):
-    """d(a, goal): from the all-pairs table, or its breadth-first search where the table is empty."""
-    if table.shape[0]:
-        return np.int64(table[goal, a])
-    return np.int64(_bfs_rows(neighbors, np.array([goal]))[0, a])
-
-
-@njit(cache=True)
 def advance(f_ints, f_floats, f_flags, leg_cells, leg_moves, queue, l_ints, l_floats, dock_free_at, la_ints, la_bounds,
             due, counts, latencies, fixed, started, table, neighbors, docks, dock_rows, bat, charging, longest_trip, cap,
-            between, rows, n_rows, t, outstanding, cont, j, got, t_end, moves, step, deciding):
+            between, rows, n_rows, t, outstanding, cont, j, got, t_end, moves, step, ctl, figures, reward):
     """Go on from `cont` (module docstring) at step t, and run the loop until it must stop.
 
     Returns (status, t, outstanding, n_rows, robot, a, b): why it stopped and with what, the step,
     the tasks given and not delivered, and the log's row count (rows: `EventLog.table`, empty when
-    unwatched). With `deciding` (`Warehouse.decide`, after a decision), it fills the LA once it has
-    gone on and stops (`DECIDED`) instead of running the loop."""
+    unwatched). With ctl[DECIDING] (`Warehouse.decide`, after a decision), it fills the LA once it has
+    gone on and stops (`DECIDED`) instead of running the loop, unless it is playing a rule (module
+    docstring). `figures` are the metrics' sums of equation 1, `reward` its constants
+    (heural.sim.rules.reward.as_array)."""
     # The parts come as blocks, one array per dtype (numba unboxes each argument), their fields rows of them.
     cell, state, task, intent_state, intent_goal = (f_ints[fleet.CELL], f_ints[fleet.STATE], f_ints[fleet.TASK],
                                                     f_ints[fleet.INTENT_STATE], f_ints[fleet.INTENT_GOAL])
@@ -99,7 +92,7 @@ def advance(f_ints, f_floats, f_flags, leg_cells, leg_moves, queue, l_ints, l_fl
     ep = Episode(cell, soc, state, task, waiting, intent_state, intent_goal, charge_start, charge_end, dock_of, leg_len,
                  leg_cells, leg_moves, queue, queue_len, free_at, end_cell, end_soc, dock_free_at, la_tasks, la_stamps,
                  la_bounds, due, counts, latencies, t_gen, origin, dest, carry, started, table, neighbors, docks,
-                 dock_rows, bat, charging, longest_trip, rows)
+                 dock_rows, bat, charging, longest_trip, rows, l_ints, l_floats, la_ints, figures, reward)
     nums = np.array([n_rows, outstanding])
     status, a, b = GO, 0, 0
     if cont == LEG_DONE:
@@ -124,12 +117,14 @@ def advance(f_ints, f_floats, f_flags, leg_cells, leg_moves, queue, l_ints, l_fl
         t = nxt
     elif cont == MOVED:
         t = step
-    if status != GO:
-        return status, t, nums[1], nums[0], j, a, b
-    if deciding:
-        _fill_la(ep, nums, t)
-        return DECIDED, t, nums[1], nums[0], NONE, 0, 0
     while True:
+        if status != GO:
+            return status, t, nums[1], nums[0], j, a, b
+        if ctl[DECIDING]:
+            _fill_la(ep, nums, t)
+            ctl[DECIDING] = 0
+            if not ctl[PLAYS] or counts[metrics.DECISIONS] == t_gen.shape[0]:
+                return DECIDED, t, nums[1], nums[0], NONE, 0, 0
         k = schedule.pop(due, t)
         while k != NONE:
             status, a, b = _on_event(ep, nums, k, t)
@@ -138,7 +133,13 @@ def advance(f_ints, f_floats, f_flags, leg_cells, leg_moves, queue, l_ints, l_fl
             k = schedule.pop(due, t)
         _admit_arrivals(ep, nums, t)
         if la_bounds[look_ahead.SIZE] and nums[1] < cap:
-            return DECIDE, t, nums[1], nums[0], NONE, 0, 0
+            j = _play(ep, nums, t, ctl)
+            if j == NONE:
+                return DECIDE, t, nums[1], nums[0], NONE, 0, 0
+            # Then as after a decision of the policy's (AFTER_DECISION).
+            if state[j] == IDLE and not waiting[j]:
+                status, a, b = _next_job(ep, j, t)
+            continue
         if counts[metrics.DELIVERED] == t_gen.shape[0]:
             metrics.finish_charges(counts, state == CHARGING, charge_end, t)
             return FINISH, t, nums[1], nums[0], NONE, 0, 0
@@ -151,6 +152,22 @@ def advance(f_ints, f_floats, f_flags, leg_cells, leg_moves, queue, l_ints, l_fl
         if event == NONE:
             return NOTHING_LEFT, t, nums[1], nums[0], NONE, 0, 0
         t = max(event, t + 1)
+
+
+@njit(cache=True)
+def _play(ep, nums, t, ctl):
+    """The decision due at step t, by the rule the loop plays (module docstring): the robot given the task,
+    or NONE if the loop is not playing one, or cannot take this decision itself (it is left to Python)."""
+    if not ctl[PLAYS] or ep.rows.shape[0] or not ep.table.shape[0]:
+        return NONE
+    j = decision.by_rule(ctl[RULE], ctl[LEAD], t, ep.la_ints, ep.la_bounds, ep.queue, ep.queue_len, ep.l_ints,
+                         ep.l_floats, ep.dock_free_at, ep.counts, ep.figures, ep.origin, ep.dest, ep.carry, ep.table,
+                         ep.dock_rows, ep.docks, ep.charging, ep.bat, ep.reward)
+    if j != NONE:
+        nums[1] += 1
+        ctl[PLAYS] -= 1
+        ctl[DECIDING] = 1
+    return j
 
 
 @njit(cache=True)

@@ -8,9 +8,11 @@ from heural.sim.rules import battery as _battery
 
 # The realized counts, one int64 each in `EpisodeMetrics.counts`, where the compiled loop adds to them.
 COUNTS = ("moves", "wait_steps", "charging_visits", "empty_moves", "busy_steps", "delivered", "makespan", "strandings",
-          "stranded_steps", "charging_steps")
+          "stranded_steps", "charging_steps", "decisions")
 (MOVES, WAIT_STEPS, CHARGING_VISITS, EMPTY_MOVES, BUSY_STEPS, DELIVERED, MAKESPAN, STRANDINGS, STRANDED_STEPS,
- CHARGING_STEPS) = range(len(COUNTS))
+ CHARGING_STEPS, DECISIONS) = range(len(COUNTS))
+# Equation 1's sums over the decisions, one float64 each in `EpisodeMetrics.figures`.
+FIGURES = ("trto", "ttgt", "penalty", "cost")
 
 _after_moves = njit(cache=True)(_battery.after_moves)
 _moves_left = njit(cache=True)(_battery.moves_left)
@@ -21,31 +23,22 @@ class EpisodeMetrics(Part):
 
     The latency of the i-th delivery is `latencies[i]`, for i below `delivered`: room for every
     task of the episode (`n_tasks`) is made at the start, so a delivery writes one number. The
-    realized counts (`COUNTS`, each readable by its name) are one array, which the compiled
-    loop (heural.sim.episode.loop) adds to through this module's kernels.
+    realized counts (`COUNTS`) and equation 1's sums (`FIGURES`), each readable by its name, are
+    two arrays, which the compiled loop (heural.sim.episode.loop) adds to through this module's kernels.
     """
 
-    NUMBERS = ("decisions", "trto", "ttgt", "penalty", "cost")
-    ARRAYS = ("counts", "latencies")
+    ARRAYS = ("counts", "latencies", "figures")
 
     def __init__(self, n_robots: int, n_tasks: int, n_docks: int):
         self.n_robots, self.n_docks = n_robots, n_docks
-        self.decisions, self.trto, self.ttgt, self.penalty, self.cost = 0, 0.0, 0.0, 0.0, 0.0
         self.counts = np.zeros(len(COUNTS), dtype=np.int64)
+        self.figures = np.zeros(len(FIGURES), dtype=np.float64)
         self.latencies = np.zeros(n_tasks, dtype=np.int64)
 
     def make_room(self, n_tasks: int) -> None:
         """Room for the latencies of `n_tasks` tasks: an la_only fork's own tasks may outnumber the episode's."""
         done = self.latencies[:self.delivered]
         self.latencies = np.concatenate([done, np.zeros(n_tasks - done.size, dtype=np.int64)])
-
-    def decided(self, cost, total: float) -> None:
-        """One decision of equation 1's components `cost` (a StepCost) and step cost `total`."""
-        self.decisions += 1
-        self.trto += cost.trto
-        self.ttgt += cost.ttgt
-        self.penalty += cost.penalty
-        self.cost += total
 
     def counted(self, moves: int, steps: int) -> None:
         """A robot made `moves` moves in `steps` steps: the rest of the steps it waited."""
@@ -91,8 +84,24 @@ def _count(k: int) -> property:
     return property(lambda self: int(self.counts[k]), doc=f"The episode's {COUNTS[k].replace('_', ' ')} so far.")
 
 
+def _figure(k: int) -> property:
+    return property(lambda self: float(self.figures[k]), doc=f"Equation 1's {FIGURES[k]} summed over the decisions so far.")
+
+
 for _k, _name in enumerate(COUNTS):
     setattr(EpisodeMetrics, _name, _count(_k))
+for _k, _name in enumerate(FIGURES):
+    setattr(EpisodeMetrics, _name, _figure(_k))
+
+
+@njit(cache=True)
+def decided(counts, figures, trto, ttgt, penalty, total):
+    """One decision of equation 1's figures: TRTO, TTGT, the penalty and the step cost `total`."""
+    counts[DECISIONS] += 1
+    figures[0] += trto
+    figures[1] += ttgt
+    figures[2] += penalty
+    figures[3] += total
 
 
 @njit(cache=True)

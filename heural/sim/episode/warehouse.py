@@ -7,8 +7,8 @@ the running figures (`EpisodeMetrics`); the floor, the distances, the planner an
 are the run's `Setup`, shared. Everything that changes during an episode is in those parts,
 as arrays and numbers, so an episode can be forked (`fork`) and saved (`state_dict`) by one
 mechanism over what each part declares (heural.sim.episode.parts). Each part alone writes its own
-data: the warehouse asks it by the rule (`fleet.assign(j, task)`, `ledger.assign`, ...), and the
-compiled loop by the kernels of its module (`fleet.begin_charge`, `ledger.reanchor`, ...).
+data: the warehouse asks it by the rule (`fleet.queue_room(j)`, `la.check(slot)`, ...), and the
+compiled decision and loop by the kernels of its module (`fleet.enqueue`, `ledger.reanchor`, ...).
 
 It jumps from event to event (a task arrival, the end of a leg or a charge, a retry) instead
 of stepping every second: with A* nothing changes between events but positions along planned
@@ -23,6 +23,10 @@ warehouse asks the motion (`_advance`), so the Python side is the policy, the vi
         view = wh.view()
         wh.decide(policy.choose(view).slot, view)
 
+A fork nobody watches may instead `play` a rule with a compiled twin (a policy's `rule`): the loop
+then takes the rule's decisions itself (heural.sim.episode.decision), with no view, and no round
+trip to Python per decision: how the rollout planner plays its base rule in its forks.
+
 What happens is written to the event log, which an `Observer` (the MCAP recorder) drains.
 """
 
@@ -30,7 +34,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from heural.sim.episode import loop, parts
+from heural.sim.episode import decision, loop, parts
 from heural.sim.episode.fleet import NONE, TASK_LEGS, TO_DOCK, Fleet
 from heural.sim.episode.ledger import Ledger
 from heural.sim.episode.look_ahead import LookAhead
@@ -38,7 +42,7 @@ from heural.sim.episode.metrics import EpisodeMetrics
 from heural.sim.episode.events import ASSIGNED, UNLOGGED, EventLog
 from heural.sim.episode.observer import NULL, Observer
 from heural.sim.episode.parts import Part
-from heural.sim.rules.reward import StepCost, step_cost, step_costs
+from heural.sim.rules.reward import StepCost, as_array, step_costs
 from heural.sim.episode.schedule import Schedule
 from heural.sim.world.settings import INFORMATION
 from heural.sim.episode.tasks import Tasks
@@ -69,6 +73,8 @@ class Warehouse(Part):
         self.layout, self.grid, self.distances = setup.layout, setup.layout.grid, setup.distances
         self.params = setup.params
         self.n = setup.fleet
+        # Equation 1's constants, as the compiled decision reads them.
+        self.reward = as_array(self.params.reward)
 
     # ----------------------------------------------------------------- episode set-up
     def reset(self, dataset, observer: Observer | None = None) -> None:
@@ -93,6 +99,7 @@ class Warehouse(Part):
         self.metrics = EpisodeMetrics(n, len(tasks), len(self.layout.docks))
         self.traffic = self.setup.motion(self.setup, fleet, self.ledger, self.schedule, self.metrics)
         self.t = self.outstanding = 0
+        self.ctl = np.zeros(4, dtype=np.int64)
 
     def watch(self, observer: Observer) -> None:
         """From now on, log what happens for `observer` (heural.sim.episode.events; a fork starts unwatched)."""
@@ -106,12 +113,12 @@ class Warehouse(Part):
     # ----------------------------------------------------------------- the loop
     def next_decision(self) -> bool:
         """Advance to the next moment a decision is due; False once every task is delivered."""
-        return self._advance(loop.ON, NONE, False) == loop.DECIDE
+        return self._advance(loop.ON, NONE) == loop.DECIDE
 
-    def _advance(self, cont: int, j: int, deciding: bool) -> int:
+    def _advance(self, cont: int, j: int) -> int:
         """Run the compiled loop from `cont` (heural.sim.episode.loop), by the motion (which may start legs
         in the same call: heural.sim.motion.traffic), doing for it what the motion does in Python, until a
-        decision is due, the episode ends or (`deciding`) a decision's bookkeeping is done."""
+        decision is due, the episode ends or (`ctl`) a decision's bookkeeping or a rule's play is done."""
         setup, f, ledger, la, m, tasks, traffic = self.setup, self.fleet, self.ledger, self.la, self.metrics, \
             self.tasks, self.traffic
         dispatcher, cap = ledger.dispatcher, self.n * self.params.outstanding_per_robot
@@ -125,7 +132,8 @@ class Warehouse(Part):
                 ledger.dock_free_at, la.ints, la.bounds, self.schedule.due, m.counts, m.latencies, tasks.fixed,
                 tasks.started, setup.all_distances, self.grid.neighbors, self.layout.docks, dispatcher.dock_rows,
                 dispatcher.bat, self.params.charging, setup.longest_trip, cap, traffic.MOVES_BETWEEN_EVENTS,
-                log.table(room), log.n, self.t, self.outstanding, cont, j, got, t_end, moves, step, deciding)
+                log.table(room), log.n, self.t, self.outstanding, cont, j, got, t_end, moves, step, self.ctl,
+                m.figures, self.reward)
             if log is not UNLOGGED:
                 log.n = int(rows)
             j, a, b = int(j), int(a), int(b)
@@ -169,20 +177,48 @@ class Warehouse(Part):
         view = view or self.view()
         if view.number != self.metrics.decisions:
             raise RuntimeError(f"step {self.t}: the view is of decision {view.number}, not of the one due")
-        est = view.estimates
-        j = est.select_robot(slot)
-        task, t_stamp = self.la.take(slot)
-        cost = step_cost(est.trto[slot, j], est.t_exec[slot, j], t_stamp, self.t, self.params.reward)
-        self.metrics.decided(cost, cost.total)
-        self.fleet.assign(j, task)
+        est, f, ledger, m = view.estimates, self.fleet, self.ledger, self.metrics
+        self.la.check(slot)
+        f.queue_room(est.select_robot(slot))
+        j, task, t_stamp, *cost = decision.take(
+            slot, est.completion, est.trto, est.t_exec, est.end_soc, self.la.ints, self.la.bounds, f.queue, f.queue_len,
+            ledger.ints, ledger.floats, m.counts, m.figures, self.tasks.dest, self.t, self.reward)
         self.outstanding += 1
-        self.ledger.assign(j, est, slot, int(self.tasks.dest[task]))
-        decision = Decision(self.t, tuple(view.slots.tolist()), int(slot), int(task), j, cost)
-        self.log.task(self.t, task, ASSIGNED, j)
-        self.log.decision(decision, probs)
+        decided = Decision(self.t, tuple(view.slots.tolist()), int(slot), int(task), int(j), StepCost(*cost))
+        self.log.task(self.t, int(task), ASSIGNED, int(j))
+        self.log.decision(decided, probs)
         # An idle robot starts the task now; the LA fills up again (heural.sim.episode.loop).
-        self._advance(loop.AFTER_DECISION, j, True)
-        return decision
+        self.ctl[loop.DECIDING] = 1
+        self._advance(loop.AFTER_DECISION, int(j))
+        return decided
+
+    def play(self, policy, decisions: int | None = None) -> None:
+        """Take up to `decisions` decisions by `policy`, fewer if every task is chosen first or the episode
+        ends; None: every decision, and on to the episode's end.
+
+        A rule with a compiled twin (`policy.rule`) is played by the compiled loop (module docstring)
+        while nobody watches, each decision as `decide` takes it, and so to the same episode; any
+        other policy, or a decision the loop leaves to Python, goes through `view` and `decide`."""
+        rule = policy.rule if self.log is UNLOGGED else None
+        left = self.n_tasks if decisions is None else decisions
+        while left > 0 and not self.every_task_chosen():
+            if rule is not None:
+                self.ctl[loop.PLAYS], self.ctl[loop.RULE], self.ctl[loop.LEAD] = left, *rule
+                status = self._advance(loop.ON, NONE)
+                left, self.ctl[loop.PLAYS] = int(self.ctl[loop.PLAYS]), 0
+                if status == loop.FINISH:
+                    return
+                if status == loop.DECIDED:
+                    continue
+            elif not self.next_decision():
+                return
+            view = self.view()
+            choice = policy.choose(view)
+            self.decide(choice.slot, view, probs=choice.probs)
+            left -= 1
+        if decisions is None and self.metrics.delivered < self.n_tasks:
+            # No decision is left: the loop runs to the last delivery.
+            self.next_decision()
 
     def summary(self) -> dict:
         return self.metrics.summary()
@@ -243,8 +279,9 @@ class Warehouse(Part):
         return new
 
     def rebuild(self) -> None:
-        """A forked or restored episode starts unwatched."""
+        """A forked or restored episode starts unwatched, with a control of its own for the loop."""
         self.log = self.traffic.log = UNLOGGED
+        self.ctl = np.zeros(4, dtype=np.int64)
 
     def state_dict(self) -> dict:
         """The whole running episode as plain lists and numbers (for torch.save(weights_only=True))."""

@@ -219,7 +219,7 @@ EMPTY_ROW = np.empty(0, dtype=np.uint16)
 @njit(cache=True)
 def advance(f_ints, f_floats, f_flags, leg_cells, leg_moves, queue, l_ints, l_floats, dock_free_at, la_ints, la_bounds,
             due, counts, latencies, fixed, started, table, neighbors, docks, dock_rows, bat, charging, longest_trip, cap,
-            between, rows, n_rows, t, outstanding, cont, j, got, t_end, moves, step, deciding, goal_first, goal_next,
+            between, rows, n_rows, t, outstanding, cont, j, got, t_end, moves, step, ctl, figures, reward, goal_first, goal_next,
             goal_of, dock_first, dock_next, approach, fail_since, stamp, owner, base, cells, slack, max_expansions,
             nodes, index, seen, mark, buckets, path, service_steps):
     """heural.sim.episode.loop.advance with the common leg start (`start_leg`) in the same call
@@ -231,7 +231,7 @@ def advance(f_ints, f_floats, f_flags, leg_cells, leg_moves, queue, l_ints, l_fl
         status, t, outstanding, n_rows, j, a, b = _loop.advance(
             f_ints, f_floats, f_flags, leg_cells, leg_moves, queue, l_ints, l_floats, dock_free_at, la_ints, la_bounds,
             due, counts, latencies, fixed, started, table, neighbors, docks, dock_rows, bat, charging, longest_trip,
-            cap, between, rows, n_rows, t, outstanding, cont, j, got, t_end, moves, step, deciding)
+            cap, between, rows, n_rows, t, outstanding, cont, j, got, t_end, moves, step, ctl, figures, reward)
         if status != _loop.START_LEG or rows.shape[0] or not table.shape[0]:
             return status, t, outstanding, n_rows, j, a, b, NONE, 0
         rate = bat[0] if charging else 0.0

@@ -40,6 +40,24 @@ def bfs_row(neighbors, goal, out):
 
 
 @numba.njit(cache=True)
+def bfs_rows(neighbors, goals):
+    """rows[i] = d(., goals[i]), by breadth-first search: the distances of a map too large for the
+    all-pairs table (which is then empty), for compiled callers (the episode loop)."""
+    rows = np.empty((goals.shape[0], neighbors.shape[0]), dtype=np.uint16)
+    for i in range(goals.shape[0]):
+        bfs_row(neighbors, goals[i], rows[i])
+    return rows
+
+
+@numba.njit(cache=True)
+def d_or_bfs(table, neighbors, a, goal):
+    """d(a, goal): from the all-pairs table, or by breadth-first search where the table is empty."""
+    if table.shape[0]:
+        return np.int64(table[goal, a])
+    return np.int64(bfs_rows(neighbors, np.array([goal]))[0, a])
+
+
+@numba.njit(cache=True)
 def _all_pairs(neighbors, table):
     for goal in range(neighbors.shape[0]):
         bfs_row(neighbors, goal, table[goal])
