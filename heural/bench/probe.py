@@ -7,9 +7,10 @@ subclasses' `choose` it times), `run_episode` (the start of each episode played 
 common loop) and `Warehouse.fork` (in heural.sim.episode.warehouse, or heural.sim.warehouse before
 sim/ had subpackages). Written to OUT as JSON:
 
-- `episodes`: per episode, the policy that chose in it, its decisions, and the seconds spent
-  in the policy's `choose` alone, outside the simulator (calls made inside another `choose`,
-  as a rollout's forks make, count in the outer one);
+- `episodes`: per episode, its policy, the decisions it took through `choose`, and the seconds
+  spent in `choose` alone, outside the simulator (calls made inside another `choose`, as a
+  rollout's forks make, count in the outer one; a rule the compiled loop plays, which is never
+  asked, has none);
 - `fork_s`: the seconds of every `Warehouse.fork`.
 """
 
@@ -43,7 +44,6 @@ def _instrument(episodes: list[dict], forks: list[float]) -> None:
                 depth[0] -= 1
                 if episodes:
                     current = episodes[-1]
-                    current["policy"] = type(self).__name__
                     current["decisions"] += 1
                     current["choose_s"] += seconds
         return choose_timed
@@ -64,7 +64,8 @@ def _instrument(episodes: list[dict], forks: list[float]) -> None:
     run_episode = episode.run_episode
 
     def run_episode_counted(*args, **kwargs):
-        episodes.append({"policy": None, "decisions": 0, "choose_s": 0.0})
+        policy = kwargs["policy"] if "policy" in kwargs else args[1]
+        episodes.append({"policy": type(policy).__name__, "decisions": 0, "choose_s": 0.0})
         return run_episode(*args, **kwargs)
 
     episode.run_episode = run_episode_counted

@@ -17,7 +17,8 @@ ROOT = Path(__file__).resolve().parents[2]
 def test_probe_times_every_choose_of_every_episode_and_every_fork(tmp_path):
     """A rollout run of 3 short lists (one a test set): one probe episode per evaluated episode, with its
     decisions, the rollout's own `choose` timed (the base rule's calls inside its forks are not separate
-    episodes), and a fork per LA slot tried: more than one a decision, at most the LA's 5."""
+    episodes), and a fork per LA slot tried: more than one a decision, at most the LA's 5. fifo, played
+    by the compiled loop, is never asked."""
     script = tmp_path / "probe.py"
     script.write_text(Path(probe.__file__).read_text())
     out = tmp_path / "probed.json"
@@ -27,9 +28,10 @@ def test_probe_times_every_choose_of_every_episode_and_every_fork(tmp_path):
                    cwd=tmp_path, env={**subprocess_env(), "PYTHONPATH": str(ROOT)}, check=True, capture_output=True)
     probed = json.loads(out.read_text())
     frame = pd.read_parquet(tmp_path / "run" / "eval.parquet")
+    asked = frame["decisions"].where(frame["policy"] == "rollout", 0)
     assert [(e["policy"], e["decisions"]) for e in probed["episodes"]] == \
-        list(zip(frame["policy"].map({"rollout": "Rollout", "fifo": "Fifo"}), frame["decisions"]))
-    assert all(e["choose_s"] > 0 for e in probed["episodes"])
+        list(zip(frame["policy"].map({"rollout": "Rollout", "fifo": "Fifo"}), asked))
+    assert [e["choose_s"] > 0 for e in probed["episodes"]] == (frame["policy"] == "rollout").tolist()
     rollout_decisions = int(frame[frame["policy"] == "rollout"]["decisions"].sum())
     assert rollout_decisions < len(probed["fork_s"]) <= 5 * rollout_decisions
     rollouts = [1e3 * e["choose_s"] / e["decisions"] for e in probed["episodes"] if e["policy"] == "Rollout"]

@@ -13,7 +13,6 @@ from numba import njit
 from heural.sim.episode import fleet, ledger, look_ahead, metrics
 from heural.sim.rules import allocation
 from heural.sim.rules.dispatch import _estimate
-from heural.sim.rules.reward import compiled_costs
 
 NONE = -1
 
@@ -31,8 +30,8 @@ def take(slot, completion, trto, t_exec, end_soc, la_ints, la_bounds, queue, que
     if queue_len[j] == queue.shape[1]:
         return NONE, NONE, NONE, 0.0, 0.0, 0.0, 0.0
     task, t_stamp = look_ahead.take(la_ints, la_bounds, slot)
-    c_trto, ttgt, penalty, total = compiled_costs(np.float64(trto[slot, j]), np.float64(t_exec[slot, j]), t_stamp, t,
-                                                  reward[0], reward[1], reward[2], reward[3])
+    c_trto = np.float64(trto[slot, j])
+    ttgt, penalty, total = allocation.step_cost(c_trto, np.float64(t_exec[slot, j]), t_stamp, t, reward)
     metrics.decided(counts, figures, c_trto, ttgt, penalty, total)
     fleet.enqueue(queue, queue_len, j, task)
     ledger.assign(l_ints, l_floats, j, completion[slot, j], dest[task], end_soc[slot, j])

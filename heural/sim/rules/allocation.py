@@ -11,10 +11,21 @@ the lower slot), so either gives the same choice.
 import numpy as np
 from numba import njit
 
-from heural.sim.rules.reward import compiled_costs
+from heural.sim.rules import reward as _reward
 
 # The rules by code, as `Warehouse.play` passes them to the compiled loop (the policies' `rule`).
 FIFO, LIFO, BRUTEFORCE, GREEDY_COST, BRUTEFORCE_AGING = range(5)
+
+# Equation 1's compiled twins (heural.sim.rules.reward writes each once).
+_figures, _total = njit(cache=True)(_reward.figures), njit(cache=True)(_reward.total)
+
+
+@njit(cache=True)
+def step_cost(trto, t_exec, t_stamp, now, reward):
+    """heural.sim.rules.reward.step_costs for one task, compiled: (TTGT, penalty, total); `reward` is
+    heural.sim.rules.reward.as_array's."""
+    ttgt, penalty = _figures(t_exec, t_stamp, now, reward[2], reward[3])
+    return ttgt, penalty, _total(trto, ttgt, penalty, reward[0], reward[1])
 
 
 @njit(cache=True)
@@ -36,8 +47,7 @@ def greedy_cost(completion, trto, t_exec, t_stamp, size, now, reward):
     best, best_i = np.inf, 0
     for i in range(size):
         j = np.argmin(completion[i])
-        total = compiled_costs(trto[i, j], t_exec[i, j], t_stamp[i], now, reward[0], reward[1], reward[2],
-                               reward[3])[3]
+        total = step_cost(trto[i, j], t_exec[i, j], t_stamp[i], now, reward)[2]
         if total < best:
             best, best_i = total, i
     return best_i

@@ -5,17 +5,16 @@ robot j starts task i to the task's origin; TTGT is `t_exec_i - t_stamp_i`, the 
 the task's entry into the look-ahead to the start of its execution; the penalty is `p`
 when the task stayed in the look-ahead longer than `t_threshold` before it was chosen.
 
-`costs` is the only place the rule is written, over plain numbers so that numba compiles it too
-(`compiled_costs`, what the compiled loop and the compiled rules call): the simulator, the rules
-that decide by it (`greedy_cost`) and the reward shaping all call it, through `equation1` and
-`step_costs`, on single tasks or on arrays of them alike.
+`figures` and `total` are the only place the rule is written, over plain numbers, so that numba
+compiles them too (heural.sim.rules.allocation, for the compiled decision and rules): the
+simulator, the rules that decide by it (`greedy_cost`) and the reward shaping all call them,
+through `equation1` and `step_costs`, on single tasks or on arrays of them alike.
 """
 
 from dataclasses import dataclass
 from typing import NamedTuple
 
 import numpy as np
-from numba import njit
 
 from heural.checks import integer, number
 
@@ -41,13 +40,14 @@ class RewardParams:
 
 def equation1(trto, ttgt, penalty, params: RewardParams):
     """The step cost `-r` = TRTO + alpha * TTGT + beta * penalty (numbers or arrays)."""
-    return _equation1(trto, ttgt, penalty, params.alpha, params.beta)
+    return total(trto, ttgt, penalty, params.alpha, params.beta)
 
 
 def step_costs(trto, t_exec, t_stamp, now: int, params: RewardParams):
     """(TRTO, TTGT, penalty, total) of tasks chosen at `now`, started at `t_exec`, that entered the
     LA at `t_stamp`, with empty runs `trto` (numbers or arrays alike)."""
-    return costs(trto, t_exec, t_stamp, now, params.alpha, params.beta, params.penalty, params.t_threshold)
+    ttgt, penalty = figures(t_exec, t_stamp, now, params.penalty, params.t_threshold)
+    return trto, ttgt, penalty, total(trto, ttgt, penalty, params.alpha, params.beta)
 
 
 def as_array(params: RewardParams) -> np.ndarray:
@@ -55,21 +55,16 @@ def as_array(params: RewardParams) -> np.ndarray:
     return np.array([params.alpha, params.beta, params.penalty, params.t_threshold], dtype=np.float64)
 
 
-@njit(cache=True)
-def _equation1(trto, ttgt, penalty, alpha, beta):
-    """Equation 1 with its constants as numbers (compiled, so that `compiled_costs` calls it; numbers or arrays)."""
+def total(trto, ttgt, penalty, alpha, beta):
+    """Equation 1 from its three figures, with its constants as numbers (numbers or arrays; compiled
+    by heural.sim.rules.allocation)."""
     return trto + alpha * ttgt + beta * penalty
 
 
-def costs(trto, t_exec, t_stamp, now, alpha, beta, p, t_threshold):
-    """`step_costs` with equation 1's constants as numbers: (TRTO, TTGT, penalty, total)."""
-    ttgt = t_exec - t_stamp
-    penalty = p * (now - t_stamp > t_threshold)
-    return trto, ttgt, penalty, _equation1(trto, ttgt, penalty, alpha, beta)
-
-
-# `costs` compiled, for the compiled loop and rules (heural.sim.episode.loop, heural.sim.rules.allocation).
-compiled_costs = njit(cache=True)(costs)
+def figures(t_exec, t_stamp, now, p, t_threshold):
+    """(TTGT, penalty) of tasks chosen at `now`, started at `t_exec`, that entered the LA at `t_stamp`
+    (numbers or arrays; compiled by heural.sim.rules.allocation)."""
+    return t_exec - t_stamp, p * (now - t_stamp > t_threshold)
 
 
 class StepCost(NamedTuple):
