@@ -1,0 +1,5 @@
+- policy=rollout
+- dataset=uniform
+- charging=false
+- eval.baselines=[]
+- eval.record=0

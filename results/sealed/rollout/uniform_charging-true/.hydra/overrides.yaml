@@ -1,0 +1,5 @@
+- policy=rollout
+- dataset=uniform
+- charging=true
+- eval.baselines=[]
+- eval.record=0

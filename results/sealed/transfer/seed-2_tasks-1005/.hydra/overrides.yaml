@@ -1,0 +1,8 @@
+- experiment=table1_gauss
+- agent=pairnet
+- charging=true
+- tasks=1005
+- trainer.episodes=0
+- policy.checkpoint=results/sealed/pairnet/gauss_charging-true_seed-2/checkpoints/best.pt
+- eval.baselines=[bruteforce_aging,fifo]
+- eval.record=0

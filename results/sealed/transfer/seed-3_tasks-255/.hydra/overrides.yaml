@@ -1,0 +1,8 @@
+- experiment=table1_gauss
+- agent=pairnet
+- charging=true
+- tasks=255
+- trainer.episodes=0
+- policy.checkpoint=results/sealed/pairnet/gauss_charging-true_seed-3/checkpoints/best.pt
+- eval.baselines=[bruteforce_aging,fifo]
+- eval.record=0
