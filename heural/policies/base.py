@@ -54,8 +54,16 @@ class Policy(abc.ABC):
     # fleet and task count.
     trained_on: TrainedOn | None = None
     # (code, lead) of the compiled twin of `choose` (heural.sim.rules.allocation), for a rule that has
-    # one: a fork plays it in the compiled loop (heural.sim.episode.warehouse.Warehouse.play); None: in Python.
+    # one: an unwatched episode plays it in the compiled loop (heural.sim.episode.warehouse.Warehouse.play);
+    # None: it decides in Python.
     rule: tuple[int, int] | None = None
+
+    def __init_subclass__(cls, **kwargs):
+        """A subclass that writes its own `choose` has no compiled twin unless it names one (`rule`):
+        the compiled loop would otherwise play its parent's rule instead of its choice."""
+        super().__init_subclass__(**kwargs)
+        if "choose" in cls.__dict__ and "rule" not in cls.__dict__:
+            cls.rule = None
 
     def reset(self, seed: int | None) -> None:
         """Start an episode; a policy without randomness or memory has nothing to do."""

@@ -7,8 +7,9 @@ bruteforce plus the paper's own explanation of why its agent beats bruteforce (n
 to pass the penalty threshold), written as a rule. All of them choose only the task; the robot is
 `select_robot`'s, so for a slot i the pair is (i, argmin_j completion[i, j]).
 
-Each deterministic rule is written once, compiled (heural.sim.rules.allocation); its `rule` names it,
-so that a fork plays it in the compiled loop (heural.sim.episode.warehouse.Warehouse.play).
+Each deterministic rule is written once, compiled (heural.sim.rules.allocation: fifo's and lifo's are a
+slot number); its `rule` names it, so that an unwatched episode or fork plays it in the compiled loop
+(heural.sim.episode.warehouse.Warehouse.play).
 """
 
 import numpy as np
@@ -95,7 +96,10 @@ class BruteforceAging(Policy):
 
     def __init__(self, options: AgingRule):
         self.lead = options.lead
-        self.rule = (allocation.BRUTEFORCE_AGING, self.lead)
+
+    @property
+    def rule(self) -> tuple[int, int]:
+        return allocation.BRUTEFORCE_AGING, self.lead
 
     def choose(self, view: DecisionView) -> Choice:
         return Choice(allocation.bruteforce_aging(view.estimates.completion, view.t_stamp, len(view.slots), view.t,

@@ -14,7 +14,7 @@ from heural.policies.settings import AgingRule, rule_options
 from heural.sim.rules.dispatch import Estimates
 from heural.sim.world.grid import Grid
 from heural.sim.rules.params import SimParams
-from heural.sim.rules.reward import RewardParams, step_cost
+from heural.sim.rules.reward import RewardParams, step_costs
 from heural.sim.episode.view import Robots, WarehouseView
 from heural.sim.episode.warehouse import Warehouse
 
@@ -67,7 +67,7 @@ def aged_view(tiny_warehouse, t_threshold=6):
     assert (view.t, view.slots.tolist(), view.t_stamp.tolist()) == (8, [1, 2, 3], [0, 3, 6])
     est = view.estimates
     np.testing.assert_array_equal(est.completion[:, 0], [21, 14, 11])
-    totals = [step_cost(est.trto[i, 0], est.t_exec[i, 0], view.t_stamp[i], view.t, view.params.reward).total
+    totals = [step_costs(est.trto[i, 0], est.t_exec[i, 0], view.t_stamp[i], view.t, view.params.reward)[3]
               for i in range(3)]
     assert totals == [40.0, 7.75, 2.5]
     return view
@@ -192,8 +192,8 @@ def test_greedy_cost_matches_the_step_cost_of_select_robots_robot_at_every_decis
     def check(view, choice):
         reward = view.params.reward
         est = view.estimates
-        totals = [step_cost(est.trto[i, est.select_robot(i)], est.t_exec[i, est.select_robot(i)], view.t_stamp[i],
-                            view.t, reward).total for i in range(len(view.slots))]
+        totals = [step_costs(est.trto[i, est.select_robot(i)], est.t_exec[i, est.select_robot(i)], view.t_stamp[i],
+                             view.t, reward)[3] for i in range(len(view.slots))]
         assert choice.slot == int(np.argmin(totals))
 
     drive(tiny_warehouse(SimParams(la=3, charging=True), TASKS, ROBOTS), rule("greedy_cost"), check)

@@ -203,3 +203,17 @@ def test_a_stale_view_is_refused(default):
     assert wh.next_decision()
     with pytest.raises(RuntimeError, match="the view is of decision 0"):
         wh.decide(0, view)
+
+
+def test_a_saved_episode_without_a_part_s_array_is_refused_in_one_line(default):
+    """A state saved by an older simulator (here without the metrics' `figures`) cannot be continued."""
+    from heural.errors import ConfigError
+
+    _, setup, dataset = default
+    wh = Warehouse(setup)
+    wh.reset(dataset)
+    wh.play(aging(), 10)
+    state = wh.state_dict()
+    del state["metrics"]["figures"]
+    with pytest.raises(ConfigError, match="no figures for its EpisodeMetrics"):
+        Warehouse(setup).load_state_dict(state)

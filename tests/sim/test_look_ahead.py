@@ -9,10 +9,17 @@ from heural.sim.world.distances import DistanceTable
 from heural.sim.world.grid import Grid
 from heural.sim.world.layout import Layout
 from heural.sim.episode import parts
+from heural.sim.episode import look_ahead
 from heural.sim.episode.look_ahead import LookAhead
 from heural.sim.rules.params import SimParams
 from heural.sim.setup import Setup
 from heural.sim.episode.warehouse import Warehouse
+
+
+def take(la: LookAhead, slot: int) -> tuple[int, int]:
+    """The task in `slot` leaves, as a decision takes it (heural.sim.episode.decision.take): (task, t_stamp)."""
+    la.check(slot)
+    return tuple(int(v) for v in look_ahead.take(la.ints, la.bounds, slot))
 
 
 def test_fills_in_arrival_order_up_to_k_and_stamps_the_entry_step():
@@ -20,7 +27,7 @@ def test_fills_in_arrival_order_up_to_k_and_stamps_the_entry_step():
     assert list(la.arrive(9)) == [4, 5, 6, 7, 8]
     assert list(la.fill(2)) == [4, 5, 6]
     assert la.slots().tolist() == [4, 5, 6] and (la.head, la.tail) == (7, 9) and la.pending == 5
-    assert la.take(1) == (5, 2)
+    assert take(la, 1) == (5, 2)
     assert list(la.fill(9)) == [7]
     assert la.slots().tolist() == [4, 6, 7] and la.slot_stamps().tolist() == [2, 2, 9]
 
@@ -35,7 +42,7 @@ def test_no_copies_while_the_buffer_can_fill_the_la():
     la = LookAhead(2)
     la.arrive(3)
     la.fill(0)
-    la.take(0)
+    take(la, 0)
     la.fill(0)
     assert la.slots().tolist() == [1, 2]
 
@@ -48,7 +55,7 @@ def test_short_la_with_empty_buffer_pads_with_copies_of_the_oldest_task():
     la.fill(3)
     assert la.slots().tolist() == [10, 11, 12, 10] and la.slot_stamps().tolist() == [0, 0, 3, 0]
     # Once the oldest goes, the copies are of the next oldest.
-    assert la.take(0) == (10, 0)
+    assert take(la, 0) == (10, 0)
     assert la.slots().tolist() == [11, 12, 11, 11]
 
 
@@ -57,9 +64,9 @@ def test_choosing_a_copy_takes_the_task_and_all_its_copies():
     la.arrive(5)
     la.fill(1)
     assert la.slots().tolist() == [3, 4, 3, 3, 3]
-    assert la.take(4) == (3, 1)
+    assert take(la, 4) == (3, 1)
     assert la.slots().tolist() == [4] * 5 and len(la) == 1 and la.pending == 1
-    assert la.take(2) == (4, 1)
+    assert take(la, 2) == (4, 1)
     assert la.slots().tolist() == [] and len(la) == 0
 
 
@@ -67,11 +74,11 @@ def test_empty_la_has_no_slots_and_take_outside_refuses():
     la = LookAhead(3)
     assert la.slots().tolist() == []
     with pytest.raises(IndexError):
-        la.take(0)
+        take(la, 0)
     la.arrive(1)
     la.fill(0)
     with pytest.raises(IndexError):
-        la.take(3)
+        take(la, 3)
 
 
 def test_a_fork_is_independent():
@@ -79,7 +86,7 @@ def test_a_fork_is_independent():
     la.arrive(3)
     la.fill(0)
     copy = parts.fork(la)
-    copy.take(0)
+    take(copy, 0)
     copy.fill(5)
     assert (la.slots().tolist(), la.slot_stamps().tolist(), la.head) == ([0, 1], [0, 0], 2)
     assert (copy.slots().tolist(), copy.slot_stamps().tolist(), copy.head) == ([1, 2], [0, 5], 3)

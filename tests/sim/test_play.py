@@ -12,6 +12,7 @@ from heural.policies.baselines import Fifo
 from heural.sim.episode.observer import Observer
 from heural.sim.episode.warehouse import Warehouse
 from heural.sim.rules import allocation
+from heural.sim.rules.reward import RewardParams, step_costs
 from heural.sim.world.datasets import generate
 
 RULES = ("fifo", "lifo", "bruteforce", "greedy_cost", "bruteforce_aging")
@@ -54,9 +55,14 @@ def test_every_rule_played_compiled_is_its_episode_in_python(compose_cfg, planne
     for name in RULES:
         policy = make_policy(load_option("policy", name))
         assert policy.rule is not None
-        compiled, python = played(setup, dataset, policy), played(setup, dataset, InPython(policy))
+        python = played(setup, dataset, InPython(policy))
+        # The compiled play never asks the policy.
+        asked = []
+        choose = policy.choose
+        policy.choose = lambda view: asked.append(1) or choose(view)
+        compiled = played(setup, dataset, policy)
         same_state(compiled, python)
-        assert compiled.metrics.delivered == compiled.metrics.decisions == 200
+        assert compiled.metrics.delivered == compiled.metrics.decisions == 200 and asked == []
 
 
 def test_a_fork_that_plays_a_horizon_stops_where_the_python_loop_stops(compose_cfg):
@@ -93,6 +99,8 @@ def test_a_watched_episode_plays_in_python(compose_cfg):
     setup, dataset = setup_of(compose_cfg)
 
     class Counted(Fifo):
+        # A subclass that writes its own choose keeps the compiled twin only if it names it.
+        rule = Fifo.rule
         calls = 0
 
         def choose(self, view):
@@ -139,3 +147,38 @@ def test_bruteforce_reads_only_the_first_size_slots():
     completion = np.array([[50, 41], [40, 60], [1, 1]], dtype=np.int64)
     assert allocation.bruteforce(completion, 2) == 1
     assert allocation.bruteforce(completion, 3) == 2
+
+
+def test_a_subclass_with_its_own_choose_decides_in_python():
+    class Newest(Fifo):
+        def choose(self, view):
+            return Choice(view.la_size - 1)
+
+    assert Fifo().rule is not None and Newest().rule is None
+
+
+def test_the_kernels_choose_as_the_numpy_rules_did_on_ties_and_copies():
+    """The rules as numpy wrote them before their kernels (argmin over the flattened completion, argmax of
+    the due ages, argmin of equation 1's totals), on 2,000 random decisions of small integers (many
+    ties), the last slots copies of slot 0 as a short LA pads them."""
+    rng = np.random.default_rng(5)
+    reward = np.array([0.75, 1.0, 25.0, 75.0])
+    for _ in range(2000):
+        k, n, size = 5, int(rng.integers(1, 4)), int(rng.integers(1, 6))
+        completion, trto, t_exec = (rng.integers(0, 4, (k, n)) for _ in range(3))
+        t_stamp = rng.integers(0, 100, k)
+        for a in (completion, trto, t_exec, t_stamp):
+            a[size:] = a[0]
+        now, lead = 100, int(rng.integers(0, 30))
+        assert allocation.bruteforce(completion, k) == int(np.argmin(completion, axis=None)) // n
+        j = np.argmin(completion, axis=1)
+        *_, cost = step_costs(trto[np.arange(k), j], t_exec[np.arange(k), j], t_stamp, now, RewardParams())
+        assert allocation.greedy_cost(completion, trto, t_exec, t_stamp, k, now, reward) == int(np.argmin(cost))
+        age = now - t_stamp
+        due = (age >= 75 - lead) & (age <= 75)
+        aged = int(np.argmax(np.where(due, age, -1))) if due.any() else int(np.argmin(completion, axis=None)) // n
+        assert allocation.bruteforce_aging(completion, t_stamp, k, now, 75, lead) == aged
+        # Over the real tasks only, the same slot.
+        for rule in (allocation.BRUTEFORCE, allocation.GREEDY_COST, allocation.BRUTEFORCE_AGING):
+            assert allocation.choose(rule, lead, completion, trto, t_exec, t_stamp, size, now, reward) == \
+                allocation.choose(rule, lead, completion, trto, t_exec, t_stamp, k, now, reward)

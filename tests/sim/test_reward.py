@@ -5,7 +5,8 @@ import pytest
 import numpy as np
 
 from heural.sim.rules.battery import Battery
-from heural.sim.rules.reward import RewardParams, StepCost, equation1, step_cost, step_costs
+from heural.sim.rules import allocation
+from heural.sim.rules.reward import RewardParams, StepCost, as_array, equation1, step_costs
 from heural.sim.rules.params import SimParams
 from heural.sim.episode.warehouse import Warehouse
 
@@ -17,30 +18,33 @@ def run(wh: Warehouse, slot=0) -> list:
     return decisions
 
 
+def step_cost(trto, t_exec, t_stamp, now, params):
+    """(TRTO, TTGT, penalty, total) of one task by the compiled twin the simulator decides with."""
+    return (float(trto), *allocation.step_figures(float(trto), float(t_exec), t_stamp, now, as_array(params)))
+
+
 def test_step_cost_components_and_total():
     params = RewardParams()
-    cost = step_cost(trto=7, t_exec=130, t_stamp=40, now=100, params=params)
-    assert cost == StepCost(trto=7.0, ttgt=90.0, penalty=0.0, total=7 + 0.75 * 90)
+    assert step_cost(trto=7, t_exec=130, t_stamp=40, now=100, params=params) == (7.0, 90.0, 0.0, 7 + 0.75 * 90)
     assert equation1(7, 90, 0.0, RewardParams(alpha=0.5, beta=2.0)) == 7 + 45
     assert equation1(7, 90, 25.0, RewardParams(alpha=0.5, beta=2.0)) == 7 + 45 + 50
 
 
-def test_step_costs_on_arrays_are_step_cost_on_each():
+def test_step_costs_on_arrays_are_the_compiled_twin_on_each():
     trto, t_exec, t_stamp = np.array([7, 0, 3]), np.array([130, 1000, 90]), np.array([40, 500, 10])
     params = RewardParams()
     arrays = step_costs(trto, t_exec, t_stamp, 100, params)
     for i in range(3):
-        one = step_cost(trto[i], t_exec[i], t_stamp[i], 100, params)
-        assert (one.trto, one.ttgt, one.penalty, one.total) == tuple(float(a[i]) for a in arrays)
+        assert step_cost(trto[i], t_exec[i], t_stamp[i], 100, params) == tuple(float(a[i]) for a in arrays)
     assert arrays[2].tolist() == [0.0, 0.0, 25.0]
 
 
 @pytest.mark.parametrize("waited, penalty", [(0, 0.0), (75, 0.0), (76, 25.0), (300, 25.0)])
 def test_penalty_only_after_more_than_t_threshold_in_the_la(waited, penalty):
     # The wait that counts is now - t_stamp; the queue behind the robot (t_exec - now) does not.
-    cost = step_cost(trto=0, t_exec=1000, t_stamp=500, now=500 + waited, params=RewardParams())
-    assert cost.penalty == penalty
-    assert cost.ttgt == 500.0
+    _, ttgt, paid, _ = step_cost(trto=0, t_exec=1000, t_stamp=500, now=500 + waited, params=RewardParams())
+    assert paid == penalty
+    assert ttgt == 500.0
 
 
 def test_busy_robot_ttgt_counts_its_queue_and_trto_starts_at_its_last_destination(tiny_warehouse):

@@ -2,8 +2,8 @@
 
 `take` is the one place a decision's bookkeeping is written (docs/model.md, select_robot and
 Equation 1): `Warehouse.decide` calls it with the slot its policy chose, and the compiled loop
-(heural.sim.episode.loop) with the slot a rule chose (`by_rule`), when a fork plays the rule
-without a round trip to Python per decision (`Warehouse.play`). Each write goes through a kernel
+(heural.sim.episode.loop) with the slot a rule chose (`by_rule`), when an unwatched episode or
+fork plays the rule without a round trip to Python per decision (`Warehouse.play`). Each write goes through a kernel
 of the part that owns the array: the look-ahead, the fleet's queues, the ledger, the metrics.
 """
 
@@ -31,7 +31,7 @@ def take(slot, completion, trto, t_exec, end_soc, la_ints, la_bounds, queue, que
         return NONE, NONE, NONE, 0.0, 0.0, 0.0, 0.0
     task, t_stamp = look_ahead.take(la_ints, la_bounds, slot)
     c_trto = np.float64(trto[slot, j])
-    ttgt, penalty, total = allocation.step_cost(c_trto, np.float64(t_exec[slot, j]), t_stamp, t, reward)
+    ttgt, penalty, total = allocation.step_figures(c_trto, np.float64(t_exec[slot, j]), t_stamp, t, reward)
     metrics.decided(counts, figures, c_trto, ttgt, penalty, total)
     fleet.enqueue(queue, queue_len, j, task)
     ledger.assign(l_ints, l_floats, j, completion[slot, j], dest[task], end_soc[slot, j])

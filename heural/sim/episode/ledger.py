@@ -52,6 +52,7 @@ class Ledger(Part):
         """Idle robots `rows` were pushed aside: each is free where it landed, cells[j] with socs[j]."""
         self.end_cell[rows], self.end_soc[rows] = cells[rows], socs[rows]
 
+
 @njit(cache=True)
 def assign(ints, floats, j, completion, dest, end_soc):
     """Robot j was given a task it completes at step `completion` on `dest` with `end_soc`: it is free after it."""

@@ -89,12 +89,6 @@ class LookAhead(Part):
         if not 0 <= slot < (self.k if self.size else 0):
             raise IndexError(f"LA slot {slot} outside 0..{(self.k if self.size else 0) - 1}")
 
-    def take(self, slot: int) -> tuple[int, int]:
-        """Remove the task in `slot` (and so all its copies); returns (task, t_stamp)."""
-        self.check(slot)
-        task, t_stamp = take(self.ints, self.bounds, slot)
-        return int(task), int(t_stamp)
-
     def __len__(self) -> int:
         return self.size
 

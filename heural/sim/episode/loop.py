@@ -5,7 +5,8 @@ which runs the loop of docs/model.md (The episode loop) over the parts' arrays: 
 in order of time, then robot id (`_on_event`, `_next_job`, `_go_charge`), the re-anchoring of
 the dispatch summary, the metrics, the arrivals into the buffer and the LA, and the event log's
 task rows. Every write goes through a kernel of the part that owns the array (fleet, ledger,
-look-ahead, schedule, metrics, tasks, events); this module owns no state.
+look-ahead, schedule, metrics, tasks, events); this module owns no episode state, only `ctl`, its
+own control between two calls, which the warehouse holds for it and sets (a fork's starts at zero).
 
 What belongs to the motion (heural.sim.motion.protocol) stays behind its protocol: the loop stops
 and says what it needs, the warehouse asks the motion, and the loop goes on from where it
@@ -21,7 +22,7 @@ stopped (`cont`):
   then `MOVED`.
 
 A decision is the policy's, in Python (`DECIDE`; the warehouse goes on with `AFTER_DECISION`),
-unless the loop is to play a rule (`ctl`, `PLAYS`: `Warehouse.play`, in a fork nobody watches):
+unless the loop is to play a rule (`ctl`, `PLAYS`: `Warehouse.play`, in an episode nobody watches):
 then it takes the next `PLAYS` decisions itself, each by the rule's compiled choice
 (heural.sim.episode.decision), and stops with `DECIDED` after the last.
 
@@ -74,9 +75,9 @@ def advance(f_ints, f_floats, f_flags, leg_cells, leg_moves, queue, l_ints, l_fl
 
     Returns (status, t, outstanding, n_rows, robot, a, b): why it stopped and with what, the step,
     the tasks given and not delivered, and the log's row count (rows: `EventLog.table`, empty when
-    unwatched). With ctl[DECIDING] (`Warehouse.decide`, after a decision), it fills the LA once it has
-    gone on and stops (`DECIDED`) instead of running the loop, unless it is playing a rule (module
-    docstring). `figures` are the metrics' sums of equation 1, `reward` its constants
+    unwatched). With ctl[DECIDING] (after a decision: `Warehouse.decide`'s, or one it played), it
+    fills the LA once it has gone on and stops (`DECIDED`) instead of running the loop, unless it is
+    playing a rule (module docstring). `figures` are the metrics' sums of equation 1, `reward` its constants
     (heural.sim.rules.reward.as_array)."""
     # The parts come as blocks, one array per dtype (numba unboxes each argument), their fields rows of them.
     cell, state, task, intent_state, intent_goal = (f_ints[fleet.CELL], f_ints[fleet.STATE], f_ints[fleet.TASK],

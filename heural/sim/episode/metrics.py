@@ -85,7 +85,8 @@ def _count(k: int) -> property:
 
 
 def _figure(k: int) -> property:
-    return property(lambda self: float(self.figures[k]), doc=f"Equation 1's {FIGURES[k]} summed over the decisions so far.")
+    return property(lambda self: float(self.figures[k]),
+                    doc=f"Equation 1's {FIGURES[k]} summed over the decisions so far.")
 
 
 for _k, _name in enumerate(COUNTS):

@@ -26,6 +26,8 @@ A fork and a save are thus a copy of arrays, and a new field is one name in one 
 
 import numpy as np
 
+from heural.errors import ConfigError
+
 
 class Part:
     """An episode part: what it declares (module docstring) is all a fork, a save or a restore touches."""
@@ -89,6 +91,10 @@ def load_state_dict(part: Part, state: dict, loaded: set | None = None) -> None:
     values, dtypes and shapes, then every part rebuilds what it derives."""
     loaded = set() if loaded is None else loaded
     loaded.add(id(part))
+    missing = [name for name in (*part.ARRAYS, *part.FROZEN, *part.NUMBERS) if name not in state]
+    if missing:
+        raise ConfigError(f"the saved episode has no {', '.join(missing)} for its {type(part).__name__}: it was "
+                          "saved by another version of the simulator; start the run afresh")
     for name in (*part.ARRAYS, *part.FROZEN):
         setattr(part, name, np.array(state[name], dtype=getattr(part, name).dtype))
     for name in part.NUMBERS:

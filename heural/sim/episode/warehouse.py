@@ -23,9 +23,10 @@ warehouse asks the motion (`_advance`), so the Python side is the policy, the vi
         view = wh.view()
         wh.decide(policy.choose(view).slot, view)
 
-A fork nobody watches may instead `play` a rule with a compiled twin (a policy's `rule`): the loop
-then takes the rule's decisions itself (heural.sim.episode.decision), with no view, and no round
-trip to Python per decision: how the rollout planner plays its base rule in its forks.
+An episode or fork nobody watches may instead `play` a rule with a compiled twin (a policy's `rule`):
+the loop then takes the rule's decisions itself (heural.sim.episode.decision), with no view, and no
+round trip to Python per decision: how `run_episode` plays a rule, and the rollout planner its base
+rule in its forks.
 
 What happens is written to the event log, which an `Observer` (the MCAP recorder) drains.
 """
@@ -183,6 +184,7 @@ class Warehouse(Part):
         j, task, t_stamp, *cost = decision.take(
             slot, est.completion, est.trto, est.t_exec, est.end_soc, self.la.ints, self.la.bounds, f.queue, f.queue_len,
             ledger.ints, ledger.floats, m.counts, m.figures, self.tasks.dest, self.t, self.reward)
+        assert j != NONE, "the robot's queue had room (queue_room)"
         self.outstanding += 1
         decided = Decision(self.t, tuple(view.slots.tolist()), int(slot), int(task), int(j), StepCost(*cost))
         self.log.task(self.t, int(task), ASSIGNED, int(j))
@@ -204,8 +206,11 @@ class Warehouse(Part):
         while left > 0 and not self.every_task_chosen():
             if rule is not None:
                 self.ctl[loop.PLAYS], self.ctl[loop.RULE], self.ctl[loop.LEAD] = left, *rule
-                status = self._advance(loop.ON, NONE)
-                left, self.ctl[loop.PLAYS] = int(self.ctl[loop.PLAYS]), 0
+                try:
+                    status = self._advance(loop.ON, NONE)
+                finally:
+                    # Also when the loop raised (Stuck): no later call goes on playing.
+                    left, self.ctl[loop.PLAYS], self.ctl[loop.DECIDING] = int(self.ctl[loop.PLAYS]), 0, 0
                 if status == loop.FINISH:
                     return
                 if status == loop.DECIDED:

@@ -2,7 +2,8 @@
 
 Each rule is written once here, over the arrays of `select_robot`'s estimates (heural.sim.rules.dispatch),
 so that the rules' policies (heural.policies.baselines) and the compiled loop, which plays a rule
-in a fork without a round trip to Python per decision (heural.sim.episode.loop, `Warehouse.play`),
+in an unwatched episode or fork without a round trip to Python per decision (heural.sim.episode.loop,
+`Warehouse.play`),
 choose by the same code. Every rule reads the first `size` slots: the real tasks of the LA, or all
 K slots, copies of slot 0 included, which a rule never prefers to slot 0 (each rule's ties go to
 the lower slot), so either gives the same choice.
@@ -21,7 +22,7 @@ _figures, _total = njit(cache=True)(_reward.figures), njit(cache=True)(_reward.t
 
 
 @njit(cache=True)
-def step_cost(trto, t_exec, t_stamp, now, reward):
+def step_figures(trto, t_exec, t_stamp, now, reward):
     """heural.sim.rules.reward.step_costs for one task, compiled: (TTGT, penalty, total); `reward` is
     heural.sim.rules.reward.as_array's."""
     ttgt, penalty = _figures(t_exec, t_stamp, now, reward[2], reward[3])
@@ -47,7 +48,7 @@ def greedy_cost(completion, trto, t_exec, t_stamp, size, now, reward):
     best, best_i = np.inf, 0
     for i in range(size):
         j = np.argmin(completion[i])
-        total = step_cost(trto[i, j], t_exec[i, j], t_stamp[i], now, reward)[2]
+        total = step_figures(trto[i, j], t_exec[i, j], t_stamp[i], now, reward)[2]
         if total < best:
             best, best_i = total, i
     return best_i

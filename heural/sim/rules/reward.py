@@ -6,9 +6,10 @@ the task's entry into the look-ahead to the start of its execution; the penalty 
 when the task stayed in the look-ahead longer than `t_threshold` before it was chosen.
 
 `figures` and `total` are the only place the rule is written, over plain numbers, so that numba
-compiles them too (heural.sim.rules.allocation, for the compiled decision and rules): the
-simulator, the rules that decide by it (`greedy_cost`) and the reward shaping all call them,
-through `equation1` and `step_costs`, on single tasks or on arrays of them alike.
+compiles them too (heural.sim.rules.allocation, `step_figures`): the compiled decision and
+rules (the simulator, `greedy_cost`) call the compiled twins, and Python (the reward shaping,
+the rollout's terminal charge) calls them through `equation1` and `step_costs`, on single tasks
+or on arrays of them alike.
 """
 
 from dataclasses import dataclass
@@ -74,9 +75,3 @@ class StepCost(NamedTuple):
     ttgt: float
     penalty: float
     total: float
-
-
-def step_cost(trto: int, t_exec: int, t_stamp: int, now: int, params: RewardParams) -> StepCost:
-    """Equation 1's figures for one task chosen at `now` (see `step_costs`), as floats."""
-    trto, ttgt, penalty, total = step_costs(float(trto), float(t_exec), int(t_stamp), int(now), params)
-    return StepCost(trto, ttgt, float(penalty), total)
