@@ -50,7 +50,8 @@ def _acquire(ring: int, n_cells: int) -> tuple[np.ndarray, np.ndarray]:
 class ReservationTable:
     """Vertex entries per (step, cell), holds of parked robots, and each cell's last reservation."""
 
-    def __init__(self, n_cells: int, ring: int):
+    def __init__(self, n_cells: int, ring: int, cells: np.ndarray | None = None):
+        """An empty table over `n_cells` cells, or (`rebuilt`) one with a copy of another's per-cell arrays."""
         if ring & (ring - 1):
             raise ValueError(f"ring must be a power of two, got {ring}")
         self.ring = ring
@@ -58,18 +59,22 @@ class ReservationTable:
         self.stamp, self.owner = _acquire(ring, n_cells)
         weakref.finalize(self, _pool[(ring, n_cells)].append, (self.stamp, self.owner))
         # Packed so that a numba call takes one array, not three: (hold_from, hold_robot, last) per cell.
-        self.cells = np.full((3, n_cells), -1, dtype=np.int32)
-        self.cells[0] = NO_HOLD
+        if cells is None:
+            cells = np.full((3, n_cells), -1, dtype=np.int32)
+            cells[0] = NO_HOLD
+        else:
+            cells = cells.copy()
+        self.cells = cells
         self.hold_from, self.hold_robot, self.last = self.cells
 
     @classmethod
-    def rebuilt(cls, cells: np.ndarray, ring: int, plans) -> "ReservationTable":
-        """A table with per-cell arrays `cells` and the entries of `plans`, (robot, t0, path) each:
-        the same answers as the table it was taken from, for every step from now on."""
-        table = cls(cells.shape[1], ring)
-        table.cells[:] = cells
-        for robot, t0, path in plans:
-            _write(table.stamp, table.owner, table.base, robot, t0, path)
+    def rebuilt(cls, cells: np.ndarray, ring: int, t0: np.ndarray, lengths: np.ndarray,
+                paths: np.ndarray) -> "ReservationTable":
+        """A table with per-cell arrays `cells` and the plans under way: robot j's `paths[j, :lengths[j]]`
+        from step t0[j] (none where lengths[j] is 0): the same answers as the table it was taken from,
+        for every step from now on."""
+        table = cls(cells.shape[1], ring, cells)
+        _write_plans(table.stamp, table.owner, table.base, t0, lengths, paths)
         return table
 
     def reserve(self, robot: int, t0: int, path: np.ndarray, undoable: bool = False) -> tuple | None:
@@ -119,6 +124,14 @@ def _write(stamp, owner, base, robot, t0, path):
         t = t0 + k
         stamp[t & mask, path[k]] = base + t
         owner[t & mask, path[k]] = robot
+
+
+@njit(cache=True)
+def _write_plans(stamp, owner, base, t0, lengths, paths):
+    """`_write` of every robot's plan, robot j's being paths[j, :lengths[j]] from step t0[j]."""
+    for j in range(lengths.shape[0]):
+        if lengths[j]:
+            _write(stamp, owner, base, j, t0[j], paths[j, :lengths[j]])
 
 
 @njit(cache=True)

@@ -136,7 +136,7 @@ class Fleet(Part):
         return int(self.leg_moves[j, k])
 
     def legs(self) -> list[tuple[int, int, np.ndarray]]:
-        """(robot, t0, cells) of every leg under way (a fork rebuilds the reservation table from them)."""
+        """(robot, t0, cells) of every leg under way (the episode's end counts what each did)."""
         cells, t0 = self.leg_cells, self.leg_t0.tolist()
         return [(j, t0[j], cells[j, :m]) for j, m in enumerate(self.leg_len.tolist()) if m]
 

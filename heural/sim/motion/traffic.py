@@ -81,7 +81,8 @@ class Traffic(Queuing):
 
     def rebuild(self) -> None:
         """The table from its per-cell arrays and the fleet's legs; a fork or a restore starts unwatched."""
-        self.table = ReservationTable.rebuilt(self.cells, self.table.ring, self.fleet.legs())
+        f = self.fleet
+        self.table = ReservationTable.rebuilt(self.cells, self.table.ring, f.leg_t0, f.leg_len, f.leg_cells)
         self.cells = self.table.cells
         self.log = UNLOGGED
         self._found = None
