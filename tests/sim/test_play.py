@@ -28,10 +28,10 @@ class InPython(Policy):
         return self.policy.choose(view)
 
 
-def setup_of(compose_cfg, *overrides: str):
-    run = build(compose_cfg("tasks=200", *overrides))
-    dataset = generate(load_option("dataset", "gauss"), 200, run.setup.layout, run.setup.fleet, run.setup.params.charging,
-                       list_seed(7357, "gauss", 0))
+def setup_of(compose_cfg, *overrides: str, tasks: int = 200):
+    run = build(compose_cfg(f"tasks={tasks}", *overrides))
+    dataset = generate(load_option("dataset", "gauss"), tasks, run.setup.layout, run.setup.fleet,
+                       run.setup.params.charging, list_seed(7357, "gauss", 0))
     return run.setup, dataset
 
 
@@ -182,3 +182,17 @@ def test_the_kernels_choose_as_the_numpy_rules_did_on_ties_and_copies():
         for rule in (allocation.BRUTEFORCE, allocation.GREEDY_COST, allocation.BRUTEFORCE_AGING):
             assert allocation.choose(rule, lead, completion, trto, t_exec, t_stamp, size, now, reward) == \
                 allocation.choose(rule, lead, completion, trto, t_exec, t_stamp, k, now, reward)
+
+
+def test_without_the_all_pairs_table_every_decision_goes_through_python(compose_cfg):
+    """A map too large for the all-pairs table (here: the table taken away) has the loop search each distance
+    row it needs, and leaves every decision to Python: the same episode, the rule asked at every one (20)."""
+    setup, dataset = setup_of(compose_cfg, tasks=20)
+    policy = make_policy(load_option("policy", "bruteforce_aging"))
+    expected = played(setup, dataset, policy)
+    setup.__dict__["all_distances"] = np.zeros((0, 0), dtype=np.uint16)
+    asked = []
+    choose = policy.choose
+    policy.choose = lambda view: asked.append(1) or choose(view)
+    same_state(played(setup, dataset, policy), expected)
+    assert len(asked) == 20
