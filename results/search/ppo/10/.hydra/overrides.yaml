@@ -1,0 +1,10 @@
+- hparams_search=ppo
+- trainer.lr=4.03134666372136e-05
+- trainer.ent_coef=0.07775072898347396
+- trainer.vf_coef=0.21894181970678733
+- trainer.clip_coef=0.1500941294831705
+- trainer.update_epochs=8
+- trainer.num_steps=32
+- trainer.gamma=0.9693382583239548
+- trainer.reward_scale=0.04261453331840943
+- trainer.reward=accrued_waiting

@@ -1,0 +1,10 @@
+- hparams_search=ppo
+- trainer.lr=0.00021749670526079835
+- trainer.ent_coef=0.05570565927139221
+- trainer.vf_coef=0.0323943707488021
+- trainer.clip_coef=0.16605519189445248
+- trainer.update_epochs=9
+- trainer.num_steps=64
+- trainer.gamma=0.911325670440557
+- trainer.reward_scale=0.0015401981448690699
+- trainer.reward=paper

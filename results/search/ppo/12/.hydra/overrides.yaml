@@ -1,0 +1,10 @@
+- hparams_search=ppo
+- trainer.lr=1.6127967697673034e-05
+- trainer.ent_coef=0.004670979546447256
+- trainer.vf_coef=0.9994944006972268
+- trainer.clip_coef=0.287471477215964
+- trainer.update_epochs=5
+- trainer.num_steps=256
+- trainer.gamma=0.9987189494680795
+- trainer.reward_scale=0.9329303381824319
+- trainer.reward=paper

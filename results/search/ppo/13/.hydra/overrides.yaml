@@ -1,0 +1,10 @@
+- hparams_search=ppo
+- trainer.lr=0.00019957818767473568
+- trainer.ent_coef=0.0099392389745236
+- trainer.vf_coef=0.07216765729072586
+- trainer.clip_coef=0.20553953486763796
+- trainer.update_epochs=5
+- trainer.num_steps=256
+- trainer.gamma=0.9333193836365773
+- trainer.reward_scale=0.5324086378606702
+- trainer.reward=accrued_waiting

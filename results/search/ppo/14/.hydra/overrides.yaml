@@ -1,0 +1,10 @@
+- hparams_search=ppo
+- trainer.lr=0.00012087934634634545
+- trainer.ent_coef=0.008693696598232933
+- trainer.vf_coef=0.0030124374968302685
+- trainer.clip_coef=0.21181737902459122
+- trainer.update_epochs=5
+- trainer.num_steps=256
+- trainer.gamma=0.9352639636816026
+- trainer.reward_scale=0.2263822170882459
+- trainer.reward=accrued_waiting

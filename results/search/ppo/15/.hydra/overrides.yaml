@@ -1,0 +1,10 @@
+- hparams_search=ppo
+- trainer.lr=0.0006315074332607615
+- trainer.ent_coef=0.00274084465295004
+- trainer.vf_coef=0.09236080745184534
+- trainer.clip_coef=0.21520564380080762
+- trainer.update_epochs=6
+- trainer.num_steps=256
+- trainer.gamma=0.9527579223688132
+- trainer.reward_scale=0.014426092878924756
+- trainer.reward=accrued_waiting

@@ -1,0 +1,10 @@
+- hparams_search=ppo
+- trainer.lr=5.741199519733349e-05
+- trainer.ent_coef=0.017975110417595218
+- trainer.vf_coef=0.01704047315081829
+- trainer.clip_coef=0.18642003215683275
+- trainer.update_epochs=3
+- trainer.num_steps=256
+- trainer.gamma=0.9243737963505214
+- trainer.reward_scale=0.2634272734204037
+- trainer.reward=accrued_waiting

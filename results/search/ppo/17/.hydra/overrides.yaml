@@ -1,0 +1,10 @@
+- hparams_search=ppo
+- trainer.lr=0.0003095865856811118
+- trainer.ent_coef=0.0015836446888887199
+- trainer.vf_coef=0.001233037775909023
+- trainer.clip_coef=0.24290209389605544
+- trainer.update_epochs=3
+- trainer.num_steps=256
+- trainer.gamma=0.9466002520307093
+- trainer.reward_scale=0.03212240695195691
+- trainer.reward=accrued_waiting

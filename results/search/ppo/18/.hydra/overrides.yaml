@@ -1,0 +1,10 @@
+- hparams_search=ppo
+- trainer.lr=0.001263650489221586
+- trainer.ent_coef=0.022757354346222315
+- trainer.vf_coef=0.26554764088540667
+- trainer.clip_coef=0.1959747795457558
+- trainer.update_epochs=4
+- trainer.num_steps=256
+- trainer.gamma=0.901131198318844
+- trainer.reward_scale=0.12033781155561275
+- trainer.reward=accrued_waiting

@@ -1,0 +1,10 @@
+- hparams_search=ppo
+- trainer.lr=0.00012805811557952337
+- trainer.ent_coef=0.0005361528183087503
+- trainer.vf_coef=0.0041650540227064995
+- trainer.clip_coef=0.22816932679781116
+- trainer.update_epochs=7
+- trainer.num_steps=128
+- trainer.gamma=0.9192103939537267
+- trainer.reward_scale=0.483092891473088
+- trainer.reward=accrued_waiting

@@ -1,0 +1,10 @@
+- hparams_search=ppo
+- trainer.lr=0.0009896781003278232
+- trainer.ent_coef=0.005578620384227878
+- trainer.vf_coef=0.029071392102885524
+- trainer.clip_coef=0.25918210532537594
+- trainer.update_epochs=10
+- trainer.num_steps=32
+- trainer.gamma=0.9920920521686387
+- trainer.reward_scale=0.021904483618098047
+- trainer.reward=paper

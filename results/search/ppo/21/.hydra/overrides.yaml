@@ -1,0 +1,10 @@
+- hparams_search=ppo
+- trainer.lr=0.0008956329129717693
+- trainer.ent_coef=0.007892768776642122
+- trainer.vf_coef=0.03194932685213772
+- trainer.clip_coef=0.2625195541126184
+- trainer.update_epochs=10
+- trainer.num_steps=32
+- trainer.gamma=0.9963428826229197
+- trainer.reward_scale=0.8533318587410694
+- trainer.reward=paper

@@ -1,0 +1,10 @@
+- hparams_search=ppo
+- trainer.lr=0.00039633186029863277
+- trainer.ent_coef=0.03795903068872542
+- trainer.vf_coef=0.008234095349900598
+- trainer.clip_coef=0.16613142419301902
+- trainer.update_epochs=6
+- trainer.num_steps=256
+- trainer.gamma=0.9409018959767579
+- trainer.reward_scale=0.02436413463097808
+- trainer.reward=accrued_waiting

@@ -1,0 +1,10 @@
+- hparams_search=ppo
+- trainer.lr=3.8698977238938366e-05
+- trainer.ent_coef=0.015430100943950241
+- trainer.vf_coef=0.0018013039362166998
+- trainer.clip_coef=0.1311700075245978
+- trainer.update_epochs=4
+- trainer.num_steps=256
+- trainer.gamma=0.9557304248480091
+- trainer.reward_scale=0.0035929969754502256
+- trainer.reward=accrued_waiting

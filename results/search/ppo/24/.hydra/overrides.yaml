@@ -1,0 +1,10 @@
+- hparams_search=ppo
+- trainer.lr=0.00036994195376132826
+- trainer.ent_coef=0.037106688204722786
+- trainer.vf_coef=0.010242416426911854
+- trainer.clip_coef=0.17134939862006843
+- trainer.update_epochs=6
+- trainer.num_steps=256
+- trainer.gamma=0.9427512915005494
+- trainer.reward_scale=0.008210215920156609
+- trainer.reward=accrued_waiting

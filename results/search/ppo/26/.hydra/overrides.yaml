@@ -1,0 +1,10 @@
+- hparams_search=ppo
+- trainer.lr=0.00016627094133060964
+- trainer.ent_coef=0.004121535113432479
+- trainer.vf_coef=0.038547885370988265
+- trainer.clip_coef=0.1443646695672064
+- trainer.update_epochs=7
+- trainer.num_steps=256
+- trainer.gamma=0.9245977391536209
+- trainer.reward_scale=0.13496736496033387
+- trainer.reward=accrued_waiting

@@ -1,0 +1,10 @@
+- hparams_search=ppo
+- trainer.lr=9.82520181222576e-05
+- trainer.ent_coef=0.011389005115152527
+- trainer.vf_coef=0.11914742579297652
+- trainer.clip_coef=0.10116845497326722
+- trainer.update_epochs=4
+- trainer.num_steps=256
+- trainer.gamma=0.9538473378152257
+- trainer.reward_scale=0.055597876894837334
+- trainer.reward=accrued_waiting

@@ -1,0 +1,10 @@
+- hparams_search=ppo
+- trainer.lr=0.0005675207369881287
+- trainer.ent_coef=0.00021675111093777435
+- trainer.vf_coef=0.0004263188495063159
+- trainer.clip_coef=0.24351124527047893
+- trainer.update_epochs=1
+- trainer.num_steps=256
+- trainer.gamma=0.9709643831562129
+- trainer.reward_scale=0.002151446966481505
+- trainer.reward=accrued_waiting
