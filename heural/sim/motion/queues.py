@@ -72,21 +72,11 @@ class Queues(Part):
 
     def join_dock(self, k: int, j: int) -> None:
         """Robot j, having booked dock k, queues for it at the end."""
-        last = self.dock_last[k]
-        if last == NONE:
-            self.dock_first[k] = j
-        else:
-            self.dock_next[last] = j
-        self.dock_last[k] = j
+        join_dock(self.dock_first, self.dock_last, self.dock_next, k, j)
 
     def leave_dock(self, k: int) -> int:
         """The head of dock k's queue has charged and leaves it; returns the next robot in it, or NONE."""
-        j = self.dock_first[k]
-        nxt = self.dock_next[j]
-        self.dock_first[k], self.dock_next[j] = nxt, NONE
-        if nxt == NONE:
-            self.dock_last[k] = NONE
-        return int(nxt)
+        return int(leave_dock(self.dock_first, self.dock_last, self.dock_next, k))
 
 
 def approaches(setup) -> np.ndarray:
@@ -152,6 +142,28 @@ def claim(goal_first, goal_next, goal_of, cell):
         return NONE
     nxt = goal_next[j]
     goal_first[cell], goal_next[j], goal_of[j] = nxt, NONE, NONE
+    return nxt
+
+
+@njit(cache=True)
+def join_dock(dock_first, dock_last, dock_next, k, j):
+    """Robot j, having booked dock k, queues for it at the end."""
+    last = dock_last[k]
+    if last == NONE:
+        dock_first[k] = j
+    else:
+        dock_next[last] = j
+    dock_last[k] = j
+
+
+@njit(cache=True)
+def leave_dock(dock_first, dock_last, dock_next, k):
+    """The head of dock k's queue has charged and leaves it; returns the next robot in it, or NONE."""
+    j = dock_first[k]
+    nxt = dock_next[j]
+    dock_first[k], dock_next[j] = nxt, NONE
+    if nxt == NONE:
+        dock_last[k] = NONE
     return nxt
 
 

@@ -40,6 +40,7 @@ from heural.sim.episode.metrics import EpisodeMetrics
 from heural.sim.motion.protocol import MotionSetup, Stuck
 from heural.sim.episode.events import UNLOGGED
 from heural.sim.motion.leg_start import BLOCKED, SET_OFF, WAITS, got_leg, moves_left, start_leg
+from heural.sim.motion import queues as _queues
 from heural.sim.motion.queues import Queues, Queuing, approaches
 from heural.sim.episode.schedule import Schedule
 
@@ -94,7 +95,8 @@ class Traffic(Queuing):
         leg start it leaves to Python (`START_LEG`) goes on from what it found (`start_leg`)."""
         q, tb, sp = self.queues, self.table, self.planner.space
         *stop, found, value = advance(
-            *args, q.goal_first, q.goal_next, q.goal_of, q.dock_first, q.dock_next, self.approach, self.fail_since,
+            *args, q.goal_first, q.goal_next, q.goal_of, q.dock_first, q.dock_last, q.dock_next, self.approach,
+            self.fail_since,
             tb.stamp, tb.owner, tb.base,
             tb.cells, self.planner.slack, sp.max_expansions, sp.nodes, sp.index, sp.seen, sp.mark, sp.buckets, sp.path,
             self.service_steps)
@@ -149,6 +151,12 @@ class Traffic(Queuing):
         if self.log is not UNLOGGED:
             f = self.fleet
             self.log.plan(Leg(j, t, f.leg_cells[j, :f.leg_len[j]]), state)
+
+    def join_dock(self, k: int, j: int) -> None:
+        """Robot j queues for dock k, unless the compiled `advance` queued it already and left its leg's
+        start to Python (what it found is then kept for `start_leg`)."""
+        if self._found is None:
+            super().join_dock(k, j)
 
     def leg_end(self, j: int) -> tuple[int, int]:
         """(step, moves) at the end of robot j's planned leg."""
@@ -220,12 +228,13 @@ EMPTY_ROW = np.empty(0, dtype=np.uint16)
 @njit(cache=True)
 def advance(f_ints, f_floats, f_flags, leg_cells, leg_moves, queue, l_ints, l_floats, dock_free_at, la_ints, la_bounds,
             due, counts, latencies, fixed, started, table, neighbors, docks, dock_rows, bat, charging, longest_trip, cap,
-            between, rows, n_rows, t, outstanding, cont, j, got, t_end, moves, step, ctl, figures, reward, goal_first, goal_next,
-            goal_of, dock_first, dock_next, approach, fail_since, stamp, owner, base, cells, slack, max_expansions,
+            between, rows, n_rows, t, outstanding, cont, j, got, t_end, moves, step, ctl, figures, reward, goal_first,
+            goal_next, goal_of, dock_first, dock_last, dock_next, approach, fail_since, stamp, owner, base, cells, slack, max_expansions,
             nodes, index, seen, mark, buckets, path, service_steps):
     """heural.sim.episode.loop.advance with the common leg start (`start_leg`) in the same call
-    (`Traffic.advance`): the loop's arguments first, then start_leg's own. Returns the loop's
-    result, then (status, value) of the compiled leg start it stopped after (NONE if it did not try).
+    (`Traffic.advance`), a dock's leg and its queue's turn included: the loop's arguments first, then
+    start_leg's own. Returns the loop's result, then (status, value) of the compiled leg start it
+    stopped after (NONE if it did not try).
     The loop's `neighbors` and all-pairs `table` are the planner's: the setup builds both on one grid
     and one distance table, so `table[goal]` is `Planner.distances.row(goal)`."""
     while True:
@@ -233,20 +242,33 @@ def advance(f_ints, f_floats, f_flags, leg_cells, leg_moves, queue, l_ints, l_fl
             f_ints, f_floats, f_flags, leg_cells, leg_moves, queue, l_ints, l_floats, dock_free_at, la_ints, la_bounds,
             due, counts, latencies, fixed, started, table, neighbors, docks, dock_rows, bat, charging, longest_trip,
             cap, between, rows, n_rows, t, outstanding, cont, j, got, t_end, moves, step, ctl, figures, reward)
-        if status != _loop.START_LEG or rows.shape[0] or not table.shape[0]:
+        if rows.shape[0] or not table.shape[0]:
+            return status, t, outstanding, n_rows, j, a, b, NONE, 0
+        if status == _loop.LEAVE_DOCK:
+            # The dock's next robot is woken, as Warehouse._advance has the motion do (Queuing.leave_dock, wake).
+            _queues.wake(f_flags[_fleet.WAITING], due, _queues.leave_dock(dock_first, dock_last, dock_next, a), t)
+            cont = _loop.DOCK_LEFT
+            continue
+        if status == _loop.DOCK_LEG:
+            # It joins the dock's queue and heads there; a leg start left to Python has joined (`Traffic.join_dock`).
+            _queues.join_dock(dock_first, dock_last, dock_next, a, j)
+            state, goal, done = TO_DOCK, docks[a], _loop.DOCK_DONE
+        elif status == _loop.START_LEG:
+            state, goal, done = a, b, _loop.LEG_DONE
+        else:
             return status, t, outstanding, n_rows, j, a, b, NONE, 0
         rate = bat[0] if charging else 0.0
-        near_h = table[approach[f_ints[_fleet.DOCK_OF, j]]] if a == TO_DOCK and approach.shape[0] else table[b]
+        near_h = table[approach[f_ints[_fleet.DOCK_OF, j]]] if state == TO_DOCK and approach.shape[0] else table[goal]
         found, value = start_leg(f_ints, f_floats, f_flags, leg_cells, leg_moves, goal_first, goal_next, goal_of,
-                                 dock_first, dock_next, approach, due, fail_since, neighbors, table[b], near_h, stamp,
-                                 owner, base, cells, slack, max_expansions, nodes, index, seen, mark, buckets, path, j,
-                                 a, b, t, service_steps, rate)
+                                 dock_first, dock_next, approach, due, fail_since, neighbors, table[goal], near_h,
+                                 stamp, owner, base, cells, slack, max_expansions, nodes, index, seen, mark, buckets,
+                                 path, j, state, goal, t, service_steps, rate)
         if found != SET_OFF and found != WAITS:
             return status, t, outstanding, n_rows, j, a, b, found, value
         got, t_end, moves = found == SET_OFF, 0, 0
         if got:
             _metrics.waited(counts, value)
-            if a == TO_ORIGIN or a == TO_DEST:
+            if state == TO_ORIGIN or state == TO_DEST:
                 m = f_ints[_fleet.LEG_LEN, j]
                 t_end, moves = f_ints[_fleet.LEG_T0, j] + m - 1, leg_moves[j, m - 1]
-        cont = _loop.LEG_DONE
+        cont = done
