@@ -13,6 +13,6 @@ best_params:
   trainer.reward_scale: 0.02435485432159115
   trainer.reward: accrued_waiting
 overrides: trainer.lr=0.00017601581221841296 trainer.ent_coef=0.005788503767959852 trainer.vf_coef=0.03666510757326352 trainer.clip_coef=0.15300829932440516 trainer.update_epochs=6 trainer.num_steps=256 trainer.gamma=0.9393426603421529 trainer.reward_scale=0.02435485432159115 trainer.reward=accrued_waiting
-complete: 25
-counted: 25
+complete: 27
+counted: 27
 n_trials: 40

@@ -1,0 +1,10 @@
+- hparams_search=ppo
+- trainer.lr=0.00021080553425502124
+- trainer.ent_coef=0.005188469243425052
+- trainer.vf_coef=0.021681440255611518
+- trainer.clip_coef=0.22227366535393725
+- trainer.update_epochs=5
+- trainer.num_steps=256
+- trainer.gamma=0.9305391047506718
+- trainer.reward_scale=0.41973221223849183
+- trainer.reward=accrued_waiting

@@ -1,0 +1,10 @@
+- hparams_search=ppo
+- trainer.lr=0.0002819137846355128
+- trainer.ent_coef=0.002849970560340497
+- trainer.vf_coef=0.3657215628662868
+- trainer.clip_coef=0.19632639213644792
+- trainer.update_epochs=6
+- trainer.num_steps=32
+- trainer.gamma=0.9386584089029756
+- trainer.reward_scale=0.004465899275159848
+- trainer.reward=paper
