@@ -54,7 +54,7 @@ class Policy(abc.ABC):
     # fleet and task count.
     trained_on: TrainedOn | None = None
     # (code, lead) of the compiled twin of `choose` (heural.sim.rules.allocation), for a rule that has
-    # one: an unwatched episode plays it in the compiled loop (heural.sim.episode.warehouse.Warehouse.play);
+    # one: an episode, watched or not, plays it in the compiled loop (heural.sim.episode.warehouse.Warehouse.play);
     # None: it decides in Python.
     rule: tuple[int, int] | None = None
 

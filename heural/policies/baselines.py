@@ -8,7 +8,7 @@ to pass the penalty threshold), written as a rule. All of them choose only the t
 `select_robot`'s, so for a slot i the pair is (i, argmin_j completion[i, j]).
 
 Each deterministic rule is written once, compiled (heural.sim.rules.allocation: fifo's and lifo's are a
-slot number); its `rule` names it, so that an unwatched episode or fork plays it in the compiled loop
+slot number); its `rule` names it, so that an episode or fork plays it in the compiled loop
 (heural.sim.episode.warehouse.Warehouse.play).
 """
 

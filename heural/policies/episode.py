@@ -14,7 +14,7 @@ def run_episode(setup: Setup, policy: Policy, dataset, observer: Observer | None
     started = time.perf_counter()
     wh.reset(dataset, observer)
     # Every decision, each by `policy.choose` in Python, or by a rule's compiled twin in the compiled loop
-    # while nobody watches (the same episode either way: Warehouse.play).
+    # (the same episode and record either way: Warehouse.play).
     wh.play(policy)
     seconds = time.perf_counter() - started
     summary = wh.summary()

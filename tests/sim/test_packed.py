@@ -1,8 +1,10 @@
 """The compiled loop's two shortcuts change nothing but speed: parts' fields as rows of blocks, and
 A*'s leg starts inside the loop's call (heural.sim.motion.traffic, `Traffic.advance`).
 
-A watched episode starts every leg in Python (its plans are logged), an unwatched one starts most
-of them inside the compiled call: the two make the same decisions to the same figures.
+Watched or not, an episode starts most of its legs inside the compiled call, and a watched one
+logs each leg's plan there as `Traffic._set_off` logs one started in Python (tests/record pins the
+record's content to the recorder that took one call per event): both make the same decisions to
+the same figures, and the watched one's log holds a plan for every leg it set off.
 """
 
 import numpy as np
@@ -11,11 +13,22 @@ import pytest
 from heural.build import build
 from heural.config import load_option
 from heural.policies import make_policy
+from heural.sim.episode.events import PLAN
 from heural.sim.episode.fleet import CELL
 from heural.sim.episode.observer import Observer
 from heural.sim.episode.warehouse import Warehouse
 from heural.sim.motion.traffic import Traffic
 from heural.sim.world.datasets import generate
+
+
+class Plans(Observer):
+    """Counts the plans logged."""
+
+    def __init__(self):
+        self.plans = 0
+
+    def advance(self, wh, events, until):
+        self.plans += int((events.rows["kind"] == PLAN).sum())
 
 
 def play(setup, dataset, observer, starts):
@@ -30,8 +43,8 @@ def play(setup, dataset, observer, starts):
     return decisions, wh.summary(), starts[0]
 
 
-# layout -> the most leg starts the unwatched episode may leave to Python: on the open floor few
-# plain searches fail; the sorting floor's aisles block many (the planner's way around, in Python).
+# layout -> the most leg starts an episode may leave to Python: on the open floor few plain searches
+# fail; the sorting floor's aisles block many (the planner's way around, in Python).
 @pytest.mark.parametrize("layout, python_starts", [("open64", 30), ("sorting64", 350)])
 def test_legs_started_inside_the_compiled_call_give_the_episode_python_starts_give(compose_cfg, monkeypatch, layout,
                                                                                      python_starts):
@@ -44,12 +57,13 @@ def test_legs_started_inside_the_compiled_call_give_the_episode_python_starts_gi
         return start_leg(self, *args)
 
     monkeypatch.setattr(Traffic, "start_leg", counted)
-    watched = play(setup, dataset, Observer(), starts)
+    observer = Plans()
+    watched = play(setup, dataset, observer, starts)
     starts[0] = 0
     unwatched = play(setup, dataset, None, starts)
     assert unwatched[:2] == watched[:2] and watched[1]["delivered"] == 120
-    # Every leg of the watched episode went through Python; most of the unwatched one's did not.
-    assert watched[2] >= 240 and unwatched[2] <= python_starts < watched[2]
+    # Most legs of either started inside the compiled call; every task's two legs, at least, were logged.
+    assert watched[2] <= python_starts and unwatched[2] <= python_starts and observer.plans >= 240
 
 
 def test_a_forked_or_restored_parts_fields_view_their_own_blocks(compose_cfg):

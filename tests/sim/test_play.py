@@ -9,6 +9,7 @@ from heural.config import load_option
 from heural.policies import make_policy
 from heural.policies.base import Choice, Policy
 from heural.policies.baselines import Fifo
+from heural.sim.episode.events import DECISION, PLAN
 from heural.sim.episode.observer import Observer
 from heural.sim.episode.warehouse import Warehouse
 from heural.sim.rules import allocation
@@ -93,27 +94,41 @@ def test_a_decision_whose_robot_needs_a_wider_queue_is_taken_in_python_and_the_p
     assert compiled.fleet.queue.shape[1] > 4
 
 
-def test_a_watched_episode_plays_in_python(compose_cfg):
-    """play takes no compiled decision while an observer watches (the log wants each decision's row): the
-    rule's `choose` takes every one; unwatched, none."""
-    setup, dataset = setup_of(compose_cfg)
+class Rows(Observer):
+    """Every row logged, with the cells, LA ids and probabilities it points to, as plain tuples."""
 
-    class Counted(Fifo):
-        # A subclass that writes its own choose keeps the compiled twin only if it names it.
-        rule = Fifo.rule
-        calls = 0
+    def __init__(self):
+        self.rows = []
 
-        def choose(self, view):
-            Counted.calls += 1
-            return super().choose(view)
+    def advance(self, wh, events, until):
+        for row in events.rows:
+            fields = tuple(row[name].item() for name in ("t", "kind", "task", "robot", "state", "action", "trto",
+                                                         "ttgt", "penalty", "cost"))
+            self.rows.append(fields + (tuple(events.ints[row["lo"]:row["hi"]].tolist()),
+                                       tuple(events.floats[row["plo"]:max(row["phi"], row["plo"])].tolist())))
 
-    wh = Warehouse(setup)
-    wh.reset(dataset, Observer())
-    wh.play(Counted())
-    assert Counted.calls == 200
-    Counted.calls = 0
-    same_state(played(setup, dataset, Counted()), wh)
-    assert Counted.calls == 0
+
+@pytest.mark.parametrize("planner", ["astar", "pibt"])
+@pytest.mark.parametrize("name", RULES)
+def test_a_watched_episode_plays_compiled_and_logs_what_python_logs(compose_cfg, planner, name):
+    """An observer does not stop the compiled play: the rule's `choose` is never asked, and the log holds
+    the rows the decisions taken in Python log (each task event, plan and decision, in the same order)."""
+    setup, dataset = setup_of(compose_cfg, f"planner={planner}", "charging=true", "battery.discharge_per_move=0.2",
+                              tasks=120)
+    policy = make_policy(load_option("policy", name))
+    logged = {}
+    for how, player in (("python", InPython(policy)), ("compiled", policy)):
+        asked = []
+        if how == "compiled":
+            policy.choose = lambda view: asked.append(view)
+        wh, logged[how] = Warehouse(setup), Rows()
+        wh.reset(dataset, logged[how])
+        wh.play(player)
+        assert not asked and wh.metrics.delivered == 120
+    kinds = [row[1] for row in logged["python"].rows]
+    # A*'s every task's two legs at least; PIBT plans no legs, it moves the robots a step at a time.
+    assert kinds.count(DECISION) == 120 and kinds.count(PLAN) >= (240 if planner == "astar" else 0)
+    assert logged["compiled"].rows == logged["python"].rows
 
 
 # The rules on one decision of 3 slots x 2 robots, chosen at step 100 (t_threshold 75, lead 10).

@@ -2,8 +2,8 @@
 
 `take` is the one place a decision's bookkeeping is written (docs/model.md, select_robot and
 Equation 1): `Warehouse.decide` calls it with the slot its policy chose, and the compiled loop
-(heural.sim.episode.loop) with the slot a rule chose (`by_rule`), when an unwatched episode or
-fork plays the rule without a round trip to Python per decision (`Warehouse.play`). Each write goes through a kernel
+(heural.sim.episode.loop) with the slot a rule chose (`by_rule`), when an episode or fork plays
+the rule without a round trip to Python per decision (`Warehouse.play`). Each write goes through a kernel
 of the part that owns the array: the look-ahead, the fleet's queues, the ledger, the metrics.
 """
 
@@ -43,7 +43,7 @@ def by_rule(rule, lead, t, la_ints, la_bounds, queue, queue_len, l_ints, l_float
             origin, dest, carry, table, dock_rows, docks, charging, bat, reward):
     """The decision due at step t, taken by rule `rule` (heural.sim.rules.allocation, with its `lead`) on the
     estimates of the LA's real tasks, as `Warehouse.decide` takes a policy's (`take`). Returns the
-    robot, or NONE if `take` could not (nothing changed: Python takes it). `table` is the all-pairs
+    slot, then what `take` returns: robot NONE if it could not (nothing changed: Python takes it). `table` is the all-pairs
     distance table (d(cell, goal) = table[goal, cell]), as `Dispatcher.estimate` reads it."""
     size = la_bounds[look_ahead.SIZE]
     tasks = la_ints[look_ahead.TASKS, :size]
@@ -54,5 +54,5 @@ def by_rule(rule, lead, t, la_ints, la_bounds, queue, queue_len, l_ints, l_float
               l_floats[ledger.END_SOC], dock_free_at, docks, charging, bat, ints, soc_after)
     t_exec, completion, trto = ints[0], ints[1], ints[3]
     slot = allocation.choose(rule, lead, completion, trto, t_exec, la_ints[look_ahead.STAMPS, :size], size, t, reward)
-    return take(slot, completion, trto, t_exec, soc_after, la_ints, la_bounds, queue, queue_len, l_ints, l_floats,
-                counts, figures, dest, t, reward)[0]
+    return (slot,) + take(slot, completion, trto, t_exec, soc_after, la_ints, la_bounds, queue, queue_len, l_ints,
+                          l_floats, counts, figures, dest, t, reward)

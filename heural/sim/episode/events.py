@@ -7,7 +7,8 @@ full. At every `advance` (every step before `until` is final) the log hands its 
 (`heural.sim.episode.observer.Observer`) the rows logged since the last one as one `Events` block
 and starts empty again, so an observer such as the MCAP recorder builds its messages in
 bulk (it keeps the blocks as bytes, `Events.packed`, and joins them, `joined`). The arrays
-are plain numbers, so a compiled simulator can write them as well.
+are plain numbers, and each kind of row is written by one kernel (`task_row`, `plan_row`,
+`decision_row`), which the compiled loop calls as well as this log's methods.
 
 An unwatched episode (training, a rollout's fork) has `UNLOGGED`, which writes nothing.
 """
@@ -98,14 +99,6 @@ class EventLog:
         self.floats = np.zeros(rows, np.float64)
         self.n = self.n_ints = self.n_floats = 0
 
-    def _row(self) -> int:
-        """The index of the next row, growing the array when it is full."""
-        i = self.n
-        if i == len(self.rows):
-            self.rows = _grown(self.rows, i + 1)
-        self.n = i + 1
-        return i
-
     def task(self, t: int, task: int, kind: int, robot: int) -> None:
         """Task `task` had event `kind` (a TASK_EVENTS code) at step t; `robot` is -1 until it is assigned."""
         self.n = int(task_row(self.table(1), self.n, t, task, kind, robot))
@@ -117,24 +110,28 @@ class EventLog:
             self.rows = _grown(self.rows, self.n + room)
         return self.rows.view(np.int64).reshape(-1, _WIDTH)
 
+    def ints_room(self, room: int) -> np.ndarray:
+        """The buffer of plans' cells and decisions' LA ids, with room for `room` more past `n_ints`:
+        what compiled code writes a plan's cells into (`plan_row`), moving `n_ints` on itself."""
+        if self.n_ints + room > len(self.ints):
+            self.ints = _grown(self.ints, self.n_ints + room)
+        return self.ints
+
     def plan(self, leg, state: int) -> None:
         """A leg was planned (heural.planning.planner.Leg) for a robot in RobotState `state`: its cells are copied."""
-        lo = self.n_ints
-        self.ints, self.n_ints = _put(self.ints, lo, leg.cells)
-        i = self._row()
-        self.rows[i] = (leg.t0, PLAN, -1, leg.robot, state, 0, lo, self.n_ints, 0, -1, 0.0, 0.0, 0.0, 0.0)
+        self.n, self.n_ints = (int(n) for n in plan_row(self.table(1), self.n, self.ints_room(len(leg.cells)),
+                                                        self.n_ints, leg.t0, leg.robot, state, leg.cells))
 
     def decision(self, decision, probs) -> None:
         """A decision was taken (heural.sim.episode.warehouse.Decision); `probs` is the policy's, or None."""
-        lo, plo = self.n_ints, self.n_floats
-        self.ints, self.n_ints = _put(self.ints, lo, decision.la)
-        phi = -1
+        cost, la, i = decision.cost, np.asarray(decision.la, dtype=np.int64), self.n
+        self.n, self.n_ints = (int(n) for n in decision_row(
+            self.table(1), i, self.ints_room(len(la)), self.n_ints, decision.t, decision.task, decision.robot,
+            decision.action, la, cost.trto, cost.ttgt, cost.penalty, cost.total))
         if probs is not None:
+            plo = self.n_floats
             self.floats, self.n_floats = _put(self.floats, plo, probs)
-            phi = self.n_floats
-        cost, i = decision.cost, self._row()
-        self.rows[i] = (decision.t, DECISION, decision.task, decision.robot, 0, decision.action, lo, self.n_ints,
-                        plo, phi, cost.trto, cost.ttgt, cost.penalty, cost.total)
+            self.rows[i]["plo"], self.rows[i]["phi"] = plo, self.n_floats
 
     def drain(self) -> Events:
         """The rows logged since the last drain; the log starts empty again."""
@@ -154,11 +151,15 @@ class EventLog:
 class Unlogged:
     """The log of an unwatched episode: it writes nothing and has nobody to tell."""
 
-    n = 0
+    n = n_ints = 0
 
     def table(self, room: int) -> np.ndarray:
         """No room: compiled code is told the episode is unwatched and writes no row."""
         return _NO_ROWS
+
+    def ints_room(self, room: int) -> np.ndarray:
+        """No room, as `table`."""
+        return _NO_INTS
 
     def task(self, t: int, task: int, kind: int, robot: int) -> None:
         """Nothing is logged."""
@@ -178,13 +179,64 @@ class Unlogged:
 
 UNLOGGED = Unlogged()
 _NO_ROWS = np.zeros((0, _WIDTH), dtype=np.int64)
-_PHI = ROW.names.index("phi")
+_NO_INTS = np.zeros(0, dtype=np.int64)
+_STATE, _ACTION, _LO, _HI, _PHI, _TRTO = (ROW.names.index(name) for name in ("state", "action", "lo", "hi", "phi",
+                                                                             "trto"))
+
+
+@njit(cache=True)
+def room(n_tasks, k, n):
+    """The rows the episode loop may log between two of its stops, at most (heural.sim.episode.loop): each
+    task's arrival and LA entry, the LA's own, a few per robot (its pick, delivery and plans), and a margin.
+    A log hands compiled code a table with this much room (`EventLog.table`)."""
+    return 2 * (n_tasks + k) + 8 * n + 64
+
+
+@njit(cache=True)
+def has_room(rows, n_rows, ints, n_ints, n_tasks, k, n, cells):
+    """Whether a watched episode's log has room for a decision's or a plan's row, the rows until the loop's
+    next stop (`room`), and `cells` more ints: if not, compiled code leaves that decision or plan to
+    Python, which grows the log (`EventLog.table`, `ints_room`)."""
+    return rows.shape[0] - n_rows >= room(n_tasks, k, n) + 2 and ints.shape[0] - n_ints >= cells
 
 
 @njit(cache=True)
 def task_row(table, n, t, task, kind, robot):
-    """Row n of `table` (`EventLog.table`) is task `task`'s event `kind` at step t; returns n + 1."""
+    """Row n of `table` (`EventLog.table`) is task `task`'s event `kind` at step t; returns n + 1. An unwatched
+    episode's table has no rows: nothing is written, and n is returned."""
+    if not table.shape[0]:
+        return n
+    if n == table.shape[0]:
+        raise RuntimeError("the event log's table has no room left: the warehouse gives it too little")
     table[n, :] = 0
     table[n, 0], table[n, 1], table[n, 2], table[n, 3] = t, kind, task, robot
     table[n, _PHI] = -1
     return n + 1
+
+
+@njit(cache=True)
+def plan_row(table, n, ints, n_ints, t, robot, state, cells):
+    """Row n of `table` is a plan: `robot`'s leg in RobotState `state` from step t over `cells`, which are
+    copied into `ints` from n_ints on; returns (n + 1, n_ints + len(cells))."""
+    hi = n_ints + cells.shape[0]
+    ints[n_ints:hi] = cells
+    table[n, :] = 0
+    table[n, 0], table[n, 1], table[n, 2], table[n, 3], table[n, _STATE] = t, PLAN, -1, robot, state
+    table[n, _LO], table[n, _HI], table[n, _PHI] = n_ints, hi, -1
+    return n + 1, hi
+
+
+@njit(cache=True)
+def decision_row(table, n, ints, n_ints, t, task, robot, slot, la, trto, ttgt, penalty, cost):
+    """Row n of `table` is a decision at step t: the task in LA `slot` to `robot`, of the LA's task ids `la`
+    (copied into `ints` from n_ints on) and equation 1's figures, without probabilities (phi < plo; a
+    policy's are set on the row afterwards, `EventLog.decision`); returns (n + 1, n_ints + len(la))."""
+    hi = n_ints + la.shape[0]
+    ints[n_ints:hi] = la
+    table[n, :] = 0
+    table[n, 0], table[n, 1], table[n, 2], table[n, 3], table[n, _ACTION] = t, DECISION, task, robot, slot
+    table[n, _LO], table[n, _HI], table[n, _PHI] = n_ints, hi, -1
+    # The figures' bits, as the structured row holds them (`joined`).
+    figures = np.array([trto, ttgt, penalty, cost]).view(np.int64)
+    table[n, _TRTO:_TRTO + 4] = figures
+    return n + 1, hi

@@ -37,8 +37,6 @@ class LookAhead(Part):
         self.bounds = np.array([0, head, tail], dtype=np.int64)
         self.ints = np.full((2, k), NONE, dtype=np.int64)
         parts.set_rows(self)
-        # Which LA place each slot shows, by how many tasks the LA holds: the real ones, then the first's.
-        self._slot_of = [np.array([*range(m), *[0] * (k - m)], dtype=np.int64) for m in range(k + 1)]
 
     @property
     def size(self) -> int:
@@ -78,11 +76,11 @@ class LookAhead(Part):
     def slots(self) -> np.ndarray:
         """int64 [K]: the task ids the policy chooses from, padded with copies of the oldest LA task
         (empty while the LA is)."""
-        return self.tasks[self._slot_of[self.size]] if self.size else self.tasks[:0]
+        return padded(self.tasks, self.size) if self.size else self.tasks[:0]
 
     def slot_stamps(self) -> np.ndarray:
         """int64 [K]: t_stamp of each slot of `slots()`."""
-        return self.stamps[self._slot_of[self.size]] if self.size else self.stamps[:0]
+        return padded(self.stamps, self.size) if self.size else self.stamps[:0]
 
     def check(self, slot: int) -> None:
         """Raise IndexError unless `slot` is one of the K slots of a decision (there are none while the LA is empty)."""
@@ -96,6 +94,16 @@ class LookAhead(Part):
     def pending(self) -> int:
         """Tasks that arrived and were not yet chosen (LA and buffer)."""
         return self.size + self.tail - self.head
+
+
+@njit(cache=True)
+def padded(row, size):
+    """The K slots a policy sees of `row` (the LA's tasks or their stamps, `size` of them real): the real
+    ones in order of entry, then copies of the first, the oldest."""
+    out = np.empty(row.shape[0], dtype=np.int64)
+    for i in range(row.shape[0]):
+        out[i] = row[i] if i < size else row[0]
+    return out
 
 
 @njit(cache=True)

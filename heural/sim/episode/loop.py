@@ -4,7 +4,7 @@
 which runs the loop of docs/model.md (The episode loop) over the parts' arrays: robots' events
 in order of time, then robot id (`_on_event`, `_next_job`, `_go_charge`), the re-anchoring of
 the dispatch summary, the metrics, the arrivals into the buffer and the LA, and the event log's
-task rows. Every write goes through a kernel of the part that owns the array (fleet, ledger,
+rows. Every write goes through a kernel of the part that owns the array (fleet, ledger,
 look-ahead, schedule, metrics, tasks, events); this module owns no episode state, only `ctl`, its
 own control between two calls, which the warehouse holds for it and sets (a fork's starts at zero).
 
@@ -22,12 +22,10 @@ stopped (`cont`):
   then `MOVED`.
 
 A decision is the policy's, in Python (`DECIDE`; the warehouse goes on with `AFTER_DECISION`),
-unless the loop is to play a rule (`ctl`, `PLAYS`: `Warehouse.play`, in an episode nobody watches):
-then it takes the next `PLAYS` decisions itself, each by the rule's compiled choice
-(heural.sim.episode.decision), and stops with `DECIDED` after the last.
-
-The motion runs this loop (`Motion.advance`): A*'s (heural.sim.motion.traffic) calls it from a
-compiled call of its own that starts the common legs itself, so only the rest stop in Python.
+unless the loop is to play a rule (`ctl`, `PLAYS`: `Warehouse.play`): then it takes and logs the
+next `PLAYS` decisions itself, each by the rule's compiled choice (heural.sim.episode.decision),
+and stops with `DECIDED` after the last. The motion runs this loop (`Motion.advance`): A*'s
+(heural.sim.motion.traffic) from a compiled call of its own that starts the common legs itself.
 The parts come as their blocks (heural.sim.episode.parts, ROWS), numba's cost being per argument.
 
 A stop always comes last in the rule that makes it (a leg is started at the end of each
@@ -59,7 +57,7 @@ Episode = namedtuple("Episode", (
     "cell soc state task waiting intent_state intent_goal charge_start charge_end dock_of leg_len leg_cells "
     "leg_moves queue queue_len free_at end_cell end_soc dock_free_at la_tasks la_stamps la_bounds due counts "
     "latencies t_gen origin dest carry started table neighbors docks dock_rows bat charging longest_trip rows "
-    "l_ints l_floats la_ints figures reward"))
+    "log_ints l_ints l_floats la_ints figures reward"))
 
 _is_full = njit(cache=True)(battery.is_full)
 _needs_charge = njit(cache=True)(battery.needs_charge)
@@ -70,15 +68,15 @@ _moves_left = njit(cache=True)(battery.moves_left)
 @njit(cache=True)
 def advance(f_ints, f_floats, f_flags, leg_cells, leg_moves, queue, l_ints, l_floats, dock_free_at, la_ints, la_bounds,
             due, counts, latencies, fixed, started, table, neighbors, docks, dock_rows, bat, charging, longest_trip, cap,
-            between, rows, n_rows, t, outstanding, cont, j, got, t_end, moves, step, ctl, figures, reward):
+            between, rows, log_ints, n_rows, n_ints, t, outstanding, cont, j, got, t_end, moves, step, ctl, figures,
+            reward):
     """Go on from `cont` (module docstring) at step t, and run the loop until it must stop.
 
-    Returns (status, t, outstanding, n_rows, robot, a, b): why it stopped and with what, the step,
-    the tasks given and not delivered, and the log's row count (rows: `EventLog.table`, empty when
-    unwatched). With ctl[DECIDING] (after a decision: `Warehouse.decide`'s, or one it played), it
-    fills the LA once it has gone on and stops (`DECIDED`) instead of running the loop, unless it is
-    playing a rule (module docstring). `figures` are the metrics' sums of equation 1, `reward` its constants
-    (heural.sim.rules.reward.as_array)."""
+    Returns (status, t, outstanding, n_rows, n_ints, robot, a, b): why it stopped and with what, the
+    step, the tasks given and not delivered, and the log's row and ints counts (rows: `EventLog.table`,
+    log_ints: `EventLog.ints_room`, both empty when unwatched). With ctl[DECIDING] (after a decision),
+    it fills the LA once it has gone on and stops (`DECIDED`), unless it is playing a rule (module
+    docstring). `figures`: the metrics' sums of equation 1; `reward`: its constants (reward.as_array)."""
     # The parts come as blocks, one array per dtype (numba unboxes each argument), their fields rows of them.
     cell, state, task, intent_state, intent_goal = (f_ints[fleet.CELL], f_ints[fleet.STATE], f_ints[fleet.TASK],
                                                     f_ints[fleet.INTENT_STATE], f_ints[fleet.INTENT_GOAL])
@@ -88,13 +86,12 @@ def advance(f_ints, f_floats, f_flags, leg_cells, leg_moves, queue, l_ints, l_fl
     free_at, end_cell, end_soc = l_ints[ledger.FREE_AT], l_ints[ledger.END_CELL], l_floats[ledger.END_SOC]
     la_tasks, la_stamps = la_ints[look_ahead.TASKS], la_ints[look_ahead.STAMPS]
     t_gen, origin, dest, carry = fixed[tasks.T_GEN], fixed[tasks.ORIGIN], fixed[tasks.DEST], fixed[tasks.CARRY]
-    # The arrays every rule below reads (`Episode`), and the two numbers they move: the log's rows, and the tasks
-    # outstanding.
+    # The arrays every rule below reads (`Episode`), and the numbers they move: the log's rows and ints, the tasks out.
     ep = Episode(cell, soc, state, task, waiting, intent_state, intent_goal, charge_start, charge_end, dock_of, leg_len,
                  leg_cells, leg_moves, queue, queue_len, free_at, end_cell, end_soc, dock_free_at, la_tasks, la_stamps,
                  la_bounds, due, counts, latencies, t_gen, origin, dest, carry, started, table, neighbors, docks,
-                 dock_rows, bat, charging, longest_trip, rows, l_ints, l_floats, la_ints, figures, reward)
-    nums = np.array([n_rows, outstanding])
+                 dock_rows, bat, charging, longest_trip, rows, log_ints, l_ints, l_floats, la_ints, figures, reward)
+    nums = np.array([n_rows, outstanding, n_ints])
     status, a, b = GO, 0, 0
     if cont == LEG_DONE:
         if got:
@@ -111,74 +108,74 @@ def advance(f_ints, f_floats, f_flags, leg_cells, leg_moves, queue, l_ints, l_fl
             status, a, b = _next_job(ep, j, t)
     elif cont == STEP:
         if step == NONE:
-            return NOTHING_LEFT, t, nums[1], nums[0], NONE, 0, 0
+            return NOTHING_LEFT, t, nums[1], nums[0], nums[2], NONE, 0, 0
         nxt = max(step, t + 1)
         if between or rows.shape[0]:
-            return MOVE, t, nums[1], nums[0], NONE, nxt, 0
+            return MOVE, t, nums[1], nums[0], nums[2], NONE, nxt, 0
         t = nxt
     elif cont == MOVED:
         t = step
     while True:
         if status != GO:
-            return status, t, nums[1], nums[0], j, a, b
+            return status, t, nums[1], nums[0], nums[2], j, a, b
         if ctl[DECIDING]:
             _fill_la(ep, nums, t)
             ctl[DECIDING] = 0
             if not ctl[PLAYS] or counts[metrics.DECISIONS] == t_gen.shape[0]:
-                return DECIDED, t, nums[1], nums[0], NONE, 0, 0
+                return DECIDED, t, nums[1], nums[0], nums[2], NONE, 0, 0
         k = schedule.pop(due, t)
         while k != NONE:
             status, a, b = _on_event(ep, nums, k, t)
             if status != GO:
-                return status, t, nums[1], nums[0], k, a, b
+                return status, t, nums[1], nums[0], nums[2], k, a, b
             k = schedule.pop(due, t)
         _admit_arrivals(ep, nums, t)
         if la_bounds[look_ahead.SIZE] and nums[1] < cap:
             j = _play(ep, nums, t, ctl)
             if j == NONE:
-                return DECIDE, t, nums[1], nums[0], NONE, 0, 0
+                return DECIDE, t, nums[1], nums[0], nums[2], NONE, 0, 0
             # Then as after a decision of the policy's (AFTER_DECISION).
             if state[j] == IDLE and not waiting[j]:
                 status, a, b = _next_job(ep, j, t)
             continue
         if counts[metrics.DELIVERED] == t_gen.shape[0]:
             metrics.finish_charges(counts, state == CHARGING, charge_end, t)
-            return FINISH, t, nums[1], nums[0], NONE, 0, 0
+            return FINISH, t, nums[1], nums[0], nums[2], NONE, 0, 0
         event = schedule.next_time(due)
         arrival = tasks.arrival(t_gen, la_bounds[look_ahead.TAIL])
         if arrival != NONE:
             event = arrival if event == NONE else min(event, arrival)
         if between or rows.shape[0]:
-            return ADVANCE, t, nums[1], nums[0], NONE, event, 0
+            return ADVANCE, t, nums[1], nums[0], nums[2], NONE, event, 0
         if event == NONE:
-            return NOTHING_LEFT, t, nums[1], nums[0], NONE, 0, 0
+            return NOTHING_LEFT, t, nums[1], nums[0], nums[2], NONE, 0, 0
         t = max(event, t + 1)
 
 
 @njit(cache=True)
 def _play(ep, nums, t, ctl):
     """The decision due at step t, by the rule the loop plays (module docstring): the robot given the task,
-    or NONE if the loop is not playing one, or cannot take this decision itself (it is left to Python)."""
-    if not ctl[PLAYS] or ep.rows.shape[0] or not ep.table.shape[0]:
+    or NONE if the loop is not playing one, or cannot take this decision itself (it is left to Python:
+    no all-pairs table, or, in a watched episode, too little room left in the log). A watched episode's
+    decision is logged as `Warehouse.decide` logs a policy's: the task's assignment, then the decision."""
+    rows, k = ep.rows, ep.la_tasks.shape[0]
+    if not ctl[PLAYS] or not ep.table.shape[0] or rows.shape[0] and not events.has_room(
+            rows, nums[0], ep.log_ints, nums[2], ep.t_gen.shape[0], k, ep.cell.shape[0], k):
         return NONE
-    j = decision.by_rule(ctl[RULE], ctl[LEAD], t, ep.la_ints, ep.la_bounds, ep.queue, ep.queue_len, ep.l_ints,
-                         ep.l_floats, ep.dock_free_at, ep.counts, ep.figures, ep.origin, ep.dest, ep.carry, ep.table,
-                         ep.dock_rows, ep.docks, ep.charging, ep.bat, ep.reward)
+    la = look_ahead.padded(ep.la_tasks, ep.la_bounds[look_ahead.SIZE])
+    slot, j, task, _, trto, ttgt, penalty, total = decision.by_rule(
+        ctl[RULE], ctl[LEAD], t, ep.la_ints, ep.la_bounds, ep.queue, ep.queue_len, ep.l_ints, ep.l_floats,
+        ep.dock_free_at, ep.counts, ep.figures, ep.origin, ep.dest, ep.carry, ep.table, ep.dock_rows, ep.docks,
+        ep.charging, ep.bat, ep.reward)
     if j != NONE:
         nums[1] += 1
         ctl[PLAYS] -= 1
         ctl[DECIDING] = 1
+        if rows.shape[0]:
+            nums[0] = events.task_row(ep.rows, nums[0], t, task, events.ASSIGNED, j)
+            nums[0], nums[2] = events.decision_row(rows, nums[0], ep.log_ints, nums[2], t, task, j, slot, la, trto,
+                                                   ttgt, penalty, total)
     return j
-
-
-@njit(cache=True)
-def _log(ep, nums, t, task, kind, robot):
-    """Task `task` had event `kind` at step t: a row of the log, if the episode is watched."""
-    rows = ep.rows
-    if rows.shape[0]:
-        if nums[0] == rows.shape[0]:
-            raise RuntimeError("the event log's table has no room left: the warehouse gives it too little")
-        nums[0] = events.task_row(rows, nums[0], t, task, kind, robot)
 
 
 @njit(cache=True)
@@ -217,10 +214,10 @@ def _on_event(ep, nums, j, t):
         return START_LEG, ep.intent_state[j], ep.intent_goal[j]
     k = ep.task[j]
     if st == TO_ORIGIN:
-        _log(ep, nums, t, k, events.PICKED, j)
+        nums[0] = events.task_row(ep.rows, nums[0], t, k, events.PICKED, j)
         return START_LEG, TO_DEST, ep.dest[k]
     if st == TO_DEST:
-        _log(ep, nums, t, k, events.DELIVERED, j)
+        nums[0] = events.task_row(ep.rows, nums[0], t, k, events.DELIVERED, j)
         fleet.deliver(ep.task, j)
         nums[1] -= 1
         metrics.deliver(ep.counts, ep.latencies, t, ep.t_gen[k], ep.started[k])
@@ -335,7 +332,7 @@ def _admit_arrivals(ep, nums, t):
     if arrival != NONE and arrival <= t:
         first, stop = look_ahead.arrive(la_bounds, tasks.arrived(t_gen, t))
         for k in range(first, stop):
-            _log(ep, nums, t, k, events.ARRIVED, NONE)
+            nums[0] = events.task_row(ep.rows, nums[0], t, k, events.ARRIVED, NONE)
     _fill_la(ep, nums, t)
 
 
@@ -346,4 +343,4 @@ def _fill_la(ep, nums, t):
     if la_bounds[look_ahead.HEAD] < la_bounds[look_ahead.TAIL] and la_bounds[look_ahead.SIZE] < la_tasks.shape[0]:
         first, stop = look_ahead.fill(la_tasks, la_stamps, la_bounds, t)
         for k in range(first, stop):
-            _log(ep, nums, t, k, events.LA_ENTER, NONE)
+            nums[0] = events.task_row(ep.rows, nums[0], t, k, events.LA_ENTER, NONE)

@@ -23,10 +23,10 @@ warehouse asks the motion (`_advance`), so the Python side is the policy, the vi
         view = wh.view()
         wh.decide(policy.choose(view).slot, view)
 
-An episode or fork nobody watches may instead `play` a rule with a compiled twin (a policy's `rule`):
-the loop then takes the rule's decisions itself (heural.sim.episode.decision), with no view, and no
-round trip to Python per decision: how `run_episode` plays a rule, and the rollout planner its base
-rule in its forks.
+An episode or fork may instead `play` a rule with a compiled twin (a policy's `rule`): the loop then
+takes the rule's decisions itself (heural.sim.episode.decision), and logs them when watched, with no
+view, and no round trip to Python per decision: how `run_episode` plays a rule, recorded or not, and
+the rollout planner its base rule in its forks.
 
 What happens is written to the event log, which an `Observer` (the MCAP recorder) drains.
 """
@@ -35,7 +35,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from heural.sim.episode import decision, loop, parts
+from heural.sim.episode import decision, events, loop, parts
 from heural.sim.episode.fleet import NONE, TASK_LEGS, TO_DOCK, Fleet
 from heural.sim.episode.ledger import Ledger
 from heural.sim.episode.look_ahead import LookAhead
@@ -123,20 +123,23 @@ class Warehouse(Part):
         setup, f, ledger, la, m, tasks, traffic = self.setup, self.fleet, self.ledger, self.la, self.metrics, \
             self.tasks, self.traffic
         dispatcher, cap = ledger.dispatcher, self.n * self.params.outstanding_per_robot
-        room = 2 * (len(tasks) + la.k) + 8 * self.n + 64
+        room = events.room(len(tasks), la.k, self.n)
+        # Room for the cells of a few plans and the LA of a few decisions: with less left, the compiled loop
+        # leaves the next to Python, which grows the buffer.
+        ints_room = 8 * (f.leg_cells.shape[1] + la.k)
         # got is a bool throughout, so the compiled call has one signature (numba compiles one per types).
         got, t_end, moves, step = False, 0, 0, 0
         while True:
             log = self.log
-            status, self.t, self.outstanding, rows, j, a, b = traffic.advance(
+            status, self.t, self.outstanding, rows, ints, j, a, b = traffic.advance(
                 f.ints, f.floats, f.flags, f.leg_cells, f.leg_moves, f.queue, ledger.ints, ledger.floats,
                 ledger.dock_free_at, la.ints, la.bounds, self.schedule.due, m.counts, m.latencies, tasks.fixed,
                 tasks.started, setup.all_distances, self.grid.neighbors, self.layout.docks, dispatcher.dock_rows,
                 dispatcher.bat, self.params.charging, setup.longest_trip, cap, traffic.MOVES_BETWEEN_EVENTS,
-                log.table(room), log.n, self.t, self.outstanding, cont, j, got, t_end, moves, step, self.ctl,
-                m.figures, self.reward)
+                log.table(room), log.ints_room(ints_room), log.n, log.n_ints, self.t, self.outstanding, cont, j, got,
+                t_end, moves, step, self.ctl, m.figures, self.reward)
             if log is not UNLOGGED:
-                log.n = int(rows)
+                log.n, log.n_ints = int(rows), int(ints)
             j, a, b = int(j), int(a), int(b)
             if status == loop.START_LEG:
                 got = traffic.start_leg(j, a, b, self.t)
@@ -198,10 +201,11 @@ class Warehouse(Part):
         """Take up to `decisions` decisions by `policy`, fewer if every task is chosen first or the episode
         ends; None: every decision, and on to the episode's end.
 
-        A rule with a compiled twin (`policy.rule`) is played by the compiled loop (module docstring)
-        while nobody watches, each decision as `decide` takes it, and so to the same episode; any
-        other policy, or a decision the loop leaves to Python, goes through `view` and `decide`."""
-        rule = policy.rule if self.log is UNLOGGED else None
+        A rule with a compiled twin (`policy.rule`) is played by the compiled loop (module docstring),
+        each decision taken and logged as `decide` takes and logs it, and so to the same episode and
+        record; any other policy, or a decision the loop leaves to Python, goes through `view` and
+        `decide`."""
+        rule = policy.rule
         left = self.n_tasks if decisions is None else decisions
         while left > 0 and not self.every_task_chosen():
             if rule is not None:

@@ -33,7 +33,7 @@ from numba import njit
 
 from heural.planning.planner import Leg, PlanResult
 from heural.planning.reservation import ReservationTable
-from heural.sim.episode import fleet as _fleet, loop as _loop, metrics as _metrics
+from heural.sim.episode import events as _events, fleet as _fleet, loop as _loop, metrics as _metrics
 from heural.sim.episode.fleet import ASIDE, NONE, STATE_NAMES, TO_DEST, TO_DOCK, TO_ORIGIN, Fleet
 from heural.sim.episode.ledger import Ledger
 from heural.sim.episode.metrics import EpisodeMetrics
@@ -228,22 +228,33 @@ EMPTY_ROW = np.empty(0, dtype=np.uint16)
 @njit(cache=True)
 def advance(f_ints, f_floats, f_flags, leg_cells, leg_moves, queue, l_ints, l_floats, dock_free_at, la_ints, la_bounds,
             due, counts, latencies, fixed, started, table, neighbors, docks, dock_rows, bat, charging, longest_trip, cap,
-            between, rows, n_rows, t, outstanding, cont, j, got, t_end, moves, step, ctl, figures, reward, goal_first,
-            goal_next, goal_of, dock_first, dock_last, dock_next, approach, fail_since, stamp, owner, base, cells, slack, max_expansions,
-            nodes, index, seen, mark, buckets, path, service_steps):
+            between, rows, log_ints, n_rows, n_ints, t, outstanding, cont, j, got, t_end, moves, step, ctl, figures,
+            reward, goal_first, goal_next, goal_of, dock_first, dock_last, dock_next, approach, fail_since, stamp, owner,
+            base, cells, slack, max_expansions, nodes, index, seen, mark, buckets, path, service_steps):
     """heural.sim.episode.loop.advance with the common leg start (`start_leg`) in the same call
     (`Traffic.advance`), a dock's leg and its queue's turn included: the loop's arguments first, then
     start_leg's own. Returns the loop's result, then (status, value) of the compiled leg start it
     stopped after (NONE if it did not try).
+    In a watched episode it also logs the plans of the legs it starts (`events.plan_row`, as
+    `Traffic._set_off` does) and takes the next step itself (A*'s `next_step` is the next event),
+    and stops for the observer's `move` (MOVE); when the log has too little room left for the next
+    rule and plan, it stops where the loop did, and Python goes on as with an unwatched stop.
     The loop's `neighbors` and all-pairs `table` are the planner's: the setup builds both on one grid
     and one distance table, so `table[goal]` is `Planner.distances.row(goal)`."""
+    watched = rows.shape[0] > 0
     while True:
-        status, t, outstanding, n_rows, j, a, b = _loop.advance(
+        status, t, outstanding, n_rows, n_ints, j, a, b = _loop.advance(
             f_ints, f_floats, f_flags, leg_cells, leg_moves, queue, l_ints, l_floats, dock_free_at, la_ints, la_bounds,
             due, counts, latencies, fixed, started, table, neighbors, docks, dock_rows, bat, charging, longest_trip,
-            cap, between, rows, n_rows, t, outstanding, cont, j, got, t_end, moves, step, ctl, figures, reward)
-        if rows.shape[0] or not table.shape[0]:
-            return status, t, outstanding, n_rows, j, a, b, NONE, 0
+            cap, between, rows, log_ints, n_rows, n_ints, t, outstanding, cont, j, got, t_end, moves, step, ctl,
+            figures, reward)
+        if not table.shape[0] or watched and not _events.has_room(
+                rows, n_rows, log_ints, n_ints, fixed.shape[1], la_ints.shape[1], f_ints.shape[1], leg_cells.shape[1]):
+            return status, t, outstanding, n_rows, n_ints, j, a, b, NONE, 0
+        if status == _loop.ADVANCE:
+            # Only a watched loop stops for it: the next step is the next event's, then the observer's MOVE.
+            step, cont = a, _loop.STEP
+            continue
         if status == _loop.LEAVE_DOCK:
             # The dock's next robot is woken, as Warehouse._advance has the motion do (Queuing.leave_dock, wake).
             _queues.wake(f_flags[_fleet.WAITING], due, _queues.leave_dock(dock_first, dock_last, dock_next, a), t)
@@ -256,7 +267,7 @@ def advance(f_ints, f_floats, f_flags, leg_cells, leg_moves, queue, l_ints, l_fl
         elif status == _loop.START_LEG:
             state, goal, done = a, b, _loop.LEG_DONE
         else:
-            return status, t, outstanding, n_rows, j, a, b, NONE, 0
+            return status, t, outstanding, n_rows, n_ints, j, a, b, NONE, 0
         rate = bat[0] if charging else 0.0
         near_h = table[approach[f_ints[_fleet.DOCK_OF, j]]] if state == TO_DOCK and approach.shape[0] else table[goal]
         found, value = start_leg(f_ints, f_floats, f_flags, leg_cells, leg_moves, goal_first, goal_next, goal_of,
@@ -264,11 +275,13 @@ def advance(f_ints, f_floats, f_flags, leg_cells, leg_moves, queue, l_ints, l_fl
                                  stamp, owner, base, cells, slack, max_expansions, nodes, index, seen, mark, buckets,
                                  path, j, state, goal, t, service_steps, rate)
         if found != SET_OFF and found != WAITS:
-            return status, t, outstanding, n_rows, j, a, b, found, value
+            return status, t, outstanding, n_rows, n_ints, j, a, b, found, value
         got, t_end, moves = found == SET_OFF, 0, 0
         if got:
             _metrics.waited(counts, value)
+            m = f_ints[_fleet.LEG_LEN, j]
+            if watched:
+                n_rows, n_ints = _events.plan_row(rows, n_rows, log_ints, n_ints, t, j, state, leg_cells[j, :m])
             if state == TO_ORIGIN or state == TO_DEST:
-                m = f_ints[_fleet.LEG_LEN, j]
                 t_end, moves = f_ints[_fleet.LEG_T0, j] + m - 1, leg_moves[j, m - 1]
         cont = done

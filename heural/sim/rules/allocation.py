@@ -2,7 +2,7 @@
 
 Each rule is written once here, over the arrays of `select_robot`'s estimates (heural.sim.rules.dispatch),
 so that the rules' policies (heural.policies.baselines) and the compiled loop, which plays a rule in
-an unwatched episode or fork without a round trip to Python per decision (heural.sim.episode.loop,
+an episode or fork without a round trip to Python per decision (heural.sim.episode.loop,
 `Warehouse.play`), choose by the same code. Every rule reads the first `size` slots: the real tasks of the LA, or all
 K slots, copies of slot 0 included, which a rule never prefers to slot 0 (each rule's ties go to
 the lower slot), so either gives the same choice.
