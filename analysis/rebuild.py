@@ -26,6 +26,8 @@ import sys
 import time
 from pathlib import Path
 
+from omegaconf import OmegaConf
+
 from heural.errors import OneLineParser
 
 # Randomized policies are run over these seeds; the agents over their training seeds.
@@ -84,6 +86,19 @@ def _pairnet() -> list[tuple[str, tuple[str, ...]]]:
     return runs
 
 
+# The PPO search's best trial (docs/search.md), chosen on the validation lists: its `overrides`.
+SEARCH_BEST = Path(__file__).resolve().parents[1] / "results" / "search" / "ppo" / "best.yaml"
+
+
+def _tuned() -> list[tuple[str, tuple[str, ...]]]:
+    """The paper's agent with the PPO search's best hyperparameters, trained again over seeds 0-3 on the
+    search's setting (gauss, charging) and evaluated beside lifo, fifo and bruteforce_aging."""
+    best = OmegaConf.load(SEARCH_BEST).overrides.split()
+    return [(f"ppo_tuned/gauss_charging-true_seed-{seed}",
+             ("dataset=gauss", "charging=true", f"seed={seed}", *best, "eval.baselines=[lifo,fifo,bruteforce_aging]",
+              *RECORD_NONE)) for seed in range(4)]
+
+
 # PairNet's DAgger at warehouse scale, cut to about 30 minutes a seed on this kind of machine (README, "The
 # allocator at warehouse scale"): fewer lists, fewer of the student's decisions labelled, and at 400 robots a
 # shorter teacher horizon, its decisions costing about 16 times those at 100 robots at H 20.
@@ -123,7 +138,7 @@ def _warehouse() -> list[tuple[str, tuple[str, ...]]]:
     return runs
 
 
-RUNS = [*_table1(), *_planners(), *_pairnet(), *_warehouse()]
+RUNS = [*_table1(), *_planners(), *_pairnet(), *_tuned(), *_warehouse()]
 
 
 def trains(overrides: tuple[str, ...]) -> bool:

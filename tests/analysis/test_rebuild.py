@@ -2,6 +2,7 @@
 
 import pandas as pd
 import pytest
+from omegaconf import OmegaConf
 
 from analysis import rebuild
 
@@ -12,7 +13,7 @@ TINY = ("policy=fifo", "tasks=40", "fleet=4", "eval.lists=1", "eval.baselines=[]
 
 def test_the_plan_holds_every_results_folder_once_and_transfer_after_its_checkpoints():
     folders = [folder for folder, _ in rebuild.RUNS]
-    assert len(folders) == len(set(folders)) == 12 + 4 + 2 + 2 + 12 + 12 + 8 + 12 + 2 * (2 + 3 + 3)
+    assert len(folders) == len(set(folders)) == 12 + 4 + 2 + 2 + 12 + 12 + 8 + 12 + 4 + 2 * (2 + 3 + 3)
     for i, (folder, overrides) in enumerate(rebuild.RUNS):
         checkpoint = [o for o in overrides if o.startswith("policy.checkpoint=")]
         if checkpoint:
@@ -20,6 +21,15 @@ def test_the_plan_holds_every_results_folder_once_and_transfer_after_its_checkpo
             assert folders.index(source) < i, folder
     randomized = [f for f in folders if f.startswith(("random/", "rollout_la_only/"))]
     assert {f.rsplit("_seed-", 1)[1] for f in randomized} == {"0", "1", "2"}
+
+
+def test_the_tuned_agent_is_the_search_best_trained_again_on_four_seeds():
+    tuned = [(f, o) for f, o in rebuild.RUNS if f.startswith("ppo_tuned/")]
+    best = OmegaConf.load(rebuild.SEARCH_BEST)
+    assert [f.rsplit("_seed-", 1)[1] for f, _ in tuned] == ["0", "1", "2", "3"]
+    for folder, overrides in tuned:
+        assert set(best.overrides.split()) <= set(overrides) and rebuild.trains(overrides)
+        assert "eval.baselines=[lifo,fifo,bruteforce_aging]" in overrides
 
 
 def test_only_training_runs_continue():

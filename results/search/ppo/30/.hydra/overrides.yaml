@@ -1,0 +1,10 @@
+- hparams_search=ppo
+- trainer.lr=5.7475349157323653e-05
+- trainer.ent_coef=0.0013199060198912942
+- trainer.vf_coef=0.07229754762399009
+- trainer.clip_coef=0.2649913452140028
+- trainer.update_epochs=2
+- trainer.num_steps=64
+- trainer.gamma=0.9194502970615153
+- trainer.reward_scale=0.16705044720902215
+- trainer.reward=accrued_waiting

@@ -1,0 +1,10 @@
+- hparams_search=ppo
+- trainer.lr=8.27802159819005e-05
+- trainer.ent_coef=0.006483475231821105
+- trainer.vf_coef=0.04877692703560705
+- trainer.clip_coef=0.2940354396339687
+- trainer.update_epochs=8
+- trainer.num_steps=128
+- trainer.gamma=0.9628406325750677
+- trainer.reward_scale=0.07333693713214212
+- trainer.reward=accrued_waiting

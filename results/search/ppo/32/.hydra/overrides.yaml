@@ -1,0 +1,10 @@
+- hparams_search=ppo
+- trainer.lr=0.0008862502969489313
+- trainer.ent_coef=0.006313049342074169
+- trainer.vf_coef=0.046413711471844706
+- trainer.clip_coef=0.11716787909800847
+- trainer.update_epochs=8
+- trainer.num_steps=128
+- trainer.gamma=0.9867481847717207
+- trainer.reward_scale=0.35474854840058373
+- trainer.reward=accrued_waiting

@@ -1,0 +1,10 @@
+- hparams_search=ppo
+- trainer.lr=7.732532109989679e-05
+- trainer.ent_coef=0.01593222359935403
+- trainer.vf_coef=0.01845087958473948
+- trainer.clip_coef=0.15285803524700803
+- trainer.update_epochs=4
+- trainer.num_steps=128
+- trainer.gamma=0.9616416897151906
+- trainer.reward_scale=0.022628366735164846
+- trainer.reward=accrued_waiting

@@ -1,0 +1,10 @@
+- hparams_search=ppo
+- trainer.lr=7.167690662669632e-05
+- trainer.ent_coef=0.002509894552665646
+- trainer.vf_coef=0.16842747062526114
+- trainer.clip_coef=0.1547218612615382
+- trainer.update_epochs=4
+- trainer.num_steps=128
+- trainer.gamma=0.9634384976253161
+- trainer.reward_scale=0.019840703797117276
+- trainer.reward=accrued_waiting

@@ -1,0 +1,10 @@
+- hparams_search=ppo
+- trainer.lr=0.00014354231745229378
+- trainer.ent_coef=0.013657431991831689
+- trainer.vf_coef=0.017682706193944662
+- trainer.clip_coef=0.12097199644169512
+- trainer.update_epochs=5
+- trainer.num_steps=128
+- trainer.gamma=0.9468169992094557
+- trainer.reward_scale=0.007290431094631755
+- trainer.reward=accrued_waiting

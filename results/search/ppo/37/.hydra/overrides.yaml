@@ -1,0 +1,10 @@
+- hparams_search=ppo
+- trainer.lr=0.0001290559104835694
+- trainer.ent_coef=0.0231237530447793
+- trainer.vf_coef=0.013958620984559817
+- trainer.clip_coef=0.12246474371048277
+- trainer.update_epochs=2
+- trainer.num_steps=128
+- trainer.gamma=0.9495006831135231
+- trainer.reward_scale=0.006851395735031356
+- trainer.reward=accrued_waiting

@@ -1,0 +1,10 @@
+- hparams_search=ppo
+- trainer.lr=2.6991122899689902e-05
+- trainer.ent_coef=0.042559439943229645
+- trainer.vf_coef=0.004538033238036567
+- trainer.clip_coef=0.11395314640307118
+- trainer.update_epochs=2
+- trainer.num_steps=128
+- trainer.gamma=0.9642612069645169
+- trainer.reward_scale=0.009221720694867236
+- trainer.reward=accrued_waiting

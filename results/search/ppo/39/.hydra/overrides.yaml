@@ -1,0 +1,10 @@
+- hparams_search=ppo
+- trainer.lr=4.3857686307338526e-05
+- trainer.ent_coef=0.021384707437663474
+- trainer.vf_coef=0.006003431290681239
+- trainer.clip_coef=0.13654551862368725
+- trainer.update_epochs=3
+- trainer.num_steps=128
+- trainer.gamma=0.9770402207278138
+- trainer.reward_scale=0.004078057538543881
+- trainer.reward=accrued_waiting

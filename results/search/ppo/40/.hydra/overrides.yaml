@@ -1,0 +1,10 @@
+- hparams_search=ppo
+- trainer.lr=9.789770108809342e-05
+- trainer.ent_coef=0.09541851053827692
+- trainer.vf_coef=0.011610293272885038
+- trainer.clip_coef=0.1559637415766749
+- trainer.update_epochs=4
+- trainer.num_steps=128
+- trainer.gamma=0.9589019320353764
+- trainer.reward_scale=0.014997262407911192
+- trainer.reward=accrued_waiting

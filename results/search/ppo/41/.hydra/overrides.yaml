@@ -1,0 +1,10 @@
+- hparams_search=ppo
+- trainer.lr=0.00014556579903876143
+- trainer.ent_coef=0.013898951598327741
+- trainer.vf_coef=0.053733103590951105
+- trainer.clip_coef=0.13943406825794835
+- trainer.update_epochs=3
+- trainer.num_steps=128
+- trainer.gamma=0.9483806110414044
+- trainer.reward_scale=0.005890752957855265
+- trainer.reward=paper

@@ -1,0 +1,10 @@
+- hparams_search=ppo
+- trainer.lr=8.545291686506564e-05
+- trainer.ent_coef=0.0066617626570118675
+- trainer.vf_coef=0.00011917482269789847
+- trainer.clip_coef=0.12599693784153765
+- trainer.update_epochs=6
+- trainer.num_steps=128
+- trainer.gamma=0.9804098549742822
+- trainer.reward_scale=0.02774596038333707
+- trainer.reward=accrued_waiting

@@ -1,0 +1,10 @@
+- hparams_search=ppo
+- trainer.lr=6.129333278430044e-05
+- trainer.ent_coef=0.0008230664018948529
+- trainer.vf_coef=0.0196133990444014
+- trainer.clip_coef=0.11144407695289735
+- trainer.update_epochs=7
+- trainer.num_steps=128
+- trainer.gamma=0.9593634800403169
+- trainer.reward_scale=0.0021196698718786156
+- trainer.reward=accrued_waiting
