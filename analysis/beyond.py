@@ -3,7 +3,8 @@
 The question is whether a policy that sees what the agent sees can beat
 `bruteforce_aging`, the strongest rule. This table answers it for the paper's agent (`ppo`),
 PairNet (`pairnet`, the shipped settings, agent label "default"), and the rollout planner
-with what the agent sees (`rollout_la_only`) and with the arrived tasks (`rollout`), all on
+with what the agent sees (`rollout_la_only`), with the arrived tasks (`rollout`) and its tree
+search one decision deeper (`rollout_tree`), all on
 the same lists at LA 5: Table 1's setting (10 robots, 505 tasks, every test set), and any
 other fleet or task count evaluated, such as a 10-robot agent run on 15 robots or on 255 and
 1,005 tasks, not retrained (the agent's rows at a fleet and task count, whatever it was
@@ -33,7 +34,7 @@ from analysis.stats import fields
 from analysis.warehouse import LAYOUT as WAREHOUSE_LAYOUT
 
 # The policies compared with the reference, and the agent label each is taken with ("" for a rule).
-POLICIES = {"ppo": PAPER, "pairnet": "default", "rollout_la_only": "", "rollout": ""}
+POLICIES = {"ppo": PAPER, "pairnet": "default", "rollout_la_only": "", "rollout": "", "rollout_tree": ""}
 # A row's keys; "all" in test_set for the row over every test set.
 # The second yardstick: the learned agent against the planner that sees what it sees.
 AGAINST_PLANNER = ("pairnet", "rollout_la_only")
@@ -117,7 +118,8 @@ BEYOND_NOTE = (f"Cost x 10^3, lower is better, LA 5; Table 1's setting (10 robot
                "ppo: the paper's agent; "
                "pairnet: PairNet trained by DAgger on the rollout (agent=pairnet); rollout_la_only: the rollout "
                "planner seeing what the agent sees (the buffer behind the LA redrawn); rollout: the planner "
-               "seeing the arrived tasks. A seeded cell: mean over the lists of the mean over seeds ± the std "
+               "seeing the arrived tasks; rollout_tree: the same, its 3 best slots searched one decision deeper. "
+               "A seeded cell: mean over the lists of the mean over seeds ± the std "
                "over seeds (none where the row mixes agents trained on gauss and on uniform). "
                f"<policy> vs {REFERENCE}: the improvement on {REFERENCE}, positive when the policy is cheaper,"
                " over the lists both have; pairnet vs rollout_la_only: the same, positive when pairnet is "

@@ -1,0 +1,6 @@
+- policy=rollout_la_only
+- seed=0
+- dataset=uniform
+- charging=false
+- eval.baselines=[]
+- eval.record=0

@@ -1,0 +1,6 @@
+- policy=rollout_la_only
+- seed=1
+- dataset=uniform
+- charging=false
+- eval.baselines=[]
+- eval.record=0

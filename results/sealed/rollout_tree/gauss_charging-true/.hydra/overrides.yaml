@@ -1,0 +1,5 @@
+- policy=rollout_tree
+- dataset=gauss
+- charging=true
+- eval.baselines=[]
+- eval.record=0
