@@ -87,3 +87,28 @@ def test_a_forked_or_restored_parts_fields_view_their_own_blocks(compose_cfg):
         # A write through a field lands in the block a fork copies.
         copy.fleet.cell[0] = -7
         assert copy.fleet.ints[CELL, 0] == -7 and wh.fleet.cell[0] != -7
+
+
+def test_a_dock_leg_the_compiled_call_joined_and_left_to_python_is_the_episode_python_plays(compose_cfg, monkeypatch):
+    """The compiled call joins a dock's queue, then leaves the leg's start to Python when its plain search
+    does not set off (`Traffic.join_dock` then joins no second time): the episode is the one a map without
+    the all-pairs table plays, where every join and leg start is Python's."""
+    setup = build(compose_cfg("fleet=30", "tasks=200", "charging=true", "battery.discharge_per_move=0.3")).setup
+    dataset = generate(load_option("dataset", "gauss"), 200, setup.layout, 30, True, 0)
+    joins, join_dock = {"compiled": 0, "python": 0}, Traffic.join_dock
+
+    def counted(self, k, j):
+        joins["python" if self._found is None else "compiled"] += 1
+        return join_dock(self, k, j)
+
+    monkeypatch.setattr(Traffic, "join_dock", counted)
+    compiled = Warehouse(setup)
+    compiled.reset(dataset)
+    compiled.play(make_policy(load_option("policy", "fifo")))
+    assert joins == {"compiled": 4, "python": 0}
+    setup.__dict__["all_distances"] = np.zeros((0, 0), dtype=np.uint16)
+    python = Warehouse(setup)
+    python.reset(dataset)
+    python.play(make_policy(load_option("policy", "fifo")))
+    assert joins["python"] == python.summary()["charging_visits"] > 50
+    assert python.state_dict() == compiled.state_dict() and python.summary() == compiled.summary()
