@@ -1,0 +1,14 @@
+- dataset=gauss
+- charging=true
+- seed=0
+- trainer.lr=0.00012930851887949066
+- trainer.ent_coef=0.022739512877840314
+- trainer.vf_coef=0.014153403927334971
+- trainer.clip_coef=0.12416313802417188
+- trainer.update_epochs=3
+- trainer.num_steps=128
+- trainer.gamma=0.9479452628164097
+- trainer.reward_scale=0.0064861884544592085
+- trainer.reward=accrued_waiting
+- eval.baselines=[lifo,fifo,bruteforce_aging]
+- eval.record=0
