@@ -187,17 +187,18 @@ _STATE, _ACTION, _LO, _HI, _PHI, _TRTO = (ROW.names.index(name) for name in ("st
 @njit(cache=True)
 def room(n_tasks, k, n):
     """The rows the episode loop may log between two of its stops, at most (heural.sim.episode.loop): each
-    task's arrival and LA entry, the LA's own, a few per robot (its pick, delivery and plans), and a margin.
-    A log hands compiled code a table with this much room (`EventLog.table`)."""
+    task's arrival and LA entry, the LA's own, a few per robot (its pick, delivery and plans), and a margin
+    that also holds a decision's or a plan's own rows. A log hands compiled code a table with this much
+    room (`EventLog.table`)."""
     return 2 * (n_tasks + k) + 8 * n + 64
 
 
 @njit(cache=True)
 def has_room(rows, n_rows, ints, n_ints, n_tasks, k, n, cells):
-    """Whether a watched episode's log has room for a decision's or a plan's row, the rows until the loop's
-    next stop (`room`), and `cells` more ints: if not, compiled code leaves that decision or plan to
-    Python, which grows the log (`EventLog.table`, `ints_room`)."""
-    return rows.shape[0] - n_rows >= room(n_tasks, k, n) + 2 and ints.shape[0] - n_ints >= cells
+    """Whether a watched episode's log has `room` rows left and `cells` more ints, for a decision or a plan
+    and the rows until the loop's next stop: if not, compiled code leaves that decision or plan to
+    Python, which grows the log (`EventLog.table`, `ints_room`) before its next call."""
+    return rows.shape[0] - n_rows >= room(n_tasks, k, n) and ints.shape[0] - n_ints >= cells
 
 
 @njit(cache=True)
