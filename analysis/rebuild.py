@@ -77,6 +77,11 @@ def _pairnet() -> list[tuple[str, tuple[str, ...]]]:
             runs.append((f"pairnet/gauss_charging-{charging}_seed-{seed}",
                          ("experiment=table1_gauss", "agent=pairnet", f"charging={charging}", f"seed={seed}",
                           "trainer.workers=1", *record)))
+    # The tree teacher's student (trainer.teacher_width=3), which did better on the validation lists (seed 0).
+    for seed in range(4):
+        runs.append((f"pairnet_tree/gauss_charging-true_seed-{seed}",
+                     ("experiment=table1_gauss", "agent=pairnet", "charging=true", f"seed={seed}",
+                      "trainer.teacher_width=3", "trainer.workers=1", *RECORD_NONE)))
     for seed in range(4):
         for name, change in (("fleet-15", "fleet=15"), ("tasks-255", "tasks=255"), ("tasks-1005", "tasks=1005")):
             runs.append((f"transfer/seed-{seed}_{name}",

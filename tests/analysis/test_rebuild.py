@@ -13,7 +13,7 @@ TINY = ("policy=fifo", "tasks=40", "fleet=4", "eval.lists=1", "eval.baselines=[]
 
 def test_the_plan_holds_every_results_folder_once_and_transfer_after_its_checkpoints():
     folders = [folder for folder, _ in rebuild.RUNS]
-    assert len(folders) == len(set(folders)) == 12 + 4 + 2 + 2 + 12 + 12 + 8 + 12 + 4 + 2 * (2 + 3 + 3)
+    assert len(folders) == len(set(folders)) == 12 + 4 + 2 + 2 + 12 + 12 + 8 + 4 + 12 + 4 + 2 * (2 + 3 + 3)
     for i, (folder, overrides) in enumerate(rebuild.RUNS):
         checkpoint = [o for o in overrides if o.startswith("policy.checkpoint=")]
         if checkpoint:
