@@ -2,7 +2,8 @@
 
 The question is whether a policy that sees what the agent sees can beat
 `bruteforce_aging`, the strongest rule. This table answers it for the paper's agent (`ppo`),
-PairNet (`pairnet`, the shipped settings, agent label "default"), and the rollout planner
+PairNet (`pairnet`, the shipped settings, agent label "default"; `pairnet_tree`, taught by the tree
+teacher, label "trainer.teacher_width=3"), and the rollout planner
 with what the agent sees (`rollout_la_only`), with the arrived tasks (`rollout`) and its tree
 search one decision deeper (`rollout_tree`), all on
 the same lists at LA 5: Table 1's setting (10 robots, 505 tasks, every test set), and any
@@ -33,8 +34,11 @@ from analysis.markdown import comparison_text, cost_text
 from analysis.stats import fields
 from analysis.warehouse import LAYOUT as WAREHOUSE_LAYOUT
 
-# The policies compared with the reference, and the agent label each is taken with ("" for a rule).
-POLICIES = {"ppo": PAPER, "pairnet": "default", "rollout_la_only": "", "rollout": "", "rollout_tree": ""}
+# The columns compared with the reference: each a policy and the agent label it is taken with ("" for a rule);
+# pairnet_tree is PairNet taught by the tree teacher (trainer.teacher_width=3).
+POLICIES = {"ppo": ("ppo", PAPER), "pairnet": ("pairnet", "default"),
+            "pairnet_tree": ("pairnet", "trainer.teacher_width=3"), "rollout_la_only": ("rollout_la_only", ""),
+            "rollout": ("rollout", ""), "rollout_tree": ("rollout_tree", "")}
 # A row's keys; "all" in test_set for the row over every test set.
 # The second yardstick: the learned agent against the planner that sees what it sees.
 AGAINST_PLANNER = ("pairnet", "rollout_la_only")
@@ -71,14 +75,15 @@ def beyond_table(samples: pd.DataFrame) -> pd.DataFrame:
         if not len(ref):
             continue
         record = {**dict(zip(ROW, key)), "lists": len(ref.groupby(PHYSICAL)), REFERENCE: _cost(ref)[0]}
-        for policy, agent in POLICIES.items():
+        for column, (policy, agent) in POLICIES.items():
             mine = here[(here.policy == policy) & (here.agent == agent)]
             mean, std, seeds = _cost(mine)
             c = comparison(paired_units(mine, ref, PHYSICAL))
-            record.update({policy: mean, f"{policy} std": std, f"{policy} seeds": seeds,
-                           **fields(f"{policy} vs ref", c)})
-        learned, planner = (here[here.policy == p] for p in AGAINST_PLANNER)
-        learned = learned[learned.agent == POLICIES[AGAINST_PLANNER[0]]]
+            record.update({column: mean, f"{column} std": std, f"{column} seeds": seeds,
+                           **fields(f"{column} vs ref", c)})
+        (learned, label), (planner, _) = (POLICIES[p] for p in AGAINST_PLANNER)
+        learned = here[(here.policy == learned) & (here.agent == label)]
+        planner = here[here.policy == planner]
         c = comparison(paired_units(learned, planner, PHYSICAL))
         record.update(fields(" vs ".join(AGAINST_PLANNER), c))
         records.append(record)
@@ -117,7 +122,8 @@ BEYOND_NOTE = (f"Cost x 10^3, lower is better, LA 5; Table 1's setting (10 robot
                "other fleet and task count evaluated (a learned agent there as trained, not retrained). "
                "ppo: the paper's agent; "
                "pairnet: PairNet trained by DAgger on the rollout (agent=pairnet); rollout_la_only: the rollout "
-               "planner seeing what the agent sees (the buffer behind the LA redrawn); rollout: the planner "
+               "planner seeing what the agent sees (the buffer behind the LA redrawn); pairnet_tree: PairNet taught by "
+               "the tree teacher (trainer.teacher_width=3); rollout: the planner "
                "seeing the arrived tasks; rollout_tree: the same, its 3 best slots searched one decision deeper. "
                "A seeded cell: mean over the lists of the mean over seeds ± the std "
                "over seeds (none where the row mixes agents trained on gauss and on uniform). "
