@@ -1,0 +1,10 @@
+- hparams_search=ppo
+- trainer.lr=0.0002288113668475521
+- trainer.ent_coef=0.013981961408994055
+- trainer.vf_coef=0.02576638574613589
+- trainer.clip_coef=0.20897663659937937
+- trainer.update_epochs=5
+- trainer.num_steps=256
+- trainer.gamma=0.937960710363752
+- trainer.reward_scale=0.2372330072992193
+- trainer.reward=accrued_waiting

@@ -1,0 +1,10 @@
+- hparams_search=ppo
+- trainer.lr=0.0019625245852390133
+- trainer.ent_coef=0.00016334587611069497
+- trainer.vf_coef=0.00022310905607443037
+- trainer.clip_coef=0.10404367948806514
+- trainer.update_epochs=9
+- trainer.num_steps=128
+- trainer.gamma=0.9456864568630403
+- trainer.reward_scale=0.21957734465394557
+- trainer.reward=accrued_waiting

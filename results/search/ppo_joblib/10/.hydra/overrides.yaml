@@ -1,0 +1,10 @@
+- hparams_search=ppo
+- trainer.lr=1.122977233797048e-05
+- trainer.ent_coef=0.008379236173406166
+- trainer.vf_coef=0.6473110838099893
+- trainer.clip_coef=0.2859280710055661
+- trainer.update_epochs=10
+- trainer.num_steps=256
+- trainer.gamma=0.9844755914385616
+- trainer.reward_scale=0.7393827883305889
+- trainer.reward=accrued_waiting

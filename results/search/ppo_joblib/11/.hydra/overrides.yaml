@@ -1,0 +1,10 @@
+- hparams_search=ppo
+- trainer.lr=1.4285101002680808e-05
+- trainer.ent_coef=0.009336921242863295
+- trainer.vf_coef=0.8240404803372317
+- trainer.clip_coef=0.29984297238905255
+- trainer.update_epochs=10
+- trainer.num_steps=256
+- trainer.gamma=0.9978361403635826
+- trainer.reward_scale=0.8352428529515075
+- trainer.reward=accrued_waiting

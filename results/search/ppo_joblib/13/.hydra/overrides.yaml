@@ -1,0 +1,10 @@
+- hparams_search=ppo
+- trainer.lr=0.0002682203182469782
+- trainer.ent_coef=0.0009426170533738801
+- trainer.vf_coef=0.13002421283427096
+- trainer.clip_coef=0.16308329462049515
+- trainer.update_epochs=4
+- trainer.num_steps=128
+- trainer.gamma=0.958035445500289
+- trainer.reward_scale=0.001389107448890039
+- trainer.reward=accrued_waiting

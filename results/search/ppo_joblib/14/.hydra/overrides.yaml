@@ -1,0 +1,10 @@
+- hparams_search=ppo
+- trainer.lr=0.0001398237611210422
+- trainer.ent_coef=0.0011706413034409564
+- trainer.vf_coef=0.12582272967103106
+- trainer.clip_coef=0.14677818610498622
+- trainer.update_epochs=5
+- trainer.num_steps=128
+- trainer.gamma=0.9525732349071715
+- trainer.reward_scale=0.001385138308593143
+- trainer.reward=accrued_waiting

@@ -1,0 +1,10 @@
+- hparams_search=ppo
+- trainer.lr=0.0010046330073442127
+- trainer.ent_coef=0.0011180070106866728
+- trainer.vf_coef=0.19555372098394383
+- trainer.clip_coef=0.14371182353424217
+- trainer.update_epochs=4
+- trainer.num_steps=128
+- trainer.gamma=0.9522956530748482
+- trainer.reward_scale=0.0011299660169190981
+- trainer.reward=accrued_waiting

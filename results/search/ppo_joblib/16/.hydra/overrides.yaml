@@ -1,0 +1,10 @@
+- hparams_search=ppo
+- trainer.lr=0.0007493639757943324
+- trainer.ent_coef=0.002767916337885448
+- trainer.vf_coef=0.25469909875118535
+- trainer.clip_coef=0.17809827870522144
+- trainer.update_epochs=7
+- trainer.num_steps=128
+- trainer.gamma=0.9753302284368794
+- trainer.reward_scale=0.0031684514005467387
+- trainer.reward=accrued_waiting

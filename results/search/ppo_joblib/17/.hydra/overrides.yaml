@@ -1,0 +1,10 @@
+- hparams_search=ppo
+- trainer.lr=0.0008367787006042411
+- trainer.ent_coef=0.0027560118388724707
+- trainer.vf_coef=0.31717941223972923
+- trainer.clip_coef=0.17831355621786413
+- trainer.update_epochs=8
+- trainer.num_steps=128
+- trainer.gamma=0.9782901554060535
+- trainer.reward_scale=0.0036106717037223133
+- trainer.reward=accrued_waiting

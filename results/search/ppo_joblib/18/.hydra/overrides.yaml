@@ -1,0 +1,10 @@
+- hparams_search=ppo
+- trainer.lr=0.00014118571096402729
+- trainer.ent_coef=0.0004792547949429983
+- trainer.vf_coef=0.006148104149743936
+- trainer.clip_coef=0.11219871348407484
+- trainer.update_epochs=4
+- trainer.num_steps=128
+- trainer.gamma=0.959724475909779
+- trainer.reward_scale=0.017044967533168642
+- trainer.reward=paper

@@ -1,0 +1,10 @@
+- hparams_search=ppo
+- trainer.lr=0.00014083708304245743
+- trainer.ent_coef=0.0004962440897903534
+- trainer.vf_coef=0.04911951977543212
+- trainer.clip_coef=0.10899624171063073
+- trainer.update_epochs=4
+- trainer.num_steps=128
+- trainer.gamma=0.9578066564561991
+- trainer.reward_scale=0.02192451503170145
+- trainer.reward=paper

@@ -1,0 +1,10 @@
+- hparams_search=ppo
+- trainer.lr=2.2651839469255296e-05
+- trainer.ent_coef=0.06823493012435795
+- trainer.vf_coef=0.012229065947034361
+- trainer.clip_coef=0.1829323879981047
+- trainer.update_epochs=3
+- trainer.num_steps=32
+- trainer.gamma=0.9611459142105119
+- trainer.reward_scale=0.06859416411328696
+- trainer.reward=accrued_waiting

@@ -1,0 +1,10 @@
+- hparams_search=ppo
+- trainer.lr=0.0002859579605402385
+- trainer.ent_coef=0.00010436317396868718
+- trainer.vf_coef=0.11356782937727995
+- trainer.clip_coef=0.21075711128553248
+- trainer.update_epochs=6
+- trainer.num_steps=64
+- trainer.gamma=0.9901332615365406
+- trainer.reward_scale=0.003013965841191141
+- trainer.reward=accrued_waiting

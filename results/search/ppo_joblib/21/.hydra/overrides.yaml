@@ -1,0 +1,10 @@
+- hparams_search=ppo
+- trainer.lr=0.00033476280781217577
+- trainer.ent_coef=0.0005914776578114685
+- trainer.vf_coef=0.11148166826382976
+- trainer.clip_coef=0.20350588343060838
+- trainer.update_epochs=6
+- trainer.num_steps=64
+- trainer.gamma=0.9417219938829452
+- trainer.reward_scale=0.0028986910428847198
+- trainer.reward=accrued_waiting

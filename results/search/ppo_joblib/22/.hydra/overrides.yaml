@@ -1,0 +1,10 @@
+- hparams_search=ppo
+- trainer.lr=0.00018825471044636784
+- trainer.ent_coef=0.017011845079283147
+- trainer.vf_coef=0.03225761554723189
+- trainer.clip_coef=0.16523780384269676
+- trainer.update_epochs=5
+- trainer.num_steps=256
+- trainer.gamma=0.9335133208233984
+- trainer.reward_scale=0.03236792202021695
+- trainer.reward=accrued_waiting

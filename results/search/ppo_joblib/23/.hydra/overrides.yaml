@@ -1,0 +1,10 @@
+- hparams_search=ppo
+- trainer.lr=0.0002035861069468844
+- trainer.ent_coef=0.019007132544235823
+- trainer.vf_coef=0.021636616004134506
+- trainer.clip_coef=0.22722206308527051
+- trainer.update_epochs=5
+- trainer.num_steps=256
+- trainer.gamma=0.9314705617624288
+- trainer.reward_scale=0.030870961133386603
+- trainer.reward=accrued_waiting

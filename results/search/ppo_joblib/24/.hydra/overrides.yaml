@@ -1,0 +1,10 @@
+- hparams_search=ppo
+- trainer.lr=0.0004902228896844325
+- trainer.ent_coef=0.002694807055634706
+- trainer.vf_coef=0.011576106247897008
+- trainer.clip_coef=0.19615999210378482
+- trainer.update_epochs=3
+- trainer.num_steps=256
+- trainer.gamma=0.9436111916373194
+- trainer.reward_scale=0.14304126196351294
+- trainer.reward=accrued_waiting

@@ -1,0 +1,10 @@
+- hparams_search=ppo
+- trainer.lr=7.333948166515841e-05
+- trainer.ent_coef=0.0027445999935287193
+- trainer.vf_coef=0.013093451748459807
+- trainer.clip_coef=0.19926650358829817
+- trainer.update_epochs=3
+- trainer.num_steps=256
+- trainer.gamma=0.9411099085636702
+- trainer.reward_scale=0.0019519185525068994
+- trainer.reward=accrued_waiting

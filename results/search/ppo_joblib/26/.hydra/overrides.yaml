@@ -1,0 +1,10 @@
+- hparams_search=ppo
+- trainer.lr=9.404065545777486e-05
+- trainer.ent_coef=0.09693130121648964
+- trainer.vf_coef=0.34883210814219606
+- trainer.clip_coef=0.12778659822697314
+- trainer.update_epochs=4
+- trainer.num_steps=128
+- trainer.gamma=0.9211518035763181
+- trainer.reward_scale=0.006944544035383385
+- trainer.reward=accrued_waiting

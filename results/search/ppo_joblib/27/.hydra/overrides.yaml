@@ -1,0 +1,10 @@
+- hparams_search=ppo
+- trainer.lr=8.849191226733397e-05
+- trainer.ent_coef=0.09250838445616284
+- trainer.vf_coef=0.5176438091572151
+- trainer.clip_coef=0.15917391301738038
+- trainer.update_epochs=4
+- trainer.num_steps=128
+- trainer.gamma=0.9233568487135062
+- trainer.reward_scale=0.0073387526256075844
+- trainer.reward=accrued_waiting

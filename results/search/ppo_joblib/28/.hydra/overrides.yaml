@@ -1,0 +1,10 @@
+- hparams_search=ppo
+- trainer.lr=0.0010966978324269902
+- trainer.ent_coef=0.0016547439881862047
+- trainer.vf_coef=0.0018397426009278803
+- trainer.clip_coef=0.22286922057015135
+- trainer.update_epochs=2
+- trainer.num_steps=256
+- trainer.gamma=0.9685410753748407
+- trainer.reward_scale=0.3643581616325429
+- trainer.reward=accrued_waiting

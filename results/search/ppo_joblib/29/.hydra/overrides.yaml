@@ -1,0 +1,10 @@
+- hparams_search=ppo
+- trainer.lr=0.001310440554035171
+- trainer.ent_coef=0.0007939303931696844
+- trainer.vf_coef=0.0029713053209289362
+- trainer.clip_coef=0.16940510370842388
+- trainer.update_epochs=2
+- trainer.num_steps=256
+- trainer.gamma=0.9505692725775677
+- trainer.reward_scale=0.46130677506561923
+- trainer.reward=accrued_waiting

@@ -1,0 +1,10 @@
+- hparams_search=ppo
+- trainer.lr=0.0004885978536150629
+- trainer.ent_coef=0.0011981845126013877
+- trainer.vf_coef=0.005599223654063347
+- trainer.clip_coef=0.23952623918545296
+- trainer.update_epochs=1
+- trainer.num_steps=64
+- trainer.gamma=0.9312274067414942
+- trainer.reward_scale=0.012334805700860018
+- trainer.reward=paper

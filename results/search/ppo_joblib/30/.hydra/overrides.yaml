@@ -1,0 +1,10 @@
+- hparams_search=ppo
+- trainer.lr=0.001717657537873114
+- trainer.ent_coef=0.0003560897136238518
+- trainer.vf_coef=0.04359811516638603
+- trainer.clip_coef=0.2501776302772071
+- trainer.update_epochs=5
+- trainer.num_steps=128
+- trainer.gamma=0.9375914020689178
+- trainer.reward_scale=0.002015103424894095
+- trainer.reward=accrued_waiting

@@ -1,0 +1,10 @@
+- hparams_search=ppo
+- trainer.lr=0.00040824645744338435
+- trainer.ent_coef=0.00487033800213794
+- trainer.vf_coef=0.037441518562281485
+- trainer.clip_coef=0.14476418639250577
+- trainer.update_epochs=5
+- trainer.num_steps=128
+- trainer.gamma=0.9377458346198894
+- trainer.reward_scale=0.1671523295998293
+- trainer.reward=accrued_waiting

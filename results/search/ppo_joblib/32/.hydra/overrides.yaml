@@ -1,0 +1,10 @@
+- hparams_search=ppo
+- trainer.lr=0.0017545424802897468
+- trainer.ent_coef=0.00038738787463679257
+- trainer.vf_coef=0.08019698753772564
+- trainer.clip_coef=0.263799965830634
+- trainer.update_epochs=6
+- trainer.num_steps=128
+- trainer.gamma=0.9499325613371544
+- trainer.reward_scale=0.001996882398399771
+- trainer.reward=accrued_waiting

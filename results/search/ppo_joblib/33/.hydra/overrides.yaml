@@ -1,0 +1,10 @@
+- hparams_search=ppo
+- trainer.lr=0.0017529730614049117
+- trainer.ent_coef=0.00040956937580366464
+- trainer.vf_coef=0.0692632334133921
+- trainer.clip_coef=0.2568081465646667
+- trainer.update_epochs=6
+- trainer.num_steps=128
+- trainer.gamma=0.9485484882262797
+- trainer.reward_scale=0.002086138241796109
+- trainer.reward=accrued_waiting

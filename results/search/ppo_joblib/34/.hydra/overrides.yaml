@@ -1,0 +1,10 @@
+- hparams_search=ppo
+- trainer.lr=0.0029714472089307008
+- trainer.ent_coef=0.0001069410853081519
+- trainer.vf_coef=0.16478158899145046
+- trainer.clip_coef=0.23404202677398062
+- trainer.update_epochs=7
+- trainer.num_steps=128
+- trainer.gamma=0.9653093973310376
+- trainer.reward_scale=0.0045270080038930585
+- trainer.reward=accrued_waiting

@@ -1,0 +1,10 @@
+- hparams_search=ppo
+- trainer.lr=0.002786426113787233
+- trainer.ent_coef=0.00012170214772660316
+- trainer.vf_coef=0.19532648688865484
+- trainer.clip_coef=0.23156365875141532
+- trainer.update_epochs=7
+- trainer.num_steps=128
+- trainer.gamma=0.961644291694046
+- trainer.reward_scale=0.004445727376920431
+- trainer.reward=accrued_waiting

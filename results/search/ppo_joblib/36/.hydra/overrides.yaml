@@ -1,0 +1,10 @@
+- hparams_search=ppo
+- trainer.lr=0.00021655531406433498
+- trainer.ent_coef=0.000295401285917895
+- trainer.vf_coef=0.00011403608220606993
+- trainer.clip_coef=0.1928785137896238
+- trainer.update_epochs=5
+- trainer.num_steps=64
+- trainer.gamma=0.9223277646486371
+- trainer.reward_scale=0.0012883282097905435
+- trainer.reward=paper

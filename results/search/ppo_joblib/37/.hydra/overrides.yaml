@@ -1,0 +1,10 @@
+- hparams_search=ppo
+- trainer.lr=0.0006371280087657612
+- trainer.ent_coef=0.00029517146452676845
+- trainer.vf_coef=0.013391434131483734
+- trainer.clip_coef=0.19263212474281083
+- trainer.update_epochs=5
+- trainer.num_steps=64
+- trainer.gamma=0.9234771702165505
+- trainer.reward_scale=0.0011292552202511077
+- trainer.reward=paper

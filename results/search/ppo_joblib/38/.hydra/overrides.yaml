@@ -1,0 +1,10 @@
+- hparams_search=ppo
+- trainer.lr=0.0006184951911472749
+- trainer.ent_coef=0.0017485436737913747
+- trainer.vf_coef=0.006988217454766033
+- trainer.clip_coef=0.24718712047956629
+- trainer.update_epochs=3
+- trainer.num_steps=32
+- trainer.gamma=0.9351631907965662
+- trainer.reward_scale=0.012219161025983786
+- trainer.reward=accrued_waiting

@@ -1,0 +1,10 @@
+- hparams_search=ppo
+- trainer.lr=3.0122234761296575e-05
+- trainer.ent_coef=0.001731324497332813
+- trainer.vf_coef=0.007123670493169109
+- trainer.clip_coef=0.1290023143904396
+- trainer.update_epochs=3
+- trainer.num_steps=32
+- trainer.gamma=0.9561969177074482
+- trainer.reward_scale=0.07972050858286953
+- trainer.reward=accrued_waiting

@@ -1,0 +1,10 @@
+- hparams_search=ppo
+- trainer.lr=0.0028075134263740196
+- trainer.ent_coef=0.00020236454843648925
+- trainer.vf_coef=0.000684710557668405
+- trainer.clip_coef=0.13226190357699924
+- trainer.update_epochs=7
+- trainer.num_steps=64
+- trainer.gamma=0.9109271389752662
+- trainer.reward_scale=0.09310837957239837
+- trainer.reward=accrued_waiting

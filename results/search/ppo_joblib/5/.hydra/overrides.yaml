@@ -1,0 +1,10 @@
+- hparams_search=ppo
+- trainer.lr=8.19175504716209e-05
+- trainer.ent_coef=0.029038868465087953
+- trainer.vf_coef=0.00024457108102318844
+- trainer.clip_coef=0.26758898149976074
+- trainer.update_epochs=1
+- trainer.num_steps=128
+- trainer.gamma=0.9731870943604318
+- trainer.reward_scale=0.001310881325831351
+- trainer.reward=paper

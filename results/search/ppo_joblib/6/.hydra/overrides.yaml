@@ -1,0 +1,10 @@
+- hparams_search=ppo
+- trainer.lr=5.4147096999664846e-05
+- trainer.ent_coef=0.00022708223335487552
+- trainer.vf_coef=0.0018703923501768487
+- trainer.clip_coef=0.18285259890293398
+- trainer.update_epochs=1
+- trainer.num_steps=32
+- trainer.gamma=0.9093001105650858
+- trainer.reward_scale=0.05343668232660404
+- trainer.reward=paper

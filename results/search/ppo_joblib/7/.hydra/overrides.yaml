@@ -1,0 +1,10 @@
+- hparams_search=ppo
+- trainer.lr=0.00045004551479319233
+- trainer.ent_coef=0.00024853845095262005
+- trainer.vf_coef=0.07333458125433295
+- trainer.clip_coef=0.1578812185894402
+- trainer.update_epochs=2
+- trainer.num_steps=128
+- trainer.gamma=0.9671038371428268
+- trainer.reward_scale=0.0064568979062171
+- trainer.reward=accrued_waiting

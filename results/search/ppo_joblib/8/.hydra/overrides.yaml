@@ -1,0 +1,10 @@
+- hparams_search=ppo
+- trainer.lr=4.1322986274034856e-05
+- trainer.ent_coef=0.005351456545529512
+- trainer.vf_coef=0.023343594208268856
+- trainer.clip_coef=0.21445038115817466
+- trainer.update_epochs=3
+- trainer.num_steps=32
+- trainer.gamma=0.9294462581346582
+- trainer.reward_scale=0.27630799986965465
+- trainer.reward=accrued_waiting

@@ -1,0 +1,10 @@
+- hparams_search=ppo
+- trainer.lr=0.00027534892647275303
+- trainer.ent_coef=0.04417800353023782
+- trainer.vf_coef=0.058901500750508644
+- trainer.clip_coef=0.2450508559639281
+- trainer.update_epochs=6
+- trainer.num_steps=32
+- trainer.gamma=0.9019001266326241
+- trainer.reward_scale=0.008030164648270104
+- trainer.reward=paper
