@@ -1,0 +1,5 @@
+- experiment=warehouse_400
+- eval.sets=[similar]
+- policy=fifo
+- eval.baselines=[bruteforce_aging,bruteforce,greedy_cost,lifo]
+- eval.record=0
