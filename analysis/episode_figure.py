@@ -1,9 +1,12 @@
-"""`python -m analysis.episode_figure FILE.mcap --out PATH.png [--step T] [--trail N]`: one step of an episode.
+"""`python -m analysis.episode_figure FILE.mcap --out PATH.png [--step T] [--trail N] [--tasks STATE ...]`: one step of an episode.
 
 Draws the floor at step T (default: the middle of the recording) from the MCAP record, as
 the README shows it: obstacles dark, docks and stations marked, robots coloured by SOC with
 their ids, each robot's trail over the last N steps and the rest of its planned leg (dashed),
-and the tasks in the LA, assigned or picked as arrows origin -> destination coloured by state.
+and the tasks in the LA, assigned or picked (`--tasks` chooses which of the three) as arrows
+origin -> destination coloured by state. A fleet of more than LABELLED_FLEET robots is drawn
+with smaller markers and no ids: at hundreds of robots the ids cover the floor, and so do the
+arrows of every assigned and picked task (`--tasks la` draws the LA's alone).
 The state at T is rebuilt by `heural.replay`'s functions, with its colours, so the picture
 matches the Rerun replay. The PNG is 900 pixels wide and as high as the floor's shape
 needs, 800 for a square floor.
@@ -33,12 +36,16 @@ WIDTH, MAX_HEIGHT, DPI = 9.0, 8.0, 100
 # About the width the floor gets, and the height of the title, axis labels and legend.
 FLOOR_WIDTH, MARGINS = 7.3, 1.7
 FLOOR_COLOR = "#f4f3ee"
-# The task states drawn; waiting tasks (often hundreds) would hide the rest.
-DRAWN_STATES = ("in LA", "assigned", "picked")
+# The task states drawn, by their --tasks names; waiting tasks (often hundreds) would hide the rest.
+DRAWN_STATES = {"la": "in LA", "assigned": "assigned", "picked": "picked"}
+# Robots drawn with their ids, at ROBOT_SIZE (points^2); a larger fleet gets FLEET_SIZE and no ids.
+LABELLED_FLEET, ROBOT_SIZE, FLEET_SIZE = 50, 150, 30
 
 
-def draw(path: Path, t: int | None = None, trail_steps: int = TRAIL_STEPS) -> Figure:
-    """The figure of the episode recorded at `path` at step t (None: the middle recorded step)."""
+def draw(path: Path, t: int | None = None, trail_steps: int = TRAIL_STEPS,
+         task_states: tuple[str, ...] = tuple(DRAWN_STATES.values())) -> Figure:
+    """The figure of the episode recorded at `path` at step t (None: the middle recorded step), with the
+    tasks in `task_states` (of DRAWN_STATES' values) drawn."""
     record = load_episode(path)
     episode, robots = record.episode, record.robots
     if not len(robots):
@@ -95,18 +102,20 @@ def draw(path: Path, t: int | None = None, trail_steps: int = TRAIL_STEPS) -> Fi
     # Tasks, origin -> destination
     open_tasks = tasks_at(record.tasks, t)
     for task in open_tasks.values():
-        if task.state in DRAWN_STATES:
+        if task.state in task_states:
             ax.add_patch(FancyArrowPatch(task.origin, task.dest, arrowstyle="-|>", mutation_scale=12, lw=1.4,
                                          color=TASK_COLORS[task.state], shrinkA=0, shrinkB=0, zorder=4))
             ax.scatter(*task.origin, s=12, color=TASK_COLORS[task.state], zorder=4)
     legend += [Line2D([], [], lw=1.4, marker=">", ms=5, color=TASK_COLORS[state], label=f"task {state}")
-               for state in DRAWN_STATES]
+               for state in task_states]
 
     # Robots, coloured by SOC
     soc_norm = Normalize(0.0, 100.0)
-    ax.scatter(xy[k, :, 0], xy[k, :, 1], c=robots.soc[k], cmap=SOC_CMAP, norm=soc_norm, s=150, edgecolors="black",
-               linewidths=0.8, zorder=5)
-    for robot, (x, y) in enumerate(xy[k]):
+    labelled = robots.n <= LABELLED_FLEET
+    ax.scatter(xy[k, :, 0], xy[k, :, 1], c=robots.soc[k], cmap=SOC_CMAP, norm=soc_norm,
+               s=ROBOT_SIZE if labelled else FLEET_SIZE, edgecolors="black", linewidths=0.8 if labelled else 0.4,
+               zorder=5)
+    for robot, (x, y) in enumerate(xy[k] if labelled else ()):
         # Only on the floor: a label far off it (which the validator would refuse) breaks the PNG's renderer.
         if 0 <= x < width and 0 <= y < height:
             ax.text(x, y, str(robot), ha="center", va="center", fontsize=6.5, fontweight="bold", zorder=6)
@@ -145,8 +154,11 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--out", type=Path, required=True, help="the PNG to write")
     parser.add_argument("--step", type=int, help="the step drawn (default: the middle recorded step)")
     parser.add_argument("--trail", type=int, default=TRAIL_STEPS, help="steps of past positions per robot")
+    parser.add_argument("--tasks", nargs="*", choices=list(DRAWN_STATES), default=list(DRAWN_STATES),
+                        help="the task states drawn as arrows (default: all three; none: no arrows)")
     args = parser.parse_args(argv)
-    if code := exit_code(lambda: save(draw(args.mcap, args.step, args.trail), args.out)):
+    states = tuple(DRAWN_STATES[name] for name in args.tasks)
+    if code := exit_code(lambda: save(draw(args.mcap, args.step, args.trail, states), args.out)):
         return code
     print(f"figure: {args.out}")
     return 0

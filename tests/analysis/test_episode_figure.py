@@ -7,8 +7,12 @@ from pathlib import Path
 import pytest
 from matplotlib.image import imread
 
-from analysis.episode_figure import main
-from heural.record import EpisodeWriter
+from matplotlib.colors import to_rgba
+from matplotlib.patches import FancyArrowPatch
+
+from analysis.episode_figure import DRAWN_STATES, LABELLED_FLEET, draw, main
+from heural.record import EpisodeWriter, load_episode
+from heural.replay import TASK_COLORS, tasks_at
 from heural.run import run
 
 # analysis/ is not installed: `python -m analysis...` runs from the repository's root.
@@ -63,6 +67,35 @@ def test_a_robot_far_off_the_floor_is_drawn_without_its_label(tmp_path):
     assert imread(out).shape == (717, 900, 4)
 
 
+@pytest.mark.parametrize("fleet", [3, LABELLED_FLEET + 10])
+def test_a_fleet_beyond_the_labelled_size_is_drawn_without_ids(tmp_path, fleet):
+    path = tmp_path / "fleet.mcap"
+    with EpisodeWriter(path) as writer:
+        writer.episode(config={}, seed=0, policy="fifo", layout="tiny", width=fleet, height=2, obstacles=[], docks=[],
+                       stations=None)
+        writer.robots(0, x=list(range(fleet)), y=[0] * fleet, soc=[90.0] * fleet, state=[0] * fleet,
+                      task=[-1] * fleet)
+    ax = draw(path).axes[0]
+    assert [text.get_text() for text in ax.texts] == ([str(j) for j in range(fleet)] if fleet <= LABELLED_FLEET
+                                                      else [])
+
+
+def test_tasks_chooses_which_task_states_are_drawn_as_arrows(mcap):
+    record = load_episode(mcap)
+    t = int(record.robots.t[len(record.robots) // 2])
+    states = [task.state for task in tasks_at(record.tasks, t).values()]
+    assert {"in LA", "assigned"} <= set(states)
+
+    def arrows(task_states):
+        ax = draw(mcap, t, task_states=task_states).axes[0]
+        return [patch.get_facecolor() for patch in ax.patches if isinstance(patch, FancyArrowPatch)]
+
+    everything = arrows(tuple(DRAWN_STATES.values()))
+    assert len(everything) == sum(state in DRAWN_STATES.values() for state in states)
+    assert arrows(("in LA",)) == [to_rgba(TASK_COLORS["in LA"])] * states.count("in LA")
+    assert arrows(()) == []
+
+
 def exit_code(argv: list[str]) -> int:
     """main's exit code, also when argparse exits on a usage error."""
     try:
@@ -75,7 +108,9 @@ def exit_code(argv: list[str]) -> int:
     (["--step", "3"], "--step 3: the recording holds steps 0..2"),
     (["--trail", "-1"], "--trail -1: must be >= 0"),
     (["--step", "x"], "argument --step: invalid int value: 'x' (see --help)"),
-], ids=["step-out-of-range", "negative-trail", "step-not-int"])
+    (["--tasks", "waiting"], "argument --tasks: invalid choice: 'waiting' (choose from 'la', 'assigned', 'picked') "
+                             "(see --help)"),
+], ids=["step-out-of-range", "negative-trail", "step-not-int", "unknown-task-state"])
 def test_bad_options_are_one_line_and_exit_code_2(tiny_mcap, tmp_path, capsys, options, message):
     out = tmp_path / "episode.png"
     assert exit_code([str(tiny_mcap), "--out", str(out), *options]) == 2
