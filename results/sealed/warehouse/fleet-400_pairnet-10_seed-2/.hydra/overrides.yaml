@@ -1,0 +1,7 @@
+- experiment=warehouse_400
+- eval.sets=[similar]
+- agent=pairnet
+- trainer.episodes=0
+- eval.baselines=[]
+- policy.checkpoint=results/sealed/pairnet/gauss_charging-true_seed-2/checkpoints/best.pt
+- eval.record=0
