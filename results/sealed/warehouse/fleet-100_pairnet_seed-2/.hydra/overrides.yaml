@@ -1,0 +1,12 @@
+- experiment=warehouse_100
+- eval.sets=[similar]
+- agent=pairnet
+- seed=2
+- eval.baselines=[]
+- trainer.workers=1
+- trainer.episodes=24
+- trainer.teacher_episodes=8
+- trainer.episodes_per_iteration=4
+- trainer.label_share=0.25
+- trainer.validation_lists=3
+- eval.record=0
