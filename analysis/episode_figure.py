@@ -1,4 +1,4 @@
-"""`python -m analysis.episode_figure FILE.mcap --out PATH.png [--step T] [--trail N] [--tasks STATE ...]`: one step of an episode.
+"""`python -m analysis.episode_figure FILE.mcap --out PNG [--step T] [--trail N] [--tasks S ...]`: one step of an episode.
 
 Draws the floor at step T (default: the middle of the recording) from the MCAP record, as
 the README shows it: obstacles dark, docks and stations marked, robots coloured by SOC with
