@@ -75,16 +75,14 @@ def beyond_table(samples: pd.DataFrame) -> pd.DataFrame:
         if not len(ref):
             continue
         record = {**dict(zip(ROW, key)), "lists": len(ref.groupby(PHYSICAL)), REFERENCE: _cost(ref)[0]}
-        for column, (policy, agent) in POLICIES.items():
-            mine = here[(here.policy == policy) & (here.agent == agent)]
+        columns = {column: here[(here.policy == policy) & (here.agent == agent)]
+                   for column, (policy, agent) in POLICIES.items()}
+        for column, mine in columns.items():
             mean, std, seeds = _cost(mine)
             c = comparison(paired_units(mine, ref, PHYSICAL))
             record.update({column: mean, f"{column} std": std, f"{column} seeds": seeds,
                            **fields(f"{column} vs ref", c)})
-        (learned, label), (planner, _) = (POLICIES[p] for p in AGAINST_PLANNER)
-        learned = here[(here.policy == learned) & (here.agent == label)]
-        planner = here[here.policy == planner]
-        c = comparison(paired_units(learned, planner, PHYSICAL))
+        c = comparison(paired_units(*(columns[column] for column in AGAINST_PLANNER), PHYSICAL))
         record.update(fields(" vs ".join(AGAINST_PLANNER), c))
         records.append(record)
 
