@@ -8,9 +8,11 @@ sealed stream was drawn. Rebuilding results/ takes CPU-hours, so it is
 made to be stopped and started again:
 
 - a folder with its `eval.parquet` is done (a run writes it last, atomically) and skipped;
-- a training run stopped earlier continues from its checkpoints (`resume=true`, heural.job);
-- an evaluation-only run stopped earlier has nothing to continue (its rows are written at the
-  end), so its folder is emptied and the run starts again.
+- a run stopped earlier continues (`resume=true`, heural.job): a training run from its
+  checkpoints, and any run's evaluation from the rows of the episodes it finished
+  (`eval.partial.jsonl`, heural.finished_episodes);
+- an evaluation-only run stopped before its first episode's row has nothing to continue, so its
+  folder is emptied and the run starts again.
 
 The entries are in the order later ones need: PairNet's transfer runs (and the warehouse's PairNet
 trained at 10 robots) load the checkpoints of the PairNet runs. `--only` keeps the folders
@@ -29,6 +31,7 @@ from pathlib import Path
 from omegaconf import OmegaConf
 
 from heural.errors import OneLineParser
+from heural.finished_episodes import FILE as FINISHED
 
 # Randomized policies are run over these seeds; the agents over their training seeds.
 DRAW_SEEDS = (0, 1, 2)
@@ -152,11 +155,16 @@ def trains(overrides: tuple[str, ...]) -> bool:
     return agent and "trainer.episodes=0" not in overrides
 
 
+def continues(run_dir: Path, overrides: tuple[str, ...]) -> bool:
+    """Whether the entry's folder holds a stopped run to continue: a training run's, or an evaluation's rows."""
+    stopped = run_dir.exists() and not (run_dir / "eval.parquet").is_file()
+    return stopped and (trains(overrides) or (run_dir / FINISHED).is_file())
+
+
 def command(out: Path, folder: str, overrides: tuple[str, ...]) -> list[str]:
     """The heural.run command of one entry, into out/folder, continuing it if it was stopped."""
     run_dir = out / folder
-    stopped = run_dir.exists() and not (run_dir / "eval.parquet").is_file()
-    resume = ("resume=true",) if stopped and trains(overrides) else ()
+    resume = ("resume=true",) if continues(run_dir, overrides) else ()
     return [sys.executable, "-m", "heural.run", *(o.replace("{out}", str(out)) for o in overrides), *resume,
             f"hydra.run.dir={run_dir}"]
 
@@ -179,8 +187,8 @@ def main(argv: list[str] | None = None) -> int:
             continue
         if (run_dir / "eval.parquet").is_file():
             continue
-        if run_dir.exists() and not trains(overrides):
-            print(f"restart {folder}: an evaluation stopped before its rows were written", flush=True)
+        if run_dir.exists() and not continues(run_dir, overrides):
+            print(f"restart {folder}: an evaluation stopped before its first row was kept", flush=True)
             shutil.rmtree(run_dir)
         started = time.perf_counter()
         code = subprocess.run(command(args.out, folder, overrides)).returncode

@@ -3,6 +3,7 @@
 The dataclasses of the config schema (heural.schema) call these beside their fields
 (`__post_init__`); OmegaConf checks the types first, and a value of the wrong type is
 reported by the same check (heural.compose.schema_error), so a key has one message.
+`same_config` is the check of a resume: a stopped run continues only under the config it began with.
 """
 
 import math
@@ -44,3 +45,27 @@ def shown(value) -> str:
     if isinstance(value, float) and value.is_integer() and abs(value) < 1e16:
         return str(int(value))
     return repr(value)
+
+
+def flat_keys(cfg: dict, prefix: str = "") -> dict:
+    """A config's values by their dotted keys (trainer.teacher.horizon)."""
+    out = {}
+    for key, value in cfg.items():
+        if isinstance(value, dict):
+            out.update(flat_keys(value, f"{prefix}{key}."))
+        else:
+            out[f"{prefix}{key}"] = value
+    return out
+
+
+def same_config(saved: dict, current: dict, may_change: tuple[str, ...], made: str) -> None:
+    """Refuse to continue what was made under the composed config `saved` under `current`, when they differ in a
+    key that starts with none of `may_change` (besides `resume` itself): one line, `made` ("resume=true: PATH was
+    trained with") and the first keys that differ, with both values."""
+    a, b = flat_keys(saved), flat_keys(current)
+    kept = ("resume", *may_change)
+    differ = sorted(k for k in a.keys() | b.keys() if a.get(k) != b.get(k) and not k.startswith(kept))
+    if differ:
+        shown_keys = ", ".join(f"{k}: {a.get(k)!r} then, {b.get(k)!r} now" for k in differ[:4])
+        allowed = f"only {', '.join(may_change)}* may change" if may_change else "nothing but resume may change"
+        raise ConfigError(f"{made} another config ({shown_keys}{', ...' if len(differ) > 4 else ''}); {allowed}")

@@ -5,6 +5,8 @@ training or validation list uses, so every run, of any policy, sees the same lis
 (policy, test set, list) is one episode and one row of eval.parquet; the run's own policy
 also records its first `eval.record` lists of each test set to MCAP, and the independent
 validator checks each recording. Its progress is one log line per test list (heural.progress).
+Each episode's row is kept as it ends, so a killed evaluation continues with resume=true where it
+stopped (heural.finished_episodes).
 
 Each row names its stream (`stream`: "sealed", "development" or eval.test_seed's number), so a
 figure from the development set is never read as a test result. A session that makes choices
@@ -23,6 +25,7 @@ import pandas as pd
 from heural.build import Run, list_seed
 from heural.config import load_option
 from heural.files import atomic_write
+from heural.finished_episodes import FinishedEpisodes
 from heural.errors import ConfigError
 from heural.planning.validator import validate_episode
 from heural.policies import Policy
@@ -102,19 +105,26 @@ def episode_header(run: Run, policy: str) -> dict:
 
 
 def evaluate(run: Run, policies: dict[str, Policy], out_dir: Path, record_policy: str) -> pd.DataFrame:
-    """Run every policy on every test list; record `record_policy`'s first lists; write eval.parquet."""
+    """Run every policy on every test list; record `record_policy`'s first lists; write eval.parquet.
+
+    Each episode's row is kept as it ends (heural.finished_episodes); with resume=true, the episodes a
+    stopped evaluation of the same config finished are taken from there instead of played again."""
     out_dir = Path(out_dir)
-    rows = []
     tests = eval_sets(run)
-    episodes = len(policies) * sum(len(test.lists) for test in tests)
-    with Progress(log, "evaluation", episodes, every=len(policies)) as progress:
-        for test in tests:
-            for i, dataset in enumerate(test.lists):
-                for name, policy in policies.items():
-                    rows.append(_evaluate_one(run, policy, name, test, i, dataset, out_dir, record_policy))
+    plan = [(test, i, dataset, name, policy) for test in tests for i, dataset in enumerate(test.lists)
+            for name, policy in policies.items()]
+    with FinishedEpisodes(out_dir, run.composed, run.config.resume) as finished:
+        kept = sum(key in finished.rows for key in ((name, test.name, i) for test, i, _, name, _ in plan))
+        if kept:
+            log.info(f"resume=true: {kept} of {len(plan)} episodes finished before, from {finished.path.name}")
+        with Progress(log, "evaluation", len(plan), every=len(policies), start=kept) as progress:
+            for test, i, dataset, name, policy in plan:
+                if (name, test.name, i) not in finished.rows:
+                    finished.add(_evaluate_one(run, policy, name, test, i, dataset, out_dir, record_policy))
                     progress.advance(test_set=f"{test.name} {i}", policy=name)
-    frame = pd.DataFrame(rows)
-    write_parquet_atomically(frame, out_dir / "eval.parquet")
+        frame = pd.DataFrame([finished.rows[(name, test.name, i)] for test, i, _, name, _ in plan])
+        write_parquet_atomically(frame, out_dir / "eval.parquet")
+        finished.done()
     return frame
 
 

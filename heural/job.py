@@ -19,11 +19,13 @@ from heural.agent.learned import load_agent
 from heural.agent.settings import AgentSpec, DaggerConfig, MLflow, PairSpec, TensorBoard, Trainer
 from heural.agent.tracking import Tracked, open_run
 from heural.agent.train import train
-from heural.agent.training import TrainingJob, flat_keys
+from heural.agent.training import TrainingJob
 from heural.build import Run, build, validation_lists
+from heural.checks import flat_keys
 from heural.config import load_option
 from heural.errors import ConfigError
 from heural.evaluate import cost_table, episode_path, evaluate, refuse_sealed
+from heural.finished_episodes import FILE as FINISHED
 from heural.policies import make_policy
 from heural.policies.base import TrainedOn
 from heural.provenance import write_provenance
@@ -41,8 +43,10 @@ def run(cfg: DictConfig, out_dir: Path) -> pd.DataFrame:
     built = build(cfg)
     config, setup = built.config, built.setup
     learns = isinstance(config.policy, AgentSpec | PairSpec)
-    continues = check_run_folder(out_dir, config.resume, trains=learns and not config.policy.checkpoint)
-    write_provenance(out_dir, evaluated_stream(config.eval)[1], resumed=continues)
+    trains = learns and not config.policy.checkpoint
+    continues = check_run_folder(out_dir, config.resume, trains)
+    # A run continues its training, or else (resume=true having passed the check) its evaluation.
+    write_provenance(out_dir, evaluated_stream(config.eval)[1], resumed=continues or (config.resume and not trains))
     tracking = open_run(config.logger, flat_keys(built.composed), out_dir, config.resume, sweep_folder(out_dir)) \
         if isinstance(config.logger, MLflow) else None
     if learns:
@@ -114,7 +118,7 @@ def trained_agent(built: Run, out_dir: Path, continues: bool, tracking: Tracked 
 
 
 # What a run writes into its folder (Hydra's own .hydra/ and run.log aside).
-RESULTS = ("checkpoints", "train.csv", "eval.parquet", "episodes", "episode.rrd", scalars.FOLDER)
+RESULTS = ("checkpoints", "train.csv", "eval.parquet", FINISHED, "episodes", "episode.rrd", scalars.FOLDER)
 
 
 def check_run_folder(out_dir: Path, resume: bool, trains: bool) -> bool:
@@ -122,9 +126,12 @@ def check_run_folder(out_dir: Path, resume: bool, trains: bool) -> bool:
     continues it, and resume=true needs a run to continue. Returns whether training continues from
     checkpoints/last.pt.
 
-    A run killed before its first last.pt may have left a best.pt (the first validation comes
-    before the first checkpoint) and nothing else: resume=true starts it afresh, since with
-    nothing to continue from, the run from its start is the one it would have been.
+    A run continues from its checkpoints if it trains, and from the rows of the episodes its
+    evaluation finished if it was stopped there (heural.finished_episodes): an evaluation-only run,
+    or a training run stopped after its training. A run killed before its first last.pt may have
+    left a best.pt (the first validation comes before the first checkpoint) and nothing else:
+    resume=true starts it afresh, since with nothing to continue from, the run from its start is
+    the one it would have been.
     """
     found = [name for name in RESULTS if (out_dir / name).exists()]
     if not resume:
@@ -133,8 +140,10 @@ def check_run_folder(out_dir: Path, resume: bool, trains: bool) -> bool:
                               "or write to a fresh folder (leave hydra.run.dir to its default, or give a new one)")
         return False
     if not trains:
-        raise ConfigError("resume=true continues a training run: it needs a learned policy (ppo, pairnet) "
-                          "and no policy.checkpoint")
+        if "eval.parquet" not in found and FINISHED in found and set(found) <= {FINISHED, "episodes"}:
+            return False
+        raise ConfigError(f"resume=true continues a stopped run: a training run's checkpoints/last.pt, or an "
+                          f"evaluation's {FINISHED} without its eval.parquet; {out_dir} holds neither")
     checkpoints = out_dir / "checkpoints"
     if (checkpoints / "last.pt").is_file():
         return True

@@ -39,7 +39,7 @@ from heural.agent.learned import Learned
 from heural.agent.scalars import Scalars
 from heural.agent.settings import AgentSpec, PairSpec
 from heural.agent.tracking import Tracked
-from heural.errors import ConfigError
+from heural.checks import same_config
 from heural.files import atomic_write_bytes
 from heural.policies.base import TrainedOn
 from heural.policies.episode import run_episode
@@ -47,8 +47,8 @@ from heural.progress import Progress
 from heural.sim.world.settings import DatasetConfig
 from heural.sim.setup import Setup
 
-# Keys a resumed run may change: how long it trains, and how it is evaluated afterwards.
-RESUMABLE = ("resume", "trainer.episodes", "eval.")
+# Keys a resumed run may change (besides resume): how long it trains, and how it is evaluated afterwards.
+RESUMABLE = ("trainer.episodes", "eval.")
 log = logging.getLogger(__name__)
 
 
@@ -99,27 +99,6 @@ class TrainLog:
         atomic_write_bytes(self.path, buffer.getvalue(), durable=False)
 
 
-def check_same_run(saved: dict, current: dict, path: Path) -> None:
-    """Refuse to resume `path` under a config that differs from the one it was trained with."""
-    a, b = flat_keys(saved), flat_keys(current)
-    differ = sorted(k for k in a.keys() | b.keys() if a.get(k) != b.get(k) and not k.startswith(RESUMABLE))
-    if differ:
-        shown = ", ".join(f"{k}: {a.get(k)!r} then, {b.get(k)!r} now" for k in differ[:4])
-        raise ConfigError(f"resume=true: {path} was trained with another config ({shown}"
-                          f"{', ...' if len(differ) > 4 else ''}); only {', '.join(RESUMABLE[1:])}* may change")
-
-
-def flat_keys(cfg: dict, prefix: str = "") -> dict:
-    """A config's values by their dotted keys (trainer.teacher.horizon)."""
-    out = {}
-    for key, value in cfg.items():
-        if isinstance(value, dict):
-            out.update(flat_keys(value, f"{prefix}{key}."))
-        else:
-            out[f"{prefix}{key}"] = value
-    return out
-
-
 class TrainingRun:
     """One learner's run in `job.out_dir` (module docstring). Made before the learner draws its network
     (it seeds); then the learner calls `resume(net)` once its network and own state are built,
@@ -148,7 +127,7 @@ class TrainingRun:
         state, rows = None, []
         if self.job.resume:
             state = checkpoint.load(self.last, net)
-            check_same_run(state["config"], self.job.config, self.last)
+            same_config(state["config"], self.job.config, RESUMABLE, f"resume=true: {self.last} was trained with")
             self.best, rows = float(state["best"]), state["rows"]
             log.info(f"resumed from {self.last}: {len(rows)} episodes done")
         self.train_csv = TrainLog(self.out_dir / "train.csv", rows, self.columns)

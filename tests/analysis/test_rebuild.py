@@ -1,10 +1,12 @@
-"""make results' driver: each finished folder skipped, a stopped training run continued, a stopped evaluation restarted."""
+"""make results' driver: each finished folder skipped, a stopped run continued, an evaluation stopped before its first
+row restarted."""
 
 import pandas as pd
 import pytest
 from omegaconf import OmegaConf
 
 from analysis import rebuild
+from heural.finished_episodes import FILE as FINISHED
 
 # A run small enough for a test, on the development stream.
 TINY = ("policy=fifo", "tasks=40", "fleet=4", "eval.lists=1", "eval.baselines=[]", "eval.record=0", "eval.rrd=false",
@@ -45,13 +47,21 @@ def test_a_stopped_training_run_is_continued(tmp_path):
     assert "resume=true" not in rebuild.command(tmp_path, "fresh", ("seed=0",))
 
 
+def test_an_evaluation_stopped_after_some_episodes_is_continued(tmp_path):
+    stopped = tmp_path / "rules" / "tiny"
+    stopped.mkdir(parents=True)
+    assert "resume=true" not in rebuild.command(tmp_path, "rules/tiny", TINY)
+    (stopped / FINISHED).write_text("{}\n")
+    assert rebuild.command(tmp_path, "rules/tiny", TINY)[-2:] == ["resume=true", f"hydra.run.dir={stopped}"]
+
+
 def test_a_finished_folder_is_skipped_and_a_stopped_evaluation_restarted(tmp_path, monkeypatch, capsys):
     monkeypatch.setattr(rebuild, "RUNS", [("rules/tiny", TINY)])
     stale = tmp_path / "rules" / "tiny" / "episodes"
     stale.mkdir(parents=True)
     assert rebuild.main(["--out", str(tmp_path)]) == 0
     out = capsys.readouterr().out
-    assert out.startswith("restart rules/tiny: an evaluation stopped before its rows were written\n")
+    assert out.startswith("restart rules/tiny: an evaluation stopped before its first row was kept\n")
     assert "done rules/tiny" in out and not stale.exists()
     rows = pd.read_parquet(tmp_path / "rules" / "tiny" / "eval.parquet")
     assert len(rows) == 3 and set(rows.policy) == {"fifo"}
