@@ -218,3 +218,47 @@ def test_by_the_reserve_rule_an_idle_robot_pushed_below_its_charging_level_goes_
         ends[rule] = ((s["makespan"], s["moves"], s["charging_visits"]), tuple(grid.xy[wh.fleet.cell[1]].tolist()),
                       round(float(wh.fleet.soc[1]), 6), int(wh.fleet.state[1]))
     assert ends == {"queue": ((14, 19, 0), (0, 2), 39.1, IDLE), "reserve": ((14, 19, 1), (0, 0), 39.1, CHARGING)}
+
+
+def test_a_top_up_takes_only_the_nearest_dock_where_the_charge_begins_on_arrival():
+    # From cell 0 at step 10: dock 0 is 12 moves away, dock 1 5. Dock 1 booked until 20 is not free on
+    # arrival (15) by either rule; booked until 14, by `reserve` the robot would step on at 15, as it
+    # arrives, and by `queue` it would set off only at 14; booked past both arrivals, no dock is free.
+    dock_rows = np.array([[12], [5]], dtype=np.int64)
+    cases = {(0, 20): (0, 0), (0, 14): (0, 1), (30, 20): (-1, -1), (0, 0): (1, 1)}
+    for (free_0, free_1), by_rule in cases.items():
+        for reserve, expected in zip((False, True), by_rule):
+            free_at = np.array([free_0, free_1], dtype=np.int64)
+            assert ledger.top_up_dock(dock_rows, free_at, 0, 60.0, 10, np.append(bat(reserve), [300, 90.0])) == expected
+            assert free_at.tolist() == [free_0, free_1]
+    # At or above top_up (within SOC_EPS) it does not top up, wherever docks are free.
+    free_at = np.zeros(2, dtype=np.int64)
+    for soc in (90.0, 90.0 - 1e-10, 95.0):
+        assert ledger.top_up_dock(dock_rows, free_at, 0, soc, 10, np.append(bat(True), [300, 90.0])) == -1
+
+
+@pytest.mark.parametrize("planner", PLANNERS)
+@pytest.mark.parametrize("rule", ["queue", "reserve"])
+def test_below_top_up_a_robot_left_with_nothing_to_do_charges_at_a_free_dock(tiny_warehouse, planner, rule):
+    # r0 (60 % at (7,0)) delivers T0 (6,0)->(4,0) at 3 with 59.4 %. With top_up 90 it goes to the dock
+    # (8 moves, 57.8 %), charges ceil(42.2 / 3.2) = 14 steps (dock use 14 of 43 steps) and takes T1
+    # (1,4)->(3,4) at 40 from the dock: 3 moves, delivered at 43 with 99.4 %. Without (top_up 0, or 50,
+    # which 59.4 % is above) it stands at (4,0) until 40: 7 + 2 moves, delivered at 49 with 57.6 %.
+    ends = {}
+    for top_up in (0.0, 50.0, 90.0):
+        params = SimParams(la=1, battery=Battery(discharge_per_move=0.2, dock_rule=rule, top_up=top_up),
+                           **PLANNERS[planner])
+        wh = tiny_warehouse(params, [(0, 6, 0, 4, 0), (40, 1, 4, 3, 4)], [(7, 0, 60.0)])
+        while wh.next_decision():
+            wh.decide(0)
+        s = wh.summary()
+        ends[top_up] = (s["makespan"], s["moves"], s["charging_visits"], round(s["dock_use"], 6),
+                        round(float(wh.fleet.soc[0]), 6))
+    assert ends == {0.0: (49, 12, 0, 0.0, 57.6), 50.0: (49, 12, 0, 0.0, 57.6),
+                    90.0: (43, 14, 1, round(14 / 43, 6), 99.4)}
+
+
+def test_a_top_up_level_above_charge_to_is_one_line():
+    with pytest.raises(ConfigError) as err:
+        Battery(top_up=101.0)
+    assert str(err.value) == "battery.top_up=101: allowed a number in [0, charge_to=100]"

@@ -7,13 +7,14 @@ charge begins, since a plan may be longer than `d`: the queue of tasks still wai
 the robot is then folded onto that real end. `dock_free_at[k]` is when dock k's last booked
 charge ends. The ledger alone writes these arrays; the other parts ask it by the rule, and the
 compiled decision and loop (heural.sim.episode.decision, loop) by this module's kernels (`assign`, `free`,
-`book_dock`, `reanchor`).
+`book_dock`, `top_up_dock`, `reanchor`).
 """
 
 import numpy as np
 from numba import njit
 
-from heural.sim.rules.dispatch import RESERVE, Dispatcher, Estimates, _after_moves, _begin, _best_dock, _charge_steps, _fold
+from heural.sim.rules.battery import SOC_EPS
+from heural.sim.rules.dispatch import RESERVE, TOP_UP, Dispatcher, Estimates, _after_moves, _begin, _best_dock, _charge_steps, _fold
 from heural.sim.episode.fleet import CHARGING, TO_DOCK, TO_ORIGIN
 from heural.sim.episode import parts
 from heural.sim.episode.parts import Part
@@ -66,16 +67,34 @@ def free(free_at, end_cell, end_soc, j, t, cell, soc):
 
 
 @njit(cache=True)
-def book_dock(dock_rows, dock_free_at, cell, soc, t, bat):
-    """Book the dock where a robot on `cell` with `soc`, free at t, starts charging earliest: (dock index,
-    the step its charge ends). Its charge begins as the dock rule has it (heural.sim.rules.dispatch,
-    `_begin`): `d(cell, dock)` steps after the later of t and the dock's last booking (`queue`), or
-    at the later of its arrival and that booking's end (`reserve`)."""
-    k = _best_dock(dock_rows[:, cell], t, dock_free_at, bat[RESERVE])
+def book_dock(dock_rows, dock_free_at, cell, soc, t, bat, k=-1):
+    """Book the dock where a robot on `cell` with `soc`, free at t, starts charging earliest (or dock k):
+    (dock index, the step its charge ends). Its charge begins as the dock rule has it
+    (heural.sim.rules.dispatch, `_begin`): `d(cell, dock)` steps after the later of t and the dock's
+    last booking (`queue`), or at the later of its arrival and that booking's end (`reserve`)."""
+    if k < 0:
+        k = _best_dock(dock_rows[:, cell], t, dock_free_at, bat[RESERVE])
     dist = dock_rows[k, cell]
     begin = _begin(t, dock_free_at[k], dist, bat[RESERVE])
     dock_free_at[k] = begin + _charge_steps(_after_moves(soc, dist, bat[0]), bat[3], bat[1])
     return k, dock_free_at[k]
+
+
+@njit(cache=True)
+def top_up_dock(dock_rows, dock_free_at, cell, soc, t, bat):
+    """Where a robot left with nothing to do on `cell` at t tops up (opportunistic charging): below
+    `Battery.top_up`, the nearest dock (then the lower index) where its charge would begin as it
+    arrives, booked by nobody then; -1 above it, or if every dock is booked past its arrival. Only a
+    free dock, so that a top-up never makes a robot that needs a charge wait. It is asked once, as the
+    robot runs out of work (heural.sim.episode.loop, `_next_job`): an idle robot has no event of its own."""
+    best = -1
+    if soc >= bat[TOP_UP] - SOC_EPS:
+        return best
+    for k in range(dock_rows.shape[0]):
+        dist = dock_rows[k, cell]
+        if _begin(t, dock_free_at[k], dist, bat[RESERVE]) == t + dist and (best < 0 or dist < dock_rows[best, cell]):
+            best = k
+    return best
 
 
 @njit(cache=True)

@@ -256,7 +256,8 @@ def _next_job(ep, j, t):
     A robot left with nothing queued charges now if some task waiting in the LA would take
     it below the threshold (or if it is below it already): it could not take that task
     without the detour, and charging while it has nothing to do keeps the charge out of
-    the way of the tasks it is given next (docs/choices.md, "Battery calibration").
+    the way of the tasks it is given next (docs/choices.md, "Battery calibration"); else it may top up
+    (`battery.top_up`, `ledger.top_up_dock`).
 
     A fully charged robot starts the task whatever it needs: charging cannot help, and
     heural.build.check_battery_covers_trips guarantees that it still reaches a dock afterwards.
@@ -276,6 +277,9 @@ def _next_job(ep, j, t):
     if ep.charging and not full and _needs_charge(ep.soc[j], ep.longest_trip, rate, threshold) \
             and _needs_charge(ep.soc[j], _longest_la_trip(ep, j), rate, threshold):
         return _go_charge(ep, j, t)
+    k = ledger.top_up_dock(ep.dock_rows, ep.dock_free_at, ep.cell[j], ep.soc[j], t, ep.bat) if ep.charging else -1
+    if k >= 0:
+        return _go_charge(ep, j, t, k)
     fleet.stand_idle(ep.state, ep.intent_state, ep.intent_goal, j)
     ledger.free(ep.free_at, ep.end_cell, ep.end_soc, j, t, ep.cell[j], ep.soc[j])
     return GO, 0, 0
@@ -301,12 +305,12 @@ def _longest_la_trip(ep, j):
 
 
 @njit(cache=True)
-def _go_charge(ep, j, t):
-    """Book the dock where j can start charging earliest; it joins the dock's queue and heads there (`DOCK_LEG`).
+def _go_charge(ep, j, t, k=-1):
+    """Book the dock where j can start charging earliest (or dock k); it joins its queue and heads there (`DOCK_LEG`).
 
     j's summary is anchored on the booked charge at once, also while it waits for its turn (`DOCK_DONE`).
     """
-    k, end = ledger.book_dock(ep.dock_rows, ep.dock_free_at, ep.cell[j], ep.soc[j], t, ep.bat)
+    k, end = ledger.book_dock(ep.dock_rows, ep.dock_free_at, ep.cell[j], ep.soc[j], t, ep.bat, k)
     fleet.book_dock(ep.dock_of, ep.charge_end, j, k, end)
     return DOCK_LEG, k, 0
 

@@ -85,6 +85,10 @@ class Battery:
     # robot may be pushed aside while it waits near its dock (docs/model.md, The battery and the docks).
     # The `queue` rule keeps none, so the paper's set-ups decide as the paper does.
     reserve: float = 10.0
+    # Opportunistic charging: a robot left with nothing to do below this SOC (%) tops up at the nearest
+    # dock where its charge begins as it arrives, if there is one (docs/model.md, The battery and the
+    # docks). 0: never, the paper's rule, which charges only what a trip needs.
+    top_up: float = 0.0
 
     def __post_init__(self):
         number(self.discharge_per_move, "battery.discharge_per_move", lambda v: 0 < v <= 100, "in (0, 100]")
@@ -99,6 +103,7 @@ class Battery:
             number(self.reserve, "battery.reserve", lambda v: 0 <= v < room, f"in [0, charge_to - threshold = {room:g})")
         else:
             number(self.reserve, "battery.reserve", lambda v: v >= 0, ">= 0")
+        number(self.top_up, "battery.top_up", lambda v: 0 <= v <= charge_to, f"in [0, charge_to={charge_to:g}]")
 
     @property
     def charge_per_step(self) -> float:

@@ -20,9 +20,10 @@ from heural.sim.rules.battery import Battery
 _after_moves = njit(cache=True)(_battery.after_moves)
 _charge_steps = njit(cache=True)(_battery.charge_steps)
 _needs_charge = njit(cache=True)(_battery.needs_charge)
-# The rows of `Dispatcher.bat` that say whether docks are reserved ahead (the `reserve` dock rule), and how
-# long a robot that ran flat stands stranded (`Battery.rescue_steps`).
-RESERVE, RESCUE = 4, 5
+# The rows of `Dispatcher.bat` that say whether docks are reserved ahead (the `reserve` dock rule), how
+# long a robot that ran flat stands stranded (`Battery.rescue_steps`), and below what SOC an idle robot
+# tops up (`Battery.top_up`, 0 for never).
+RESERVE, RESCUE, TOP_UP = 4, 5, 6
 
 
 class Estimates(NamedTuple):
@@ -55,9 +56,9 @@ class Dispatcher:
         self.charging = charging
         # The battery's figures as one array for the kernels: (discharge_per_move, charge_per_step, the SOC
         # a trip must end above (the threshold, plus the reserve rule's margin), charge_to, 1 if docks are
-        # reserved ahead else 0, rescue_steps).
-        self.bat = np.array([battery.discharge_per_move, battery.charge_per_step,
-                              battery.charge_below, battery.charge_to, float(battery.reserves), battery.rescue_steps])
+        # reserved ahead else 0, rescue_steps, top_up).
+        self.bat = np.array([battery.discharge_per_move, battery.charge_per_step, battery.charge_below,
+                             battery.charge_to, float(battery.reserves), battery.rescue_steps, battery.top_up])
 
     def estimate(self, origins, carry, now: int, free_at, end_cell, end_soc, dock_free_at) -> Estimates:
         """Estimates for tasks from origins[i] with d(o, d) carry[i], and robots summarised by the three arrays."""
