@@ -1,0 +1,8 @@
+- experiment=warehouse_100
+- policy=fifo
+- eval=validation
+- eval.lists=5
+- eval.sets=[similar]
+- eval.baselines=[bruteforce_aging]
+- eval.record=0
+- battery.top_up=60
