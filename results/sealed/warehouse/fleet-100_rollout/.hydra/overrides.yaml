@@ -1,0 +1,6 @@
+- experiment=warehouse_100
+- eval.sets=[similar]
+- policy=rollout
+- eval.baselines=[]
+- eval.lists=25
+- eval.record=0
