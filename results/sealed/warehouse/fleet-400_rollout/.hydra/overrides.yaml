@@ -1,0 +1,6 @@
+- experiment=warehouse_400
+- eval.sets=[similar]
+- policy=rollout
+- eval.baselines=[]
+- eval.lists=10
+- eval.record=0
