@@ -1,0 +1,7 @@
+- experiment=table1_gauss
+- agent=pairnet
+- charging=true
+- seed=3
+- trainer.teacher_width=3
+- trainer.workers=1
+- eval.record=0
