@@ -111,18 +111,19 @@ def evaluate(run: Run, policies: dict[str, Policy], out_dir: Path, record_policy
     stopped evaluation of the same config finished are taken from there instead of played again."""
     out_dir = Path(out_dir)
     tests = eval_sets(run)
-    plan = [(test, i, dataset, name, policy) for test in tests for i, dataset in enumerate(test.lists)
+    # Each episode with its key (heural.finished_episodes.key: policy, test set, list).
+    plan = [((name, test.name, i), test, i, dataset, policy) for test in tests for i, dataset in enumerate(test.lists)
             for name, policy in policies.items()]
     with FinishedEpisodes(out_dir, run.composed, run.config.resume) as finished:
-        kept = sum(key in finished.rows for key in ((name, test.name, i) for test, i, _, name, _ in plan))
+        kept = sum(key in finished.rows for key, *_ in plan)
         if kept:
             log.info(f"resume=true: {kept} of {len(plan)} episodes finished before, from {finished.path.name}")
         with Progress(log, "evaluation", len(plan), every=len(policies), start=kept) as progress:
-            for test, i, dataset, name, policy in plan:
-                if (name, test.name, i) not in finished.rows:
-                    finished.add(_evaluate_one(run, policy, name, test, i, dataset, out_dir, record_policy))
-                    progress.advance(test_set=f"{test.name} {i}", policy=name)
-        frame = pd.DataFrame([finished.rows[(name, test.name, i)] for test, i, _, name, _ in plan])
+            for key, test, i, dataset, policy in plan:
+                if key not in finished.rows:
+                    finished.add(_evaluate_one(run, policy, key[0], test, i, dataset, out_dir, record_policy))
+                    progress.advance(test_set=f"{test.name} {i}", policy=key[0])
+        frame = pd.DataFrame([finished.rows[key] for key, *_ in plan])
         write_parquet_atomically(frame, out_dir / "eval.parquet")
         finished.done()
     return frame
