@@ -86,7 +86,7 @@ class Labeller:
         started = time.process_time()
         wh = Warehouse(setup)
         wh.reset(dataset)
-        labels, summary = label_episode(wh, teacher, student, spec.time_scale, share,
+        labels, summary = label_episode(wh, teacher, student, spec, share,
                                         int(np.random.SeedSequence(entropy).generate_state(1)[0]))
         return episode, labels, {k: float(summary[k]) for k in SUMMARY}, time.process_time() - started
 

@@ -19,7 +19,8 @@ import numpy as np
 import torch
 from torch import Tensor
 
-from heural.agent.pairnet import PAIR_FEATURES, SLOT_FEATURES, observe_pairs
+from heural.agent.pairnet import PAIR_FEATURES, SLOT_FEATURES
+from heural.agent.settings import PairSpec
 from heural.policies.base import Policy
 from heural.policies.rollout import Rollout
 from heural.sim.episode.warehouse import Warehouse
@@ -31,7 +32,7 @@ KEYS = ("pairs", "slots", "real", "scores")
 class Labels:
     """Labelled decisions: PairNet's inputs and the teacher's score per slot (copies: +inf)."""
 
-    pairs: np.ndarray   # float32 [M, K, N, 13]
+    pairs: np.ndarray   # float32 [M, K, N, 13]: N robots, or the robots shown (PairSpec.robots_per_task)
     slots: np.ndarray   # float32 [M, K, 12]
     real: np.ndarray    # float32 [M, K]
     scores: np.ndarray  # float64 [M, K]
@@ -44,15 +45,17 @@ class Labels:
         return Labels(*(np.concatenate([getattr(p, key) for p in parts]) for key in KEYS))
 
 
-def label_episode(wh: Warehouse, teacher: Rollout, student: Policy | None, time_scale: float,
+def label_episode(wh: Warehouse, teacher: Rollout, student: Policy | None, spec: PairSpec,
                   label_share: float, seed: int) -> tuple[Labels, dict]:
     """Play the episode `wh` was reset on and label its decisions with the teacher's scores; returns
     the labels and the episode's summary.
 
     The student plays when given, and each decision with two or more LA tasks is labelled with
     probability `label_share`; without a student the teacher plays and labels every such
-    decision. `seed` seeds both (the teacher's la_only draws) and the label draws.
+    decision. `seed` seeds both (the teacher's la_only draws) and the label draws. The inputs
+    are PairNet's observation under `spec`.
     """
+    rows_shown = spec.rows(wh.n)
     teacher.reset(seed)
     if student is not None:
         student.reset(seed)
@@ -61,7 +64,7 @@ def label_episode(wh: Warehouse, teacher: Rollout, student: Policy | None, time_
     while wh.next_decision():
         view = wh.view()
         if view.la_size > 1 and (student is None or draw.random() < label_share):
-            obs = observe_pairs(view, time_scale)
+            obs = spec.observe(view, rows_shown)
             rows.append((obs, np.where(obs["real"] > 0, teacher.scores(view), np.inf)))
             slot = int(np.argmin(rows[-1][1]))
         else:
@@ -69,7 +72,7 @@ def label_episode(wh: Warehouse, teacher: Rollout, student: Policy | None, time_
         if student is not None:
             slot = student.choose(view).slot
         wh.decide(slot, view)
-    k, n = wh.params.la, wh.n
+    k, n = wh.params.la, rows_shown
     columns = {"pairs": ((k, n, PAIR_FEATURES), np.float32), "slots": ((k, SLOT_FEATURES), np.float32),
                "real": ((k,), np.float32)}
     labels = Labels(*(np.stack([obs[key] for obs, _ in rows]) if rows else np.empty((0, *shape), dtype)

@@ -147,21 +147,24 @@ class PairSpec:
     hidden: int = 32
     # Width of the slot and value heads.
     head: int = 16
+    # Robots each LA task is shown: the ones select_robot would finish it soonest with (0: the whole fleet).
+    robots_per_task: int = 0
 
     def __post_init__(self):
         one_of(self.name, "policy.name", ("pairnet",))
         number(self.time_scale, "policy.time_scale", lambda v: v > 0, "> 0")
         for key in ("hidden", "head"):
             integer(getattr(self, key), f"policy.{key}", 1)
+        integer(self.robots_per_task, "policy.robots_per_task", 0)
 
     def rows(self, fleet: int) -> int:
-        """PairNet has one pair row per robot of the fleet."""
-        return fleet
+        """PairNet has one pair row per robot of the fleet, or per robot shown (robots_per_task)."""
+        return min(fleet, self.robots_per_task) if self.robots_per_task else fleet
 
     def observe(self, view: DecisionView, rows: int) -> dict[str, np.ndarray]:
         from heural.agent.pairnet import observe_pairs
 
-        return observe_pairs(view, self.time_scale)
+        return observe_pairs(view, self.time_scale, self.robots_per_task)
 
     def net(self, charging: bool) -> PairNet:
         """A fresh PairNet; the SOC is in its pair rows with charging and without (100 %), so one shape serves both."""

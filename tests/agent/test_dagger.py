@@ -101,6 +101,14 @@ def test_the_same_seed_gives_the_same_agent_with_one_worker_or_two(compose_cfg, 
                             weights(tmp_path / "other" / "checkpoints" / "last.pt"))
 
 
+def test_a_task_shown_its_two_soonest_robots_is_labelled_and_evaluated_so(compose_cfg, tmp_path):
+    frame = run(compose_cfg(*TINY, "policy.robots_per_task=2"), tmp_path)
+    for name in ("episode_00000.pt", "episode_00002.pt"):
+        pairs = torch.load(tmp_path / "checkpoints" / "labels" / name, weights_only=True)["pairs"]
+        assert pairs.shape[1:] == (5, 2, 13) and (pairs[..., 0, 5] == 1).all()
+    assert (frame["delivered"] == 40).all() and (frame["agent"] == f"policy.robots_per_task=2,{VARIANT}").all()
+
+
 def test_a_resumed_run_goes_on_as_if_it_had_never_stopped(compose_cfg, tmp_path):
     run(compose_cfg(*TINY), tmp_path / "straight")
     short = (*TINY, "trainer.episodes=2")
@@ -180,6 +188,7 @@ def test_pairnet_with_ppos_trainer_gives_one_line_and_exit_2(tmp_path, monkeypat
     ("trainer.teacher.horizon=-1", "policy.horizon=-1"),
     ("trainer.teacher_episodes=5", "trainer.episodes=3: allowed 0, or at least trainer.teacher_episodes=5"),
     ("policy.hidden=0", "policy.hidden=0"),
+    ("policy.robots_per_task=-1", "policy.robots_per_task=-1: allowed an integer >= 0"),
     ("trainer.teacher_width=-1", "trainer.teacher_width=-1"),
     ("trainer.teacher.information=la_only trainer.teacher_width=2",
      "trainer.teacher_width=2 deepens the rollout's exact forks"),

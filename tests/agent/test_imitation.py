@@ -8,6 +8,7 @@ import pytest
 import torch
 
 from heural.agent.imitation import imitation_loss, label_episode, soft_targets
+from heural.agent.settings import PairSpec
 from heural.policies import make_policy
 from heural.sim.rules.params import SimParams
 from heural.policies.settings import rule_options
@@ -17,6 +18,8 @@ TASKS = [(0, 1, 1, 6, 3), (0, 7, 0, 2, 4), (1, 3, 2, 3, 0), (2, 5, 4, 0, 1), (4,
          (9, 0, 2, 5, 2), (12, 4, 4, 4, 0), (15, 7, 2, 1, 3), (18, 2, 0, 6, 4), (30, 1, 3, 7, 1), (31, 5, 0, 0, 0),
          (32, 3, 4, 3, 1), (40, 6, 2, 2, 2), (41, 0, 1, 7, 4)]
 ROBOTS = [(2, 2, 31.0), (5, 2, 32.0), (7, 4, 33.0)]
+# PairNet's observation with its defaults: time in units of 100 steps, every robot shown.
+PAIRNET = PairSpec()
 
 
 def test_soft_targets_are_a_softmax_of_minus_the_score_gap_and_copies_get_nothing():
@@ -52,7 +55,7 @@ def play(wh, policy, teacher) -> list:
 def test_the_teacher_playing_labels_its_own_episode_with_its_scores(tiny_warehouse):
     params = SimParams(la=3, charging=True)
     teacher = make_policy(rule_options("rollout", base="bruteforce", horizon=3))
-    labels, summary = label_episode(tiny_warehouse(params, TASKS, ROBOTS), teacher, None, 100.0, 1.0, seed=0)
+    labels, summary = label_episode(tiny_warehouse(params, TASKS, ROBOTS), teacher, None, PAIRNET, 1.0, seed=0)
     wh = tiny_warehouse(params, TASKS, ROBOTS)
     scored = play(wh, teacher, teacher)
     assert summary["cost"] == wh.summary()["cost"]
@@ -66,8 +69,8 @@ def test_the_teacher_playing_labels_its_own_episode_with_its_scores(tiny_warehou
 def test_a_student_plays_its_own_episode_and_a_share_of_its_decisions_is_labelled(tiny_warehouse):
     params = SimParams(la=3, charging=True)
     teacher, student = make_policy(rule_options("rollout", base="bruteforce", horizon=3)), make_policy(rule_options("fifo"))
-    every, _ = label_episode(tiny_warehouse(params, TASKS, ROBOTS), teacher, student, 100.0, 1.0, seed=0)
-    some, summary = label_episode(tiny_warehouse(params, TASKS, ROBOTS), teacher, student, 100.0, 0.5, seed=0)
+    every, _ = label_episode(tiny_warehouse(params, TASKS, ROBOTS), teacher, student, PAIRNET, 1.0, seed=0)
+    some, summary = label_episode(tiny_warehouse(params, TASKS, ROBOTS), teacher, student, PAIRNET, 0.5, seed=0)
     wh = tiny_warehouse(params, TASKS, ROBOTS)
     scored = play(wh, student, teacher)
     assert summary["cost"] == wh.summary()["cost"]  # fifo's episode, whatever the teacher says

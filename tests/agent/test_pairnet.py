@@ -9,7 +9,7 @@ import pytest
 import torch
 
 from heural.agent.settings import PairSpec
-from heural.agent.pairnet import COPY_LOGIT, PairNet, observe_pairs, pair_features, slot_features
+from heural.agent.pairnet import COPY_LOGIT, PairNet, observe_pairs, pair_features, slot_features, soonest_robots
 from heural.sim.rules.params import SimParams
 
 # PairSpec's sizes (the one place they are written).
@@ -48,6 +48,26 @@ def test_pair_features_are_select_robots_estimates_per_task_and_robot(tiny_wareh
     # Losing its best robot costs A 11 - 2 = 9, B 11 - 4 = 7 (robot 0), C 10 - 1 = 9 (robot 1);
     # what taking robot j for slot i costs the others leaves slot i's own loss out.
     np.testing.assert_array_equal(f[..., 12], [[7, 9], [9, 9], [16, 0]])
+
+
+def test_each_task_is_shown_its_soonest_robots_with_the_features_of_the_whole_fleet(tiny_warehouse):
+    view = first_view(tiny_warehouse, [A, B, C])
+    full = pair_features(view, time_scale=1.0)
+    # Robot 0 is the soonest for A and B, robot 1 for C: one robot shown is select_robot's own.
+    one = observe_pairs(view, 1.0, robots_per_task=1)["pairs"]
+    np.testing.assert_array_equal(one, full[[0, 1, 2], [0, 0, 1]][:, None])
+    assert (one[..., 5] == 1).all()
+    # Columns 9 and 12 still count the robot left out: robot 0 is best for 2 of the 3 real slots.
+    np.testing.assert_allclose(one[:2, 0, 9], 2 / 3, rtol=1e-6)
+    # As many as the fleet, or more, or 0, is the whole fleet in its own order.
+    for m in (2, 5):
+        np.testing.assert_array_equal(observe_pairs(view, 1.0, robots_per_task=m)["pairs"], full)
+    np.testing.assert_array_equal(observe_pairs(view, 1.0)["pairs"], full)
+    assert [PairSpec(robots_per_task=m).rows(400) for m in (0, 16, 500)] == [400, 16, 400]
+
+
+def test_ties_in_completion_are_shown_by_robot_index():
+    np.testing.assert_array_equal(soonest_robots(np.array([[5, 3, 3, 1], [2, 2, 2, 2]]), 3), [[3, 1, 2], [0, 1, 2]])
 
 
 def test_slot_features_are_age_penalty_time_carry_copies_places_and_step_cost(tiny_warehouse):
