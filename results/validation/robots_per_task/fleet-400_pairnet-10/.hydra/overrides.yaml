@@ -1,0 +1,9 @@
+- experiment=warehouse_400
+- agent=pairnet
+- trainer.episodes=0
+- eval=validation
+- eval.lists=10
+- eval.sets=[similar]
+- eval.baselines=[]
+- eval.record=0
+- policy.checkpoint=results/sealed/pairnet/gauss_charging-true_seed-0/checkpoints/best.pt
