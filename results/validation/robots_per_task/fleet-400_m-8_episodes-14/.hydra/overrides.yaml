@@ -1,0 +1,16 @@
+- experiment=warehouse_400
+- agent=pairnet
+- seed=0
+- eval=validation
+- eval.lists=10
+- eval.sets=[similar]
+- eval.baselines=[bruteforce_aging]
+- eval.record=0
+- trainer.workers=1
+- trainer.episodes=14
+- trainer.teacher_episodes=2
+- trainer.episodes_per_iteration=4
+- trainer.label_share=0.25
+- trainer.validation_lists=2
+- trainer.teacher.horizon=5
+- policy.robots_per_task=8
