@@ -1,0 +1,14 @@
+- experiment=warehouse_400
+- eval.sets=[similar]
+- agent=pairnet
+- seed=2
+- eval.baselines=[]
+- trainer.workers=1
+- trainer.episodes=6
+- trainer.teacher_episodes=2
+- trainer.episodes_per_iteration=2
+- trainer.label_share=0.1
+- trainer.validation_lists=2
+- trainer.teacher.horizon=5
+- policy.robots_per_task=8
+- eval.record=0
