@@ -1,0 +1,11 @@
+- experiment=warehouse_100
+- agent=pairnet
+- seed=0
+- eval=validation
+- eval.lists=10
+- eval.sets=[similar]
+- eval.record=0
+- trainer.workers=1
+- trainer.episodes=0
+- eval.baselines=[bruteforce_aging]
+- policy.checkpoint=results/sealed/warehouse/fleet-100_pairnet_seed-0/checkpoints/best.pt

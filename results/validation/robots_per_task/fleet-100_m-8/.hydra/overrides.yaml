@@ -1,0 +1,15 @@
+- experiment=warehouse_100
+- agent=pairnet
+- seed=0
+- eval=validation
+- eval.lists=10
+- eval.sets=[similar]
+- eval.record=0
+- trainer.workers=1
+- trainer.episodes=24
+- trainer.teacher_episodes=8
+- trainer.episodes_per_iteration=4
+- trainer.label_share=0.25
+- trainer.validation_lists=3
+- eval.baselines=[bruteforce_aging]
+- policy.robots_per_task=8
