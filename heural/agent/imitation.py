@@ -33,7 +33,7 @@ class Labels:
     """Labelled decisions: PairNet's inputs and the teacher's score per slot (copies: +inf)."""
 
     pairs: np.ndarray   # float32 [M, K, N, 13]: N robots, or the robots shown (PairSpec.robots_per_task)
-    slots: np.ndarray   # float32 [M, K, 12]
+    slots: np.ndarray   # float32 [M, K, 11]
     real: np.ndarray    # float32 [M, K]
     scores: np.ndarray  # float64 [M, K]
 
