@@ -154,19 +154,20 @@ def soonest_robots(completion: np.ndarray, m: int) -> np.ndarray:
     return np.argsort(completion, axis=1, kind="stable")[:, :m]
 
 
-def observe_pairs(view: DecisionView, time_scale: float, robots_per_task: int = 0) -> dict[str, np.ndarray]:
+def observe_pairs(view: DecisionView, time_scale: float, shown: int | None = None) -> dict[str, np.ndarray]:
     """PairNet's input for one decision: `pairs` [K, M, 13], `slots` [K, 11], and `real` [K] (1 for an LA task,
     0 for a copy).
 
-    M is the fleet, or with 0 < robots_per_task < N each slot's robots_per_task soonest robots
-    (`soonest_robots`). At hundreds of robots most of them are far from any one task, and a
-    decision, and a label's storage and fit, would otherwise grow with the fleet. The features are
-    worked out over the whole fleet first, so columns 4, 9 and 12 still count every robot.
+    M is the fleet, or with `shown` below it each slot's `shown` soonest robots (`soonest_robots`;
+    PairSpec.rows says how many). At hundreds of robots most of them are far from any one task,
+    and a decision, and a label's storage and fit, would otherwise grow with the fleet. The
+    features are worked out over the whole fleet first, so columns 4, 9 and 12 still count every
+    robot.
     """
     real = (np.arange(len(view.slots)) < view.la_size).astype(np.float32)
     pairs = pair_features(view, time_scale)
-    if 0 < robots_per_task < pairs.shape[1]:
-        pairs = np.take_along_axis(pairs, soonest_robots(view.estimates.completion, robots_per_task)[..., None], 1)
+    if shown is not None and shown < pairs.shape[1]:
+        pairs = np.take_along_axis(pairs, soonest_robots(view.estimates.completion, shown)[..., None], 1)
     return {"pairs": pairs, "slots": slot_features(view, time_scale), "real": real}
 
 

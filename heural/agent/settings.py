@@ -164,7 +164,7 @@ class PairSpec:
     def observe(self, view: DecisionView, rows: int) -> dict[str, np.ndarray]:
         from heural.agent.pairnet import observe_pairs
 
-        return observe_pairs(view, self.time_scale, self.robots_per_task)
+        return observe_pairs(view, self.time_scale, rows)
 
     def net(self, charging: bool) -> PairNet:
         """A fresh PairNet; the SOC is in its pair rows with charging and without (100 %), so one shape serves both."""

@@ -54,14 +54,14 @@ def test_each_task_is_shown_its_soonest_robots_with_the_features_of_the_whole_fl
     view = first_view(tiny_warehouse, [A, B, C])
     full = pair_features(view, time_scale=1.0)
     # Robot 0 is the soonest for A and B, robot 1 for C: one robot shown is select_robot's own.
-    one = observe_pairs(view, 1.0, robots_per_task=1)["pairs"]
+    one = observe_pairs(view, 1.0, shown=1)["pairs"]
     np.testing.assert_array_equal(one, full[[0, 1, 2], [0, 0, 1]][:, None])
     assert (one[..., 5] == 1).all()
     # Columns 9 and 12 still count the robot left out: robot 0 is best for 2 of the 3 real slots.
     np.testing.assert_allclose(one[:2, 0, 9], 2 / 3, rtol=1e-6)
-    # As many as the fleet, or more, or 0, is the whole fleet in its own order.
+    # As many as the fleet, or more, or none given, is the whole fleet in its own order.
     for m in (2, 5):
-        np.testing.assert_array_equal(observe_pairs(view, 1.0, robots_per_task=m)["pairs"], full)
+        np.testing.assert_array_equal(observe_pairs(view, 1.0, shown=m)["pairs"], full)
     np.testing.assert_array_equal(observe_pairs(view, 1.0)["pairs"], full)
     assert [PairSpec(robots_per_task=m).rows(400) for m in (0, 16, 500)] == [400, 16, 400]
 
