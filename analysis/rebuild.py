@@ -108,16 +108,14 @@ def _tuned() -> list[tuple[str, tuple[str, ...]]]:
 
 
 # PairNet's DAgger at warehouse scale, cut to about 30 minutes a seed on this kind of machine (README, "The
-# allocator at warehouse scale"): fewer lists, fewer of the student's decisions labelled, and at 400 robots a
-# shorter teacher horizon, its decisions costing about 16 times those at 100 robots at H 20, and each task
-# shown its 8 soonest robots (chosen on validation, docs/choices.md), without which one fit over the
-# teacher's labels took 26 CPU minutes.
+# allocator at warehouse scale"): fewer lists, fewer of the student's decisions labelled, and at 400 robots
+# each task shown its 8 soonest robots, without which one fit over the teacher's labels took 26 CPU minutes;
+# the teacher's horizon stays H 20 there (both chosen on validation, docs/choices.md).
 WAREHOUSE_DAGGER = {
     100: ("trainer.episodes=24", "trainer.teacher_episodes=8", "trainer.episodes_per_iteration=4",
           "trainer.label_share=0.25", "trainer.validation_lists=3"),
     400: ("trainer.episodes=6", "trainer.teacher_episodes=2", "trainer.episodes_per_iteration=2",
-          "trainer.label_share=0.1", "trainer.validation_lists=2", "trainer.teacher.horizon=5",
-          "policy.robots_per_task=8"),
+          "trainer.label_share=0.1", "trainer.validation_lists=2", "policy.robots_per_task=8"),
 }
 # The rollout planner's test lists at warehouse scale: every list at 100 robots, 10 at 400, where a decision
 # forks 400 robots 5 times over its horizon.
