@@ -9,5 +9,4 @@
 - trainer.episodes_per_iteration=2
 - trainer.label_share=0.1
 - trainer.validation_lists=2
-- trainer.teacher.horizon=5
 - policy.robots_per_task=8

@@ -60,7 +60,7 @@ trainer:
   validation_lists: 2
   teacher:
     base: bruteforce_aging
-    horizon: 5
+    horizon: 20
     information: arrived
     samples: 1
   teacher_width: 0
