@@ -4,8 +4,9 @@ The question is whether a policy that sees what the agent sees can beat
 `bruteforce_aging`, the strongest rule. This table answers it for the paper's agent (`ppo`),
 PairNet (`pairnet`, the shipped settings, agent label "default"; `pairnet_tree`, taught by the tree
 teacher, label "trainer.teacher_width=3"), and the rollout planner
-with what the agent sees (`rollout_la_only`), with the arrived tasks (`rollout`) and its tree
-search one decision deeper (`rollout_tree`), all on
+with what the agent sees (`rollout_la_only`), with the arrived tasks (`rollout`), its tree
+search one decision deeper (`rollout_tree`) and the clairvoyant reference (`rollout_tree_full`:
+every slot searched deeper, every task of the list known; not an online policy), all on
 the same lists at LA 5: Table 1's setting (10 robots, 505 tasks, every test set), and any
 other fleet or task count evaluated, such as a 10-robot agent run on 15 robots or on 255 and
 1,005 tasks, not retrained (the agent's rows at a fleet and task count, whatever it was
@@ -38,7 +39,8 @@ from analysis.warehouse import LAYOUT as WAREHOUSE_LAYOUT
 # pairnet_tree is PairNet taught by the tree teacher (trainer.teacher_width=3).
 POLICIES = {"ppo": ("ppo", PAPER), "pairnet": ("pairnet", "default"),
             "pairnet_tree": ("pairnet", "trainer.teacher_width=3"), "rollout_la_only": ("rollout_la_only", ""),
-            "rollout": ("rollout", ""), "rollout_tree": ("rollout_tree", "")}
+            "rollout": ("rollout", ""), "rollout_tree": ("rollout_tree", ""),
+            "rollout_tree_full": ("rollout_tree_full", "")}
 # A row's keys; "all" in test_set for the row over every test set.
 # The second yardstick: the learned agent against the planner that sees what it sees.
 AGAINST_PLANNER = ("pairnet", "rollout_la_only")
@@ -122,7 +124,9 @@ BEYOND_NOTE = (f"Cost x 10^3, lower is better, LA 5; Table 1's setting (10 robot
                "pairnet: PairNet trained by DAgger on the rollout (agent=pairnet); rollout_la_only: the rollout "
                "planner seeing what the agent sees (the buffer behind the LA redrawn); pairnet_tree: PairNet taught by "
                "the tree teacher (trainer.teacher_width=3); rollout: the planner "
-               "seeing the arrived tasks; rollout_tree: the same, its 3 best slots searched one decision deeper. "
+               "seeing the arrived tasks; rollout_tree: the same, its 3 best slots searched one decision deeper; "
+               "rollout_tree_full: every slot searched deeper with every task of the list known (the clairvoyant "
+               "reference, not an online policy). "
                "A seeded cell: mean over the lists of the mean over seeds ± the std "
                "over seeds (none where the row mixes agents trained on gauss and on uniform). "
                f"<policy> vs {REFERENCE}: the improvement on {REFERENCE}, positive when the policy is cheaper,"

@@ -1,0 +1,6 @@
+- policy=rollout_tree_full
+- dataset=gauss
+- charging=false
+- eval.baselines=[]
+- eval.record=0
+- eval.sets=[similar]
