@@ -286,7 +286,7 @@ def test_bad_runs_give_one_line_and_exit_2(tmp_path, capsys, setup, message):
 
 def beyond_runs(root, different_rollout: float = 21.0):
     """Run e's rules, run f (PairNet's two seeds at 22 and 20 on every similar gauss list, the tree teacher's
-    PairNet's two at 18, the rollout at 21) and
+    PairNet's two at 18, the rollout at 21, the clairvoyant reference at 20) and
     run g: the uniform-trained test sets, bruteforce_aging 24 and the rollout 21 on every list. uniform/different
     plays the gauss lists of gauss/similar again (the rollout there at `different_rollout`); uniform/similar
     the five uniform lists."""
@@ -297,8 +297,8 @@ def beyond_runs(root, different_rollout: float = 21.0):
                for agent, seeds in (("default", ((0, 22.0), (1, 20.0))),
                                     ("trainer.teacher_width=3", ((0, 18.0), (1, 18.0))))
                for seed, cost in seeds for i in range(5)]
-    planned = [{"policy": "rollout", "list": i, "cost": 21.0, "charging": False, "agent": "", "seed": 0}
-               for i in range(5)]
+    planned = [{"policy": policy, "list": i, "cost": cost, "charging": False, "agent": "", "seed": 0}
+               for policy, cost in (("rollout", 21.0), ("rollout_tree_full", 20.0)) for i in range(5)]
     pd.DataFrame([{**BASE, **cell} for cell in learned + planned]).to_parquet(root / "f" / "eval.parquet")
     uniform = [{"train_dataset": "uniform", "test_set": test_set, "test_dataset": source, "policy": policy,
                 "list": i, "cost": cost, "charging": False, "agent": "", "seed": 0}
@@ -329,6 +329,9 @@ def test_beyond_sets_each_learned_agent_and_planner_against_bruteforce_aging(tmp
     assert head["pairnet_tree"] == "18.00 ± 0.00"
     assert head["pairnet_tree vs bruteforce_aging"] == "tie (+25.00 % [+25.00, +25.00], p = 0.062, n = 5)"
     assert head["rollout vs bruteforce_aging"] == "tie (+12.50 % [+12.50, +12.50], p = 0.062, n = 5)"
+    # The clairvoyant reference has its own column: (24 - 20) / 24.
+    assert (head["rollout_tree_full"], head["rollout_tree_full vs bruteforce_aging"]) == (
+        "20.00", "tie (+16.67 % [+16.67, +16.67], p = 0.062, n = 5)")
     # No rollout_la_only run: nothing to set PairNet against.
     assert head["pairnet vs rollout_la_only"] == ""
     pooled = rows[3]
